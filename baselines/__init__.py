@@ -1,0 +1,1 @@
+"""Controllers and agents for FlexibleJoint-v0."""

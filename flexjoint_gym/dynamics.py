@@ -1,0 +1,145 @@
+"""The flexible-joint arm's equations of motion and their integrator, written once.
+
+State ``x = (x1, x2, x3, x4)``: link angle [rad] (0 = hanging straight down), link
+velocity [rad/s], motor angle [rad], motor velocity [rad/s]. Input: motor torque
+``u`` [N·m]. Disturbance ``d`` [rad/s²], added to the motor acceleration as in the
+paper's eq. (7). With a = m g l / I::
+
+    x1' = x2
+    x2' = f1 = -a sin x1 - (k/I)(x1 - x3) - (c_l/I) x2
+    x3' = x4
+    x4' = f2 + u/J + d,     f2 = (k/J)(x1 - x3) - (c_m/J) x4
+
+The sign of f2 follows eq. (6.2) and ERRATA.md item 2; the paper's eq. (8.2)
+prints it with the wrong sign.
+
+Every function here is pure and works unchanged on Python floats (the single
+environment's fast path, with ``sin=math.sin``) and on ``(N,)`` arrays (the
+vector environment, with ``sin=numpy.sin``); parameters may likewise be
+scalars or per-environment arrays.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from flexjoint_gym.params import FlexibleJointParams
+
+Sin = Callable
+
+
+def derivatives(x1, x2, x3, x4, u, d, coeffs: tuple, sin: Sin = np.sin) -> tuple:
+    """Time derivative of the state, component by component.
+
+    Args:
+        x1, x2, x3, x4: the state components (floats or arrays of one shape).
+        u: motor torque [N·m].
+        d: disturbance on the motor acceleration [rad/s²].
+        coeffs: :meth:`FlexibleJointParams.coefficients`.
+        sin: ``math.sin`` for floats, ``numpy.sin`` for arrays.
+
+    Returns:
+        ``(x1', x2', x3', x4')``.
+    """
+    a, k_i, k_j, b, c_l, c_m = coeffs
+    twist = x1 - x3
+    return (
+        x2,
+        -a * sin(x1) - k_i * twist - c_l * x2,
+        x4,
+        k_j * twist + b * u - c_m * x4 + d,
+    )
+
+
+def integrate(
+    state: tuple,
+    u,
+    d_stages: Sequence,
+    dt: float,
+    substeps: int,
+    coeffs: tuple,
+    sin: Sin = np.sin,
+) -> tuple:
+    """Advance the state by one control period with classical RK4, u held constant.
+
+    The period ``dt`` is split into ``substeps`` RK4 steps of ``h = dt / substeps``.
+    The disturbance is a function of time, evaluated at each stage's own time:
+    ``d_stages[j]`` is d at ``t + j h / 2`` for ``j = 0 .. 2 * substeps``.
+
+    Args:
+        state: ``(x1, x2, x3, x4)``, floats or arrays.
+        u: torque held over the period [N·m].
+        d_stages: ``2 * substeps + 1`` disturbance values [rad/s²].
+        dt: control period [s].
+        substeps: RK4 steps per control period.
+        coeffs: :meth:`FlexibleJointParams.coefficients`.
+        sin: ``math.sin`` for floats, ``numpy.sin`` for arrays.
+
+    Returns:
+        The state at ``t + dt`` as a 4-tuple.
+    """
+    x1, x2, x3, x4 = state
+    h = dt / substeps
+    hh = 0.5 * h
+    h6 = h / 6.0
+    for i in range(substeps):
+        d0, dm, d1 = d_stages[2 * i], d_stages[2 * i + 1], d_stages[2 * i + 2]
+        a1, a2, a3, a4 = derivatives(x1, x2, x3, x4, u, d0, coeffs, sin)
+        b1, b2, b3, b4 = derivatives(x1 + hh * a1, x2 + hh * a2, x3 + hh * a3, x4 + hh * a4, u, dm, coeffs, sin)
+        c1, c2, c3, c4 = derivatives(x1 + hh * b1, x2 + hh * b2, x3 + hh * b3, x4 + hh * b4, u, dm, coeffs, sin)
+        e1, e2, e3, e4 = derivatives(x1 + h * c1, x2 + h * c2, x3 + h * c3, x4 + h * c4, u, d1, coeffs, sin)
+        x1 = x1 + h6 * (a1 + 2.0 * (b1 + c1) + e1)
+        x2 = x2 + h6 * (a2 + 2.0 * (b2 + c2) + e2)
+        x3 = x3 + h6 * (a3 + 2.0 * (b3 + c3) + e3)
+        x4 = x4 + h6 * (a4 + 2.0 * (b4 + c4) + e4)
+    return x1, x2, x3, x4
+
+
+def stage_times(t: float | np.ndarray, dt: float, substeps: int) -> np.ndarray:
+    """The ``2 * substeps + 1`` times at which :func:`integrate` needs the disturbance.
+
+    ``t`` may be a float or an ``(N,)`` array; the result has shape ``(2S + 1,)`` or ``(2S + 1, N)``.
+    """
+    offsets = np.arange(2 * substeps + 1) * (0.5 * dt / substeps)
+    return np.asarray(t, dtype=float)[..., None].T + offsets.reshape((-1,) + (1,) * np.ndim(t))
+
+
+def state_derivative(x: np.ndarray, u, d, params: FlexibleJointParams) -> np.ndarray:
+    """Array form of :func:`derivatives`: ``x`` of shape ``(4,)`` or ``(N, 4)``, result alike."""
+    x = np.asarray(x, dtype=float)
+    return np.stack(derivatives(x[..., 0], x[..., 1], x[..., 2], x[..., 3], u, d, params.coefficients()), axis=-1)
+
+
+def energy(x: np.ndarray, params: FlexibleJointParams) -> np.ndarray:
+    """Total mechanical energy [J] of ``x`` (``(4,)`` or ``(N, 4)``).
+
+    E = ½ I x2² + ½ J x4² + ½ k (x1 − x3)² + m g l (1 − cos x1), zero at rest hanging down.
+    It is conserved when u = d = 0 and both dampings are 0 (ERRATA.md item 2: with the
+    paper's misprinted f2 it is not).
+    """
+    x = np.asarray(x, dtype=float)
+    x1, x2, x3, x4 = x[..., 0], x[..., 1], x[..., 2], x[..., 3]
+    p = params
+    return 0.5 * p.I * x2**2 + 0.5 * p.J * x4**2 + 0.5 * p.k * (x1 - x3) ** 2 + p.m * p.g * p.l * (1.0 - np.cos(x1))
+
+
+def linearize(params: FlexibleJointParams, x_op: Sequence[float] = (0.0, 0.0, 0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+    """Jacobians ``(A, B)`` of the state equations at the operating point ``x_op`` (u = d = 0).
+
+    ``x' ≈ A (x − x_op) + B (u − u_op)``; ``A`` is 4×4 and ``B`` is 4×1. At an
+    operating point other than an equilibrium the affine drift is not included.
+    """
+    a, k_i, k_j, b, c_l, c_m = params.coefficients()
+    x1 = float(x_op[0])
+    A = np.array(
+        [
+            [0.0, 1.0, 0.0, 0.0],
+            [-a * np.cos(x1) - k_i, -c_l, k_i, 0.0],
+            [0.0, 0.0, 0.0, 1.0],
+            [k_j, 0.0, -k_j, -c_m],
+        ]
+    )
+    B = np.array([[0.0], [0.0], [0.0], [b]])
+    return A, B

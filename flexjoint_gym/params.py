@@ -1,0 +1,143 @@
+"""Physical parameters of the single-link flexible-joint arm (Spong model).
+
+The defaults are Table 1 ("model 1") of the paper. Derived quantities are
+properties, so they can never go stale when a field is replaced.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Union
+
+import numpy as np
+
+#: A scalar, or one value per environment of a batch (shape ``(N,)``).
+Scalar = Union[float, np.ndarray]
+
+_POSITIVE_FIELDS = ("m", "k", "l", "g", "I", "J")
+_NONNEGATIVE_FIELDS = ("link_damping", "motor_damping")
+
+
+def _check(name: str, value: Scalar, *, strictly_positive: bool) -> None:
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim > 1:
+        raise ValueError(f"FlexibleJointParams.{name} must be a scalar or a 1-D array, got shape {arr.shape}")
+    bad = ~np.isfinite(arr) | ((arr <= 0.0) if strictly_positive else (arr < 0.0))
+    if np.any(bad):
+        rng = "> 0 and finite" if strictly_positive else ">= 0 and finite"
+        first = arr.reshape(-1)[np.argmax(bad.reshape(-1))]
+        raise ValueError(f"FlexibleJointParams.{name} must be {rng}, got {first!r}")
+
+
+@dataclass(frozen=True)
+class FlexibleJointParams:
+    """Parameters of the flexible-joint arm, in SI units.
+
+    Every field is a scalar, or a ``(N,)`` array for a batch of plants (domain
+    randomization in the vector environment). Values are validated on
+    construction: a non-positive or non-finite physical constant, or a negative
+    damping, raises :class:`ValueError` naming the field and the value.
+
+    Attributes:
+        m: link mass [kg].
+        k: joint (spring) stiffness [N·m/rad].
+        l: distance from the joint axis to the link's centre of mass [m].
+        g: gravitational acceleration [m/s²].
+        I: link inertia about the joint axis [kg·m²].
+        J: motor rotor inertia [kg·m²].
+        link_damping: viscous friction on the link, c_l [N·m·s/rad] (0 in the paper).
+        motor_damping: viscous friction on the motor, c_m [N·m·s/rad] (0 in the paper).
+    """
+
+    m: Scalar = 1.0
+    k: Scalar = 100.0
+    l: Scalar = 1.0  # noqa: E741 - the textbook symbol
+    g: Scalar = 9.8
+    I: Scalar = 1.0  # noqa: E741 - the textbook symbol
+    J: Scalar = 1.0
+    link_damping: Scalar = 0.0
+    motor_damping: Scalar = 0.0
+
+    def __post_init__(self) -> None:
+        for name in _POSITIVE_FIELDS:
+            _check(name, getattr(self, name), strictly_positive=True)
+        for name in _NONNEGATIVE_FIELDS:
+            _check(name, getattr(self, name), strictly_positive=False)
+        sizes = {np.size(getattr(self, f.name)) for f in dataclasses.fields(self)} - {1}
+        if len(sizes) > 1:
+            raise ValueError(f"FlexibleJointParams fields given as arrays must share one length, got lengths {sorted(sizes)}")
+
+    # -- derived coefficients of the state equations -------------------------------------
+    @property
+    def gravity_coefficient(self) -> Scalar:
+        """m g l / I [1/s²]: gravity torque per unit sin(x1), divided by the link inertia."""
+        return self.m * self.g * self.l / self.I
+
+    @property
+    def link_stiffness(self) -> Scalar:
+        """k / I [1/s²]."""
+        return self.k / self.I
+
+    @property
+    def motor_stiffness(self) -> Scalar:
+        """k / J [1/s²]."""
+        return self.k / self.J
+
+    @property
+    def input_gain(self) -> Scalar:
+        """b = 1 / J [1/(kg·m²)]: motor acceleration per unit torque."""
+        return 1.0 / self.J
+
+    @property
+    def batch_size(self) -> int | None:
+        """``N`` if any field is an array, else ``None``."""
+        sizes = {np.size(getattr(self, f.name)) for f in dataclasses.fields(self) if np.ndim(getattr(self, f.name))}
+        return sizes.pop() if sizes else None
+
+    def coefficients(self) -> tuple:
+        """The coefficients used by :func:`flexjoint_gym.dynamics.derivatives`.
+
+        ``(m g l / I, k / I, k / J, 1 / J, c_l / I, c_m / J)``, floats or ``(N,)`` arrays.
+        Computed once per episode so that the integrator's inner loop does no division.
+        """
+        if self.batch_size is None:
+            return (
+                float(self.gravity_coefficient),
+                float(self.link_stiffness),
+                float(self.motor_stiffness),
+                float(self.input_gain),
+                float(self.link_damping) / float(self.I),
+                float(self.motor_damping) / float(self.J),
+            )
+        n = self.batch_size
+        as_arr = lambda v: np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy()  # noqa: E731
+        return (
+            as_arr(self.gravity_coefficient),
+            as_arr(self.link_stiffness),
+            as_arr(self.motor_stiffness),
+            as_arr(self.input_gain),
+            as_arr(np.asarray(self.link_damping) / np.asarray(self.I)),
+            as_arr(np.asarray(self.motor_damping) / np.asarray(self.J)),
+        )
+
+    @property
+    def natural_frequencies(self) -> tuple[float, float]:
+        """Undamped natural frequencies of the linearization at x = 0 [rad/s], low then high.
+
+        Roots of ω⁴ − (a + kI + kJ) ω² + a kJ = 0 with a = m g l / I, kI = k / I, kJ = k / J.
+        For the Table 1 values: 2.186 and 14.319 rad/s.
+        """
+        a, ki, kj = (float(np.mean(v)) for v in (self.gravity_coefficient, self.link_stiffness, self.motor_stiffness))
+        s = a + ki + kj
+        disc = math.sqrt(s * s - 4.0 * a * kj)
+        return math.sqrt((s - disc) / 2.0), math.sqrt((s + disc) / 2.0)
+
+    def replace(self, **changes: Scalar) -> FlexibleJointParams:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def scaled(self, **factors: float) -> FlexibleJointParams:
+        """A copy with fields multiplied by the given factors, e.g. ``scaled(k=0.8)``."""
+        return dataclasses.replace(self, **{name: getattr(self, name) * f for name, f in factors.items()})
