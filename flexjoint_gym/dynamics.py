@@ -30,8 +30,8 @@ from flexjoint_gym.params import FlexibleJointParams
 Sin = Callable
 
 
-def derivatives(x1, x2, x3, x4, u, d, coeffs: tuple, sin: Sin = np.sin) -> tuple:
-    """Time derivative of the state, component by component.
+def accelerations(x1, x2, x3, x4, u, d, coeffs: tuple, sin: Sin = np.sin) -> tuple:
+    """Link and motor accelerations ``(x2', x4')`` [rad/s²]; the rest of x' is ``(x2, x4)``.
 
     Args:
         x1, x2, x3, x4: the state components (floats or arrays of one shape).
@@ -39,18 +39,16 @@ def derivatives(x1, x2, x3, x4, u, d, coeffs: tuple, sin: Sin = np.sin) -> tuple
         d: disturbance on the motor acceleration [rad/s²].
         coeffs: :meth:`FlexibleJointParams.coefficients`.
         sin: ``math.sin`` for floats, ``numpy.sin`` for arrays.
-
-    Returns:
-        ``(x1', x2', x3', x4')``.
     """
     a, k_i, k_j, b, c_l, c_m = coeffs
     twist = x1 - x3
-    return (
-        x2,
-        -a * sin(x1) - k_i * twist - c_l * x2,
-        x4,
-        k_j * twist + b * u - c_m * x4 + d,
-    )
+    return (-a * sin(x1) - k_i * twist - c_l * x2, k_j * twist + b * u - c_m * x4 + d)
+
+
+def derivatives(x1, x2, x3, x4, u, d, coeffs: tuple, sin: Sin = np.sin) -> tuple:
+    """Time derivative of the state ``(x1', x2', x3', x4')``; arguments as :func:`accelerations`."""
+    f1, f2 = accelerations(x1, x2, x3, x4, u, d, coeffs, sin)
+    return x2, f1, x4, f2
 
 
 def integrate(
@@ -67,6 +65,10 @@ def integrate(
     The period ``dt`` is split into ``substeps`` RK4 steps of ``h = dt / substeps``.
     The disturbance is a function of time, evaluated at each stage's own time:
     ``d_stages[j]`` is d at ``t + j h / 2`` for ``j = 0 .. 2 * substeps``.
+
+    The stages are written for the second-order form q'' = f(q, q'): the slope of
+    each angle at a stage is that stage's velocity, which is what classical RK4 on
+    the first-order system computes, operation for operation.
 
     Args:
         state: ``(x1, x2, x3, x4)``, floats or arrays.
@@ -86,13 +88,16 @@ def integrate(
     h6 = h / 6.0
     for i in range(substeps):
         d0, dm, d1 = d_stages[2 * i], d_stages[2 * i + 1], d_stages[2 * i + 2]
-        a1, a2, a3, a4 = derivatives(x1, x2, x3, x4, u, d0, coeffs, sin)
-        b1, b2, b3, b4 = derivatives(x1 + hh * a1, x2 + hh * a2, x3 + hh * a3, x4 + hh * a4, u, dm, coeffs, sin)
-        c1, c2, c3, c4 = derivatives(x1 + hh * b1, x2 + hh * b2, x3 + hh * b3, x4 + hh * b4, u, dm, coeffs, sin)
-        e1, e2, e3, e4 = derivatives(x1 + h * c1, x2 + h * c2, x3 + h * c3, x4 + h * c4, u, d1, coeffs, sin)
-        x1 = x1 + h6 * (a1 + 2.0 * (b1 + c1) + e1)
+        a2, a4 = accelerations(x1, x2, x3, x4, u, d0, coeffs, sin)
+        b1, b3 = x2 + hh * a2, x4 + hh * a4
+        b2, b4 = accelerations(x1 + hh * x2, b1, x3 + hh * x4, b3, u, dm, coeffs, sin)
+        c1, c3 = x2 + hh * b2, x4 + hh * b4
+        c2, c4 = accelerations(x1 + hh * b1, c1, x3 + hh * b3, c3, u, dm, coeffs, sin)
+        e1, e3 = x2 + h * c2, x4 + h * c4
+        e2, e4 = accelerations(x1 + h * c1, e1, x3 + h * c3, e3, u, d1, coeffs, sin)
+        x1 = x1 + h6 * (x2 + 2.0 * (b1 + c1) + e1)
+        x3 = x3 + h6 * (x4 + 2.0 * (b3 + c3) + e3)
         x2 = x2 + h6 * (a2 + 2.0 * (b2 + c2) + e2)
-        x3 = x3 + h6 * (a3 + 2.0 * (b3 + c3) + e3)
         x4 = x4 + h6 * (a4 + 2.0 * (b4 + c4) + e4)
     return x1, x2, x3, x4
 

@@ -1,0 +1,115 @@
+"""The parts of an episode shared by the single and the vector environment.
+
+Both environments are thin shells over these functions and over
+:mod:`flexjoint_gym.dynamics` and :mod:`flexjoint_gym.reward`, so that a vector
+environment of N copies computes exactly what N single environments compute.
+"""
+
+from __future__ import annotations
+
+from enum import Enum
+from typing import NamedTuple
+
+import numpy as np
+from gymnasium import spaces
+
+from flexjoint_gym import observation
+from flexjoint_gym.params import FlexibleJointParams
+from flexjoint_gym.scenarios import Scenario
+
+
+class TerminationReason(str, Enum):
+    """Why an episode terminated, reported as ``info["termination"]``."""
+
+    NON_FINITE = "non-finite state"
+    RUNAWAY = "runaway state"
+
+
+class Generators(NamedTuple):
+    """One random stream per random component of an episode."""
+
+    initial_state: np.random.Generator
+    reference: np.random.Generator
+    disturbance: np.random.Generator
+    params: np.random.Generator
+    noise: np.random.Generator
+
+
+def spawn_generators(np_random: np.random.Generator) -> Generators:
+    """Child generators for each component, spawned from the environment's ``np_random``.
+
+    Called when the environment is seeded; later resets continue the children's streams,
+    which is Gymnasium's semantics for ``reset()`` without a seed.
+    """
+    seed = np.random.SeedSequence(int(np_random.integers(0, 2**63 - 1)))
+    return Generators(*(np.random.default_rng(child) for child in seed.spawn(len(Generators._fields))))
+
+
+class EpisodeDraw(NamedTuple):
+    """The random choices that fix one episode."""
+
+    x0: np.ndarray  # (4,) initial state
+    reference_theta: np.ndarray  # the reference's parameters
+    disturbance_theta: np.ndarray  # the disturbance's parameters
+    params: FlexibleJointParams  # the plant of this episode
+    drawn_params: dict[str, float]  # the randomized fields and their values
+    noise: np.ndarray | None  # (n_steps + 1, 4) observation noise, float32, or None
+
+
+def draw_episode(scenario: Scenario, gens: Generators) -> EpisodeDraw:
+    """Draw an episode's initial state, reference, disturbance, plant and noise."""
+    drawn = scenario.param_randomization.sample(scenario.params, gens.params)
+    params = scenario.params.replace(**drawn) if drawn else scenario.params
+    noise = None
+    if scenario.has_noise:
+        std = np.asarray(scenario.observation_noise)
+        noise = (gens.noise.standard_normal((scenario.n_steps + 1, 4)) * std).astype(np.float32)
+    return EpisodeDraw(
+        x0=scenario.initial_state.sample(gens.initial_state),
+        reference_theta=np.asarray(scenario.reference.sample(gens.reference), dtype=float),
+        disturbance_theta=np.asarray(scenario.disturbance.sample(gens.disturbance), dtype=float),
+        params=params,
+        drawn_params=drawn,
+        noise=noise,
+    )
+
+
+def half_stage_step(dt: float, substeps: int) -> float:
+    """The time grid's spacing h/2 = dt / (2 · substeps): the integrator's stages fall on it.
+
+    Step k starts at ``(2 · substeps · k) · h/2``; both environments compute every time
+    this way, so they evaluate references and disturbances at bit-identical times.
+    """
+    return dt / (2 * substeps)
+
+
+def within_limits(x1, x2, x3, x4, angle_limit: float, velocity_limit: float):
+    """True where the state is finite and inside the runaway bounds (floats or arrays)."""
+    return (abs(x1) <= angle_limit) & (abs(x3) <= angle_limit) & (abs(x2) <= velocity_limit) & (abs(x4) <= velocity_limit)
+
+
+def termination_reason(state: np.ndarray) -> TerminationReason:
+    """Why a state outside :func:`within_limits` ended the episode."""
+    return TerminationReason.RUNAWAY if np.all(np.isfinite(state)) else TerminationReason.NON_FINITE
+
+
+def observation_space(scenario: Scenario) -> spaces.Box:
+    """The flat float32 observation Box (layout in :mod:`flexjoint_gym.observation`).
+
+    The state bounds are the runaway limits (plus five noise standard deviations); the
+    reference bounds are the reference's own bounds on each derivative.
+    """
+    noise = 5.0 * np.asarray(scenario.observation_noise)
+    a, v = scenario.angle_limit, scenario.velocity_limit
+    state_high = np.array([a, v, a, v]) + noise
+    ref_high = np.asarray(scenario.reference.bounds(), dtype=float)
+    if ref_high.shape != (5,) or not np.all(np.isfinite(ref_high)):
+        raise ValueError(f"the reference's bounds() must be 5 finite numbers, got {ref_high!r}")
+    high = np.concatenate([state_high, ref_high * (1.0 + 1e-6) + 1e-6]).astype(np.float32)
+    assert high.shape == (observation.SIZE,)
+    return spaces.Box(-high, high, dtype=np.float32)
+
+
+def clip_observation(obs: np.ndarray, space: spaces.Box) -> np.ndarray:
+    """Replace non-finite entries and clip to the space (for terminal observations)."""
+    return np.clip(np.nan_to_num(obs, nan=0.0), space.low, space.high)

@@ -1,0 +1,328 @@
+"""``FlexibleJoint-v0``: the single-link flexible-joint arm as a Gymnasium environment."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from flexjoint_gym import core
+from flexjoint_gym.dynamics import integrate
+from flexjoint_gym.params import FlexibleJointParams
+from flexjoint_gym.reward import reward
+from flexjoint_gym.scenarios import Scenario, ScenarioName, get_scenario
+
+
+def action_to_unit(action: Any) -> float:
+    """The scalar action in [−1, 1] (clipped), or ``ValueError`` for a bad action."""
+    if type(action) is np.ndarray and action.shape == (1,):
+        a = float(action[0])
+    else:
+        arr = np.asarray(action, dtype=float)
+        if arr.shape != (1,):
+            raise ValueError(f"action must have shape (1,), got shape {arr.shape}")
+        a = float(arr[0])
+    if not math.isfinite(a):
+        raise ValueError(f"action must be finite, got {a!r}")
+    return 1.0 if a > 1.0 else (-1.0 if a < -1.0 else a)
+
+
+class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
+    """
+    ## Description
+
+    A rigid link hangs from a joint and is driven through a torsional spring by a
+    motor: the single-link flexible-joint arm of Spong (1987), as in "Sliding mode
+    controller design: stability analysis and tracking control for flexible joint
+    manipulator". The task is to make the link angle x1 follow a reference xd(t)
+    with the motor torque alone, under a bounded disturbance on the motor side.
+    The link is two integrators and a spring away from the torque (relative degree
+    4), and the joint has a resonance near 2.3 Hz.
+
+    ## Dynamics
+
+    State x = [x1, x2, x3, x4]: link angle [rad] (0 = hanging straight down,
+    counter-clockwise positive), link velocity [rad/s], motor angle [rad], motor
+    velocity [rad/s]. With torque u [N·m] and disturbance d [rad/s²]::
+
+        x1' = x2
+        x2' = −(m g l / I) sin x1 − (k / I)(x1 − x3) − (c_l / I) x2
+        x3' = x4
+        x4' =  (k / J)(x1 − x3) + u / J − (c_m / J) x4 + d
+
+    Defaults (Table 1): m = 1 kg, k = 100 N·m/rad, l = 1 m, g = 9.8 m/s²,
+    I = J = 1 kg·m², c_l = c_m = 0. The sign of the spring term in x4' is that of
+    eq. (6.2); the paper's eq. (8.2) misprints it (ERRATA.md item 2). u is held over
+    each control period ``dt`` (10 ms) and the state is advanced by ``substeps``
+    classical RK4 steps (2); d is evaluated at each RK4 stage's own time.
+
+    ## Disturbances
+
+    d enters the motor acceleration, as in eq. (7), and declares a bound |d| ≤ D
+    (``disturbance.bound``): zero, the paper's 0.4 sin 3t (D = 0.4), smooth random
+    band-limited noise (D = 0.4 in ``tracking``), a step, or a sum of these.
+
+    ## Action Space
+
+    ``Box(-1, 1, (1,), float32)``; the torque is u = max_torque · a [N·m]. Actions
+    outside [−1, 1] are clipped; a non-finite action or one of another shape raises
+    ``ValueError``.
+
+    | Num | Action            | Min  | Max |
+    |-----|-------------------|------|-----|
+    | 0   | normalized torque | -1.0 | 1.0 |
+
+    ## Observation Space
+
+    ``Box(low, high, (9,), float32)`` in SI units, unscaled:
+
+    | Num | Observation                    | Bound                          |
+    |-----|--------------------------------|--------------------------------|
+    | 0   | x1, link angle [rad]           | ± angle_limit                  |
+    | 1   | x2, link velocity [rad/s]      | ± velocity_limit               |
+    | 2   | x3, motor angle [rad]          | ± angle_limit                  |
+    | 3   | x4, motor velocity [rad/s]     | ± velocity_limit               |
+    | 4   | xd, reference [rad]            | the reference's bound          |
+    | 5-8 | xd', xd'', xd''', xd''''       | the reference's bounds         |
+
+    Entries 0-3 carry ``observation_noise`` (Gaussian, std per state; their bounds
+    widen by 5 std); entries 4-8 are exact. This is enough for a model-based
+    controller to act from the observation alone.
+
+    ## Rewards
+
+    With e1 = x1 − xd, e2 = x2 − xd', the normalized action a and the previous one a⁻::
+
+        r = −( w_e min(|e1|, c_e)² + w_v min(|e2|, c_v)² + w_u a² + w_Δ (a − a⁻)² )
+
+    so −(w_e c_e² + w_v c_v² + w_u + 4 w_Δ) ≤ r ≤ 0. With the defaults
+    (w_e = 1, w_v = 0.01, w_u = 0.01, w_Δ = 0, c_e = π rad, c_v = 10 rad/s) the
+    minimum is −10.88 and the maximum 0 (exact tracking with zero torque).
+
+    ## Starting State
+
+    Drawn from the scenario's ``initial_state``: uniform in ±0.05 on every state for
+    ``tracking``; [0.3, 0.5, 0.3, 0.5] for the paper's scenarios.
+
+    ## Episode End
+
+    1. Termination: the state becomes non-finite, or |x1| or |x3| exceeds
+       ``angle_limit`` (8π rad), or |x2| or |x4| exceeds ``velocity_limit``
+       (200 rad/s); ``info["termination"]`` gives the reason, and the observation
+       returned is clipped into the observation space, so it is finite.
+    2. Truncation: the time reaches ``episode_seconds`` (10 s), whatever ``dt`` is.
+       No ``TimeLimit`` wrapper is registered: the limit is the environment's own.
+
+    ## Information
+
+    ``reset`` and ``step`` return ``info`` with ``time`` [s], ``reference``
+    (xd and 4 derivatives), ``disturbance`` (d [rad/s²]) and ``state`` (the true state),
+    all at the instant of the returned observation; ``step`` adds ``torque``, the u
+    [N·m] applied over the step just taken (after clipping). ``reset`` adds ``params``,
+    the randomized parameters drawn for the episode.
+
+    ## Arguments
+
+    ```python
+    import gymnasium as gym
+    import flexjoint_gym
+    env = gym.make("FlexibleJoint-v0", scenario="paper-regulation", dt=0.001)
+    ```
+
+    * ``scenario``: a name (``tracking``, ``paper-regulation``, ``paper-tracking-0.5hz``,
+      ``-1hz``, ``-5hz``) or a :class:`~flexjoint_gym.scenarios.Scenario`.
+    * ``params``, ``reference``, ``disturbance``, ``dt``, ``substeps``, ``max_torque``,
+      ``episode_seconds``, ``initial_state``, ``param_randomization``,
+      ``observation_noise``, ``reward_weights``: override that field of the scenario.
+    * ``render_mode``: ``None``, ``"rgb_array"`` or ``"human"``.
+
+    ## Vectorized environment
+
+    ``gym.make_vec("FlexibleJoint-v0", num_envs=N, vectorization_mode="vector_entry_point")``
+    builds :class:`~flexjoint_gym.vector_env.FlexibleJointVectorEnv`, which runs the same
+    physics on a batch, with per-environment parameter randomization.
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
+
+    def __init__(
+        self,
+        scenario: str | ScenarioName | Scenario = ScenarioName.TRACKING,
+        *,
+        params: FlexibleJointParams | None = None,
+        reference: Any = None,
+        disturbance: Any = None,
+        dt: float | None = None,
+        substeps: int | None = None,
+        max_torque: float | None = None,
+        episode_seconds: float | None = None,
+        initial_state: Any = None,
+        param_randomization: Any = None,
+        observation_noise: Any = None,
+        reward_weights: Any = None,
+        render_mode: str | None = None,
+    ):
+        self.scenario: Scenario = get_scenario(scenario).with_overrides(
+            params=params,
+            reference=reference,
+            disturbance=disturbance,
+            dt=dt,
+            substeps=substeps,
+            max_torque=max_torque,
+            episode_seconds=episode_seconds,
+            initial_state=initial_state,
+            param_randomization=param_randomization,
+            observation_noise=observation_noise,
+            reward_weights=reward_weights,
+        )
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        self.render_mode = render_mode
+        sc = self.scenario
+        self.params: FlexibleJointParams = sc.params  # the nominal model
+        self.dt: float = float(sc.dt)
+        self.max_torque: float = float(sc.max_torque)
+        self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
+        self.observation_space = core.observation_space(sc)
+        self._weights = sc.reward_weights.as_tuple()
+        self._stride = 2 * sc.substeps
+        self._substeps = sc.substeps
+        self._angle_limit = float(sc.angle_limit)
+        self._velocity_limit = float(sc.velocity_limit)
+        self._h2 = core.half_stage_step(sc.dt, sc.substeps)
+        self._gens: core.Generators | None = None
+        self._renderer = None
+        self._x: tuple | None = None
+
+    # -- state ------------------------------------------------------------------------------
+    @property
+    def state(self) -> np.ndarray:
+        """The true state [x1, x2, x3, x4] as a float64 ``(4,)`` array (a copy)."""
+        if self._x is None:
+            raise gym.error.ResetNeeded("call reset() before reading the state")
+        return np.array(self._x, dtype=np.float64)
+
+    @property
+    def time(self) -> float:
+        """Time since the start of the episode [s]."""
+        return self._stride * self._k * self._h2
+
+    @property
+    def plant_params(self) -> FlexibleJointParams:
+        """The parameters of this episode's plant (the nominal ones unless randomized)."""
+        return self._episode.params
+
+    # -- Gymnasium API ----------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        if seed is not None or self._gens is None:
+            self._gens = core.spawn_generators(self.np_random)
+        sc = self.scenario
+        ep = core.draw_episode(sc, self._gens)
+        if options and "initial_state" in options:
+            ep = ep._replace(x0=_checked_state(options["initial_state"]))
+        self._episode = ep
+        self._coeffs = ep.params.coefficients()
+        self._n_steps = sc.n_steps
+        self._tabulate(self._n_steps)
+        self._x = tuple(float(v) for v in ep.x0)
+        self._k = 0
+        self._a_prev = 0.0
+        self._u = 0.0
+        obs, info = self._observe_with_info()
+        info["params"] = dict(ep.drawn_params)
+        if self.render_mode == "human":
+            self.render()
+        return obs, info
+
+    def step(self, action):
+        if self._x is None:
+            raise gym.error.ResetNeeded("call reset() before step()")
+        a = action_to_unit(action)
+        u = self.max_torque * a
+        k = self._k
+        if k >= self._n_steps:
+            self._tabulate(2 * k + 1)
+        i = self._stride * k
+        x = integrate(self._x, u, self._d[i : i + self._stride + 1], self.dt, self._substeps, self._coeffs, math.sin)
+        self._x = x
+        self._k = k = k + 1
+        self._u = u
+        ref = self._ref[k]
+        r = reward(x[0] - ref[0], x[1] - ref[1], a, self._a_prev, self._weights)
+        self._a_prev = a
+        terminated = not core.within_limits(x[0], x[1], x[2], x[3], self._angle_limit, self._velocity_limit)
+        obs, info = self._observe_with_info()
+        info["torque"] = u
+        if terminated:
+            info["termination"] = core.termination_reason(info["state"])
+            obs = core.clip_observation(obs, self.observation_space)
+            if not math.isfinite(r):
+                r = self.scenario.reward_weights.lower_bound
+        if self.render_mode == "human":
+            self.render()
+        return obs, r, terminated, k >= self._n_steps, info
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn(
+                "render() called without a render_mode; pass render_mode='rgb_array' or 'human' to gym.make"
+            )
+            return None
+        if self._renderer is None:
+            from flexjoint_gym.rendering import Renderer
+
+            self._renderer = Renderer(self.render_mode, fps=self.metadata["render_fps"])
+        return self._renderer.render(self.state, self._ref[self._k][0], self._u, self.max_torque, self.time)
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # -- internals --------------------------------------------------------------------------
+    def _tabulate(self, n_steps: int) -> None:
+        """Evaluate the reference at every step time and d at every stage time of n_steps."""
+        sc, ep = self.scenario, self._episode
+        times = np.arange(self._stride * n_steps + 1) * self._h2
+        self._d = np.broadcast_to(sc.disturbance.evaluate(ep.disturbance_theta, times), times.shape).tolist()
+        ref = np.broadcast_to(sc.reference.evaluate(ep.reference_theta, times[:: self._stride]), (n_steps + 1, 5))
+        self._ref = [tuple(row) for row in np.asarray(ref, dtype=np.float64).tolist()]
+        if ep.noise is not None and len(ep.noise) < n_steps + 1:  # stepping past the time limit
+            extra = self._gens.noise.standard_normal((n_steps + 1 - len(ep.noise), 4)) * sc.observation_noise
+            self._episode = ep._replace(noise=np.concatenate([ep.noise, extra.astype(np.float32)]))
+
+    def _observe_with_info(self) -> tuple[np.ndarray, dict[str, Any]]:
+        """The observation and the info at the current instant, from one float64 vector."""
+        k = self._k
+        full = np.array(self._x + self._ref[k])
+        info = {
+            "time": self._stride * k * self._h2,
+            "reference": full[4:],
+            "disturbance": self._d[self._stride * k],
+            "state": full[:4],
+        }
+        if self._episode.noise is None:
+            return full.astype(np.float32), info
+        obs = full.astype(np.float32)
+        obs[:4] += self._episode.noise[k]
+        return np.clip(obs, self.observation_space.low, self.observation_space.high), info
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_renderer"] = None
+        return state
+
+
+def _checked_state(x0: Any) -> np.ndarray:
+    x0 = np.asarray(x0, dtype=float)
+    if x0.shape != (4,) or not np.all(np.isfinite(x0)):
+        raise ValueError(f"initial_state must be 4 finite numbers, got {x0!r}")
+    return x0

@@ -1,0 +1,88 @@
+"""The reward: a bounded quadratic cost of tracking error and control effort.
+
+With e1 = x1 − xd [rad], e2 = x2 − xd' [rad/s], the normalized action a ∈ [−1, 1]
+(torque u = max_torque · a) and the previous step's action a⁻::
+
+    r = −( w_e · min(|e1|, c_e)²  +  w_v · min(|e2|, c_v)²  +  w_u · a²  +  w_Δ · (a − a⁻)² )
+
+The errors are clipped at c_e and c_v so that the reward stays bounded:
+
+    −(w_e c_e² + w_v c_v² + w_u + 4 w_Δ)  ≤  r  ≤  0,
+
+with r = 0 only when the link follows the reference exactly with zero torque. With
+the default weights the lower bound is −(π² + 0.01·10² + 0.01 + 0) = −10.88.
+The last term penalizes changes of the action between steps (chattering).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class RewardWeights:
+    """Weights of the reward terms; see the module docstring for the formula.
+
+    Attributes:
+        error: w_e, per rad² of link-angle error e1.
+        velocity_error: w_v, per (rad/s)² of link-velocity error e2.
+        effort: w_u, per unit of squared normalized action a².
+        action_change: w_Δ, per unit of squared action change (a − a⁻)².
+        error_clip: c_e [rad], the error beyond which the cost stops growing.
+        velocity_error_clip: c_v [rad/s], likewise for e2.
+    """
+
+    error: float = 1.0
+    velocity_error: float = 0.01
+    effort: float = 0.01
+    action_change: float = 0.0
+    error_clip: float = math.pi
+    velocity_error_clip: float = 10.0
+
+    def __post_init__(self) -> None:
+        for name in ("error", "velocity_error", "effort", "action_change"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"RewardWeights.{name} must be a finite number >= 0, got {value!r}")
+        for name in ("error_clip", "velocity_error_clip"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
+                raise ValueError(f"RewardWeights.{name} must be a finite number > 0, got {value!r}")
+
+    @property
+    def lower_bound(self) -> float:
+        """The smallest reward any step can give."""
+        return -(
+            self.error * self.error_clip**2
+            + self.velocity_error * self.velocity_error_clip**2
+            + self.effort
+            + 4.0 * self.action_change
+        )
+
+    def as_tuple(self) -> tuple[float, ...]:
+        """``(w_e, w_v, w_u, w_Δ, c_e², c_v²)`` as floats, the form :func:`reward` takes."""
+        return (
+            float(self.error),
+            float(self.velocity_error),
+            float(self.effort),
+            float(self.action_change),
+            float(self.error_clip) ** 2,
+            float(self.velocity_error_clip) ** 2,
+        )
+
+
+def reward(e1, e2, a, a_prev, weights: tuple, minimum=min):
+    """The reward of one step; floats (``minimum=min``) or arrays (``minimum=numpy.minimum``).
+
+    Args:
+        e1: link-angle error x1 − xd [rad].
+        e2: link-velocity error x2 − xd' [rad/s].
+        a: the normalized action applied over the step, in [−1, 1].
+        a_prev: the action of the previous step (0 at the start of an episode).
+        weights: :meth:`RewardWeights.as_tuple`.
+        minimum: ``min`` for floats, ``numpy.minimum`` for arrays.
+    """
+    w_e, w_v, w_u, w_d, c_e2, c_v2 = weights
+    da = a - a_prev
+    return -(w_e * minimum(e1 * e1, c_e2) + w_v * minimum(e2 * e2, c_v2) + w_u * a * a + w_d * da * da)

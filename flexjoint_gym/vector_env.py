@@ -1,0 +1,259 @@
+"""A native batched ``VectorEnv`` of ``FlexibleJoint-v0``.
+
+It runs N copies of the plant with the same functions as the single environment
+(:func:`flexjoint_gym.dynamics.integrate`, :func:`flexjoint_gym.reward.reward`,
+:mod:`flexjoint_gym.core`), on ``(N,)`` arrays. Each copy has its own random
+streams, seeded as ``SyncVectorEnv`` seeds its copies (``seed + i``), so that the
+vector environment equals N single environments step for step, autoreset included.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from flexjoint_gym import core
+from flexjoint_gym.dynamics import integrate
+from flexjoint_gym.params import FlexibleJointParams
+from flexjoint_gym.reward import reward
+from flexjoint_gym.scenarios import Scenario, ScenarioName, get_scenario
+
+
+class FlexibleJointVectorEnv(VectorEnv):
+    """N flexible-joint arms stepped as one batch.
+
+    The arguments are those of :class:`~flexjoint_gym.env.FlexibleJointEnv`, plus
+    ``num_envs``. Observations are ``(N, 9)`` float32, actions ``(N, 1)`` in [−1, 1].
+    Autoreset follows Gymnasium's ``NEXT_STEP`` mode: the step after an episode ends
+    resets that copy, ignores its action and returns its first observation with a
+    reward of 0. ``info`` is a dict of arrays with ``_key`` masks, as ``SyncVectorEnv``
+    builds it. With ``param_randomization`` each copy draws its own plant at each reset.
+    ``max_episode_steps`` (which ``gym.make_vec`` passes when a spec defines it) sets
+    the episode length in steps; by default it is ``episode_seconds / dt``.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 50, "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        scenario: str | ScenarioName | Scenario = ScenarioName.TRACKING,
+        *,
+        params: FlexibleJointParams | None = None,
+        reference: Any = None,
+        disturbance: Any = None,
+        dt: float | None = None,
+        substeps: int | None = None,
+        max_torque: float | None = None,
+        episode_seconds: float | None = None,
+        initial_state: Any = None,
+        param_randomization: Any = None,
+        observation_noise: Any = None,
+        reward_weights: Any = None,
+        render_mode: str | None = None,
+        max_episode_steps: int | None = None,
+    ):
+        if not (isinstance(num_envs, (int, np.integer)) and num_envs >= 1):
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        sc = get_scenario(scenario).with_overrides(
+            params=params,
+            reference=reference,
+            disturbance=disturbance,
+            dt=dt,
+            substeps=substeps,
+            max_torque=max_torque,
+            episode_seconds=episode_seconds,
+            initial_state=initial_state,
+            param_randomization=param_randomization,
+            observation_noise=observation_noise,
+            reward_weights=reward_weights,
+        )
+        if max_episode_steps is not None:
+            if not (isinstance(max_episode_steps, (int, np.integer)) and max_episode_steps >= 1):
+                raise ValueError(f"max_episode_steps must be an integer >= 1, got {max_episode_steps!r}")
+            sc = sc.with_overrides(episode_seconds=max_episode_steps * sc.dt)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        self.scenario = sc
+        self.num_envs = int(num_envs)
+        self.render_mode = render_mode
+        self.params = sc.params
+        self.dt = float(sc.dt)
+        self.max_torque = float(sc.max_torque)
+        self.single_action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.single_observation_space = core.observation_space(sc)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self._weights = sc.reward_weights.as_tuple()
+        self._stride = 2 * sc.substeps
+        self._h2 = core.half_stage_step(sc.dt, sc.substeps)
+        self._offsets = np.arange(self._stride + 1)[:, None]
+        self._n_steps = sc.n_steps
+        self._randomized = bool(sc.param_randomization)
+        self._gens: list[core.Generators | None] = [None] * self.num_envs
+        self._renderer = None
+        self._x: np.ndarray | None = None
+
+    # -- Gymnasium API ----------------------------------------------------------------------
+    def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
+        n = self.num_envs
+        if seed is None:
+            seeds = [None] * n
+        elif isinstance(seed, (int, np.integer)):
+            seeds = [int(seed) + i for i in range(n)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != n:
+                raise ValueError(f"reset(seed=...) needs {n} seeds, got {len(seeds)}")
+        if seed is not None:
+            self._np_random, self._np_random_seed = seeding.np_random(seeds[0])
+        for i, s in enumerate(seeds):
+            if s is not None or self._gens[i] is None:
+                self._gens[i] = core.spawn_generators(seeding.np_random(s)[0])
+        sc = self.scenario
+        self._x = np.zeros((4, n))
+        self._k = np.zeros(n, dtype=np.int64)
+        self._a_prev = np.zeros(n)
+        self._u = np.zeros(n)
+        first_ref = sc.reference.sample(np.random.default_rng(0))
+        first_dist = sc.disturbance.sample(np.random.default_rng(0))
+        self._ref_theta = np.zeros((n, np.size(first_ref)))
+        self._dist_theta = np.zeros((n, np.size(first_dist)))
+        coeffs = sc.params.coefficients()
+        self._coeffs = tuple(np.full(n, c) for c in coeffs) if self._randomized else coeffs
+        self._noise = np.zeros((n, self._n_steps + 1, 4), np.float32) if sc.has_noise else None
+        self._drawn = [{} for _ in range(n)]
+        self._autoreset = np.zeros(n, dtype=bool)
+        self._reset_envs(np.arange(n))
+        info = self._info(np.ones(n, dtype=bool))
+        info.update(self._params_info(np.ones(n, dtype=bool)))
+        return self._observe(), info
+
+    def step(self, actions):
+        if self._x is None:
+            raise RuntimeError("call reset() before step()")
+        n = self.num_envs
+        act = np.asarray(actions, dtype=np.float64)
+        if act.shape != (n, 1):
+            raise ValueError(f"actions must have shape ({n}, 1), got shape {act.shape}")
+        if not np.all(np.isfinite(act)):
+            raise ValueError(f"actions must be finite; got non-finite values in envs {np.flatnonzero(~np.isfinite(act[:, 0]))}")
+        a = np.clip(act[:, 0], -1.0, 1.0)
+        u = self.max_torque * a
+        sc = self.scenario
+        times = (self._stride * self._k + self._offsets) * self._h2
+        d = sc.disturbance.evaluate(self._dist_theta, times)
+        with np.errstate(invalid="ignore", over="ignore"):
+            x = integrate(tuple(self._x), u, d, self.dt, sc.substeps, self._coeffs, np.sin)
+            self._x = np.stack(x)
+            self._k += 1
+            ref = self._reference()
+            r = reward(x[0] - ref[:, 0], x[1] - ref[:, 1], a, self._a_prev, self._weights, np.minimum)
+            within = core.within_limits(*x, sc.angle_limit, sc.velocity_limit)
+        self._a_prev = a
+        self._u = u
+        terminated = ~within
+        truncated = self._k >= self._n_steps
+        obs = self._observe(ref)
+        done = np.flatnonzero(terminated)
+        if done.size:
+            obs[done] = core.clip_observation(obs[done], self.single_observation_space)
+            r = np.where(np.isfinite(r), r, sc.reward_weights.lower_bound)
+        stepped = ~self._autoreset
+        info = self._info(stepped, ref)
+        info["torque"], info["_torque"] = np.where(stepped, u, 0.0), stepped
+        if done.size:
+            reasons = np.full(n, None, dtype=object)
+            for i in done:
+                reasons[i] = core.termination_reason(self._x[:, i])
+            info["termination"], info["_termination"] = reasons, terminated & stepped
+        # NEXT_STEP autoreset: copies whose episode ended on the previous step start anew now.
+        restart = np.flatnonzero(self._autoreset)
+        if restart.size:
+            self._reset_envs(restart)
+            obs[restart] = self._observe()[restart]
+            r[restart] = 0.0
+            terminated[restart] = False
+            truncated[restart] = False
+            mask = self._autoreset.copy()
+            for key, value in self._info(mask).items():
+                if not key.startswith("_"):
+                    info[key] = np.where(mask.reshape((-1,) + (1,) * (value.ndim - 1)), value, info[key])
+            info.update(self._params_info(mask))
+        self._autoreset = terminated | truncated
+        return obs, r.astype(np.float64), terminated, truncated, info
+
+    def render(self):
+        if self.render_mode is None:
+            return None
+        if self._renderer is None:
+            from flexjoint_gym.rendering import Renderer
+
+            self._renderer = Renderer(self.render_mode, fps=self.metadata["render_fps"])
+        ref = self._reference()
+        return [self._renderer.render(self._x[:, i], ref[i, 0], self._u[i], self.max_torque) for i in range(self.num_envs)]
+
+    def close_extras(self, **kwargs: Any) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # -- internals --------------------------------------------------------------------------
+    def _reset_envs(self, idx: np.ndarray) -> None:
+        sc = self.scenario
+        for i in idx:
+            ep = core.draw_episode(sc, self._gens[i])
+            self._x[:, i] = ep.x0
+            self._ref_theta[i] = ep.reference_theta
+            self._dist_theta[i] = ep.disturbance_theta
+            if self._randomized:
+                for c, value in zip(self._coeffs, ep.params.coefficients()):
+                    c[i] = value
+            if self._noise is not None:
+                self._noise[i] = ep.noise
+            self._drawn[i] = ep.drawn_params
+        self._k[idx] = 0
+        self._a_prev[idx] = 0.0
+        self._u[idx] = 0.0
+
+    def _reference(self) -> np.ndarray:
+        t = (self._stride * self._k) * self._h2
+        return np.broadcast_to(self.scenario.reference.evaluate(self._ref_theta, t), (self.num_envs, 5))
+
+    def _observe(self, ref: np.ndarray | None = None) -> np.ndarray:
+        if ref is None:
+            ref = self._reference()
+        obs = np.empty((self.num_envs, 9), dtype=np.float32)
+        obs[:, :4] = self._x.T
+        if self._noise is not None:  # added in float32, as the single environment does
+            obs[:, :4] += self._noise[np.arange(self.num_envs), np.minimum(self._k, self._n_steps)]
+            np.clip(obs, self.single_observation_space.low, self.single_observation_space.high, out=obs)
+        obs[:, 4:] = ref
+        return obs
+
+    def _info(self, mask: np.ndarray, ref: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        if ref is None:
+            ref = self._reference()
+        t = (self._stride * self._k) * self._h2
+        d0 = self.scenario.disturbance.evaluate(self._dist_theta, t)
+        info = {
+            "time": t,
+            "reference": np.array(ref),
+            "disturbance": np.broadcast_to(d0, (self.num_envs,)).astype(float),
+            "state": self._x.T.copy(),
+        }
+        info.update({"_" + key: mask.copy() for key in list(info)})
+        return info
+
+    def _params_info(self, mask: np.ndarray) -> dict[str, Any]:
+        if not self._randomized:
+            return {}
+        names = [name for name, _ in self.scenario.param_randomization.relative]
+        values = {name: np.array([self._drawn[i].get(name, 0.0) for i in range(self.num_envs)]) for name in names}
+        values.update({"_" + name: mask.copy() for name in names})
+        return {"params": values, "_params": mask.copy()}
