@@ -57,6 +57,7 @@ class FlexibleJointVectorEnv(VectorEnv):
         reward_weights: Any = None,
         render_mode: str | None = None,
         max_episode_steps: int | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
     ):
         if not (isinstance(num_envs, (int, np.integer)) and num_envs >= 1):
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
@@ -79,6 +80,14 @@ class FlexibleJointVectorEnv(VectorEnv):
             sc = sc.with_overrides(episode_seconds=max_episode_steps * sc.dt)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        try:
+            self.autoreset_mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            valid = [m.value for m in AutoresetMode if m is not AutoresetMode.DISABLED]
+            raise ValueError(f"autoreset_mode must be one of {valid}, got {autoreset_mode!r}") from None
+        if self.autoreset_mode is AutoresetMode.DISABLED:
+            raise ValueError("autoreset_mode DISABLED is not supported; use NEXT_STEP or SAME_STEP")
+        self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
         self.scenario = sc
         self.num_envs = int(num_envs)
         self.render_mode = render_mode
@@ -172,21 +181,36 @@ class FlexibleJointVectorEnv(VectorEnv):
             for i in done:
                 reasons[i] = core.termination_reason(self._x[:, i])
             info["termination"], info["_termination"] = reasons, terminated & stepped
-        # NEXT_STEP autoreset: copies whose episode ended on the previous step start anew now.
-        restart = np.flatnonzero(self._autoreset)
-        if restart.size:
-            self._reset_envs(restart)
-            obs[restart] = self._observe()[restart]
-            r[restart] = 0.0
-            terminated[restart] = False
-            truncated[restart] = False
-            mask = self._autoreset.copy()
-            for key, value in self._info(mask).items():
-                if not key.startswith("_"):
-                    info[key] = np.where(mask.reshape((-1,) + (1,) * (value.ndim - 1)), value, info[key])
-            info.update(self._params_info(mask))
-        self._autoreset = terminated | truncated
+        if self.autoreset_mode is AutoresetMode.NEXT_STEP:
+            # Copies whose episode ended on the previous step start anew now; their action is ignored.
+            restart = self._autoreset.copy()
+            if restart.any():
+                self._restart(restart, obs, info)
+                r[restart] = 0.0
+                terminated[restart] = False
+                truncated[restart] = False
+            self._autoreset = terminated | truncated
+        else:  # SAME_STEP: the final observation and info move to info["final_obs"] and info["final_info"].
+            restart = terminated | truncated
+            if restart.any():
+                info["final_obs"], info["_final_obs"] = obs.copy(), restart.copy()
+                info["final_info"], info["_final_info"] = _masked(info, restart), restart.copy()
+                self._restart(restart, obs, info)
         return obs, r.astype(np.float64), terminated, truncated, info
+
+    def _restart(self, mask: np.ndarray, obs: np.ndarray, info: dict[str, Any]) -> None:
+        """Reset the copies in ``mask``, writing their first observation and reset info in place."""
+        self._reset_envs(np.flatnonzero(mask))
+        obs[mask] = self._observe()[mask]
+        for key, value in self._info(mask).items():
+            if key.startswith("_"):
+                info[key] = info[key] | mask
+            else:
+                info[key] = np.where(mask.reshape((-1,) + (1,) * (value.ndim - 1)), value, info[key])
+        for key in ("torque", "termination"):
+            if "_" + key in info:
+                info["_" + key] = info["_" + key] & ~mask
+        info.update(self._params_info(mask))
 
     def render(self):
         if self.render_mode is None:
@@ -257,3 +281,16 @@ class FlexibleJointVectorEnv(VectorEnv):
         values = {name: np.array([self._drawn[i].get(name, 0.0) for i in range(self.num_envs)]) for name in names}
         values.update({"_" + name: mask.copy() for name in names})
         return {"params": values, "_params": mask.copy()}
+
+
+def _masked(info: dict[str, Any], mask: np.ndarray) -> dict[str, Any]:
+    """A copy of a vector info dict restricted to the copies in ``mask``."""
+    out: dict[str, Any] = {}
+    for key, value in info.items():
+        if key.startswith("_"):
+            out[key] = value & mask
+        elif isinstance(value, dict):
+            out[key] = _masked(value, mask)
+        else:
+            out[key] = value.copy()
+    return out

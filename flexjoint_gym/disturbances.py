@@ -1,0 +1,230 @@
+"""Matched disturbances d(t) [rad/s²] on the motor acceleration (paper eq. (7)), with their bounds.
+
+==========================  ============================================  ====================================
+class                       signal                                        ``theta``
+==========================  ============================================  ====================================
+:class:`ZeroDisturbance`    d = 0                                         ``()``
+:class:`SineDisturbance`    d = A sin(ω t + φ); the paper's 0.4 sin(3 t)  ``(A, ω, φ)``
+:class:`RandomDisturbance`  smooth band-limited random multi-sine         ``(a_1..a_n, f_1..f_n, φ_1..φ_n)``
+:class:`StepDisturbance`    d = magnitude for t >= time, else 0           ``(magnitude, time)``
+:class:`SumDisturbance`     the sum of its components (also ``a + b``)    the components' thetas, concatenated
+==========================  ============================================  ====================================
+
+Each disturbance is a frozen *spec* that validates its fields and never reads an
+environment. Randomness is functional: :meth:`Disturbance.sample` draws one episode's
+parameter vector ``theta`` from a generator, and :meth:`Disturbance.evaluate` is a pure,
+vectorized function of ``(theta, t)``. :attr:`Disturbance.bound` is the promised D with
+|d(t)| <= D for every realization and every t, as the sliding mode controller needs.
+"""
+
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass
+
+import numpy as np
+
+from flexjoint_gym import _multisine as ms
+
+
+class Disturbance(abc.ABC):
+    """Interface of a disturbance spec; subclasses are frozen dataclasses. ``a + b`` sums them."""
+
+    @property
+    @abc.abstractmethod
+    def n_params(self) -> int:
+        """Length of the parameter vector ``theta``."""
+
+    @property
+    @abc.abstractmethod
+    def bound(self) -> float:
+        """D [rad/s²]: |d(t)| <= D for every realization and every t."""
+
+    @abc.abstractmethod
+    def sample(self, rng: np.random.Generator) -> np.ndarray:
+        """One episode's ``theta``, a float64 array of shape ``(n_params,)``; deterministic per seed."""
+
+    @abc.abstractmethod
+    def evaluate(self, theta: np.ndarray, t: float | np.ndarray) -> np.ndarray:
+        """d [rad/s²] at ``t`` [s], of shape ``np.broadcast_shapes(np.shape(t), theta.shape[:-1])``."""
+
+    def __add__(self, other: Disturbance) -> SumDisturbance:
+        if not isinstance(other, Disturbance):
+            return NotImplemented
+        return SumDisturbance(_terms(self) + _terms(other))
+
+    def __radd__(self, other: int) -> Disturbance:
+        # Lets the builtin sum() start from 0.
+        if isinstance(other, int) and not isinstance(other, bool) and other == 0:
+            return self
+        return NotImplemented
+
+
+def _terms(disturbance: Disturbance) -> tuple[Disturbance, ...]:
+    return disturbance.components if isinstance(disturbance, SumDisturbance) else (disturbance,)
+
+
+@dataclass(frozen=True)
+class ZeroDisturbance(Disturbance):
+    """No disturbance: d = 0, bound 0, ``theta`` empty."""
+
+    @property
+    def n_params(self) -> int:
+        return 0
+
+    @property
+    def bound(self) -> float:
+        return 0.0
+
+    def sample(self, rng: np.random.Generator) -> np.ndarray:
+        return np.zeros(0)
+
+    def evaluate(self, theta: np.ndarray, t: float | np.ndarray) -> np.ndarray:
+        theta = ms.as_theta(theta, 0, "ZeroDisturbance")
+        return np.zeros(np.broadcast_shapes(np.shape(t), theta.shape[:-1]))
+
+
+@dataclass(frozen=True)
+class SineDisturbance(Disturbance):
+    """d = A sin(ω t + φ); the defaults are the paper's d = 0.4 sin(3 t).
+
+    Attributes:
+        amplitude: A [rad/s²] (any sign).
+        angular_frequency: ω [rad/s], >= 0.
+        phase: φ [rad].
+    """
+
+    amplitude: float = 0.4
+    angular_frequency: float = 3.0
+    phase: float = 0.0
+
+    def __post_init__(self) -> None:
+        name = "SineDisturbance"
+        object.__setattr__(self, "amplitude", ms.check_real(name, "amplitude", self.amplitude))
+        omega = ms.check_real(name, "angular_frequency", self.angular_frequency, low=0.0)
+        object.__setattr__(self, "angular_frequency", omega)
+        object.__setattr__(self, "phase", ms.check_real(name, "phase", self.phase))
+
+    @property
+    def n_params(self) -> int:
+        return 3
+
+    @property
+    def bound(self) -> float:
+        return abs(self.amplitude)
+
+    def sample(self, rng: np.random.Generator) -> np.ndarray:
+        return np.array([self.amplitude, self.angular_frequency, self.phase])
+
+    def evaluate(self, theta: np.ndarray, t: float | np.ndarray) -> np.ndarray:
+        theta = ms.as_theta(theta, 3, "SineDisturbance")
+        return theta[..., 0] * np.sin(theta[..., 1] * np.asarray(t, dtype=float) + theta[..., 2])
+
+
+@dataclass(frozen=True)
+class RandomDisturbance(Disturbance):
+    """Smooth band-limited noise: a random sum of ``n_components`` sines.
+
+    Each episode draws frequencies uniformly in ``[bandwidth/20, bandwidth]`` [Hz], phases
+    uniformly in ``[0, 2π)`` and positive weights rescaled to sum to ``bound``, so
+    |d| <= bound and |d'| <= 2π bandwidth · bound. ``theta = (a_1..a_n, f_1..f_n, φ_1..φ_n)``
+    (weights [rad/s²], frequencies [Hz], phases [rad]).
+
+    Attributes:
+        bound: the sum of the component amplitudes, which is the promised bound D [rad/s²], >= 0.
+        bandwidth: highest frequency [Hz], > 0.
+        n_components: number of sines n, >= 1.
+    """
+
+    bound: float = 0.4
+    bandwidth: float = 2.0
+    n_components: int = 8
+
+    def __post_init__(self) -> None:
+        name = "RandomDisturbance"
+        object.__setattr__(self, "bound", ms.check_real(name, "bound", self.bound, low=0.0))
+        object.__setattr__(self, "bandwidth", ms.check_real(name, "bandwidth", self.bandwidth, low=0.0, strict=True))
+        object.__setattr__(self, "n_components", ms.check_count(name, "n_components", self.n_components))
+
+    @property
+    def n_params(self) -> int:
+        return 3 * self.n_components
+
+    def sample(self, rng: np.random.Generator) -> np.ndarray:
+        return ms.sample(rng, self.bound, self.bandwidth, self.n_components)
+
+    def evaluate(self, theta: np.ndarray, t: float | np.ndarray) -> np.ndarray:
+        return ms.value(ms.as_theta(theta, self.n_params, "RandomDisturbance"), t, self.n_components)
+
+
+@dataclass(frozen=True)
+class StepDisturbance(Disturbance):
+    """d = magnitude for t >= time, else 0.
+
+    Attributes:
+        magnitude: the step's height [rad/s²] (any sign).
+        time: when the step occurs [s].
+    """
+
+    magnitude: float = 0.4
+    time: float = 1.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "magnitude", ms.check_real("StepDisturbance", "magnitude", self.magnitude))
+        object.__setattr__(self, "time", ms.check_real("StepDisturbance", "time", self.time))
+
+    @property
+    def n_params(self) -> int:
+        return 2
+
+    @property
+    def bound(self) -> float:
+        return abs(self.magnitude)
+
+    def sample(self, rng: np.random.Generator) -> np.ndarray:
+        return np.array([self.magnitude, self.time])
+
+    def evaluate(self, theta: np.ndarray, t: float | np.ndarray) -> np.ndarray:
+        theta = ms.as_theta(theta, 2, "StepDisturbance")
+        return np.where(np.asarray(t, dtype=float) >= theta[..., 1], theta[..., 0], 0.0)
+
+
+@dataclass(frozen=True)
+class SumDisturbance(Disturbance):
+    """The sum of several disturbances; ``a + b`` builds one (flattening nested sums).
+
+    ``theta`` is the concatenation of the components' thetas, in order. :meth:`sample`
+    draws the components one after another from the same generator.
+
+    Attributes:
+        components: the summands, a non-empty tuple of :class:`Disturbance`.
+    """
+
+    components: tuple[Disturbance, ...]
+
+    def __post_init__(self) -> None:
+        components = tuple(self.components) if isinstance(self.components, (list, tuple)) else None
+        if not components or not all(isinstance(c, Disturbance) for c in components):
+            message = "SumDisturbance.components must be a non-empty tuple of Disturbance instances"
+            raise ValueError(f"{message}, got {self.components!r}")
+        object.__setattr__(self, "components", components)
+
+    @property
+    def n_params(self) -> int:
+        return sum(c.n_params for c in self.components)
+
+    @property
+    def bound(self) -> float:
+        return float(sum(c.bound for c in self.components))
+
+    def sample(self, rng: np.random.Generator) -> np.ndarray:
+        return np.concatenate([np.asarray(c.sample(rng), dtype=float) for c in self.components])
+
+    def evaluate(self, theta: np.ndarray, t: float | np.ndarray) -> np.ndarray:
+        theta = ms.as_theta(theta, self.n_params, "SumDisturbance")
+        total = np.zeros(np.broadcast_shapes(np.shape(t), theta.shape[:-1]))
+        start = 0
+        for c in self.components:
+            total = total + c.evaluate(theta[..., start : start + c.n_params], t)
+            start += c.n_params
+        return total

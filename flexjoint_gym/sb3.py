@@ -1,0 +1,136 @@
+"""stable-baselines3's ``VecEnv`` API over the native vector environment.
+
+stable-baselines3 cannot take a Gymnasium ``VectorEnv`` (its issues #1608 and
+#1745); it wants its own ``VecEnv``. :class:`SB3VecEnv` runs a
+:class:`~flexjoint_gym.vector_env.FlexibleJointVectorEnv` in ``SAME_STEP``
+autoreset mode and presents it as SB3 does with ``DummyVecEnv``: ``reset()``
+returns observations only, a finished copy is reset within the same step, its last
+observation is in ``infos[i]["terminal_observation"]`` and a time-limit end is
+flagged by ``infos[i]["TimeLimit.truncated"]``. It needs the ``rl`` extra.
+
+    from flexjoint_gym.sb3 import SB3VecEnv
+    from stable_baselines3 import PPO
+
+    venv = SB3VecEnv(num_envs=16, scenario="tracking")
+    model = PPO("MlpPolicy", venv)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import numpy as np
+from gymnasium.vector import AutoresetMode
+
+try:
+    from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+except ImportError as err:  # pragma: no cover - exercised only without the extra
+    raise ImportError('flexjoint_gym.sb3 needs stable-baselines3: pip install "flexjoint-gym[rl]"') from err
+
+from flexjoint_gym.vector_env import FlexibleJointVectorEnv
+
+_INFO_KEYS = ("time", "reference", "disturbance", "state", "torque", "termination")
+
+
+def _per_env(info: dict[str, Any], i: int) -> dict[str, Any]:
+    """The ``i``-th copy's entries of a Gymnasium vector info dict, as the single env gives them."""
+    out = {}
+    for key in _INFO_KEYS:
+        if key in info and info["_" + key][i]:
+            value = info[key][i]
+            out[key] = value.item() if np.ndim(value) == 0 and key != "termination" else value
+    return out
+
+
+class SB3VecEnv(VecEnv):
+    """A stable-baselines3 ``VecEnv`` of N flexible-joint arms stepped as one batch.
+
+    Args:
+        num_envs: number of copies.
+        **env_kwargs: keyword arguments of :class:`~flexjoint_gym.vector_env.FlexibleJointVectorEnv`
+            (``scenario``, ``dt``, ``param_randomization``, ...).
+
+    Seeding follows ``DummyVecEnv``: ``seed(s)`` makes the next ``reset()`` seed copy i
+    with ``s + i``, so that this equals ``DummyVecEnv`` over N single environments.
+    """
+
+    def __init__(self, num_envs: int, **env_kwargs: Any):
+        if "autoreset_mode" in env_kwargs:
+            raise TypeError("SB3VecEnv always uses SAME_STEP autoreset, as stable-baselines3 expects")
+        self.venv = FlexibleJointVectorEnv(num_envs, autoreset_mode=AutoresetMode.SAME_STEP, **env_kwargs)
+        self.render_mode = self.venv.render_mode
+        super().__init__(num_envs, self.venv.single_observation_space, self.venv.single_action_space)
+        self._actions: np.ndarray | None = None
+        self._seeds: list[int | None] = [None] * num_envs
+
+    # -- VecEnv API -------------------------------------------------------------------------
+    def reset(self):
+        seeds = self._seeds if any(s is not None for s in self._seeds) else None
+        obs, info = self.venv.reset(seed=seeds)
+        self.reset_infos = [_per_env(info, i) for i in range(self.num_envs)]
+        for i, params in enumerate(self._params(info)):
+            self.reset_infos[i]["params"] = params
+        self._seeds = [None] * self.num_envs
+        return obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = np.asarray(actions, dtype=np.float32).reshape(self.num_envs, -1)
+
+    def step_wait(self):
+        obs, rewards, terminated, truncated, info = self.venv.step(self._actions)
+        dones = terminated | truncated
+        infos = []
+        for i in range(self.num_envs):
+            if dones[i]:
+                env_info = _per_env(info["final_info"], i)
+                env_info["terminal_observation"] = info["final_obs"][i]
+                self.reset_infos[i] = _per_env(info, i)
+            else:
+                env_info = _per_env(info, i)
+            env_info["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+            infos.append(env_info)
+        if dones.any():
+            for i, params in enumerate(self._params(info)):
+                if dones[i]:
+                    self.reset_infos[i]["params"] = params
+        return obs, rewards.astype(np.float32), dones, infos
+
+    def seed(self, seed: int | None = None) -> Sequence[None | int]:
+        if seed is None:
+            seed = int(np.random.randint(0, np.iinfo(np.uint32).max, dtype=np.uint32))
+        self._seeds = [seed + i for i in range(self.num_envs)]
+        return self._seeds
+
+    def close(self) -> None:
+        self.venv.close()
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        frames = self.venv.render()
+        return list(frames) if frames is not None else [None] * self.num_envs
+
+    def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
+        return [getattr(self.venv, attr_name) for _ in self._indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
+        raise AttributeError(f"SB3VecEnv copies share one batched environment; cannot set {attr_name!r} per copy")
+
+    def env_method(self, method_name: str, *method_args: Any, indices: Any = None, **method_kwargs: Any) -> list[Any]:
+        method = getattr(self.venv, method_name)
+        return [method(*method_args, **method_kwargs) for _ in self._indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class: type, indices: Any = None) -> list[bool]:
+        return [False for _ in self._indices(indices)]
+
+    # -- internals --------------------------------------------------------------------------
+    def _indices(self, indices: None | int | Iterable[int]) -> Iterable[int]:
+        if indices is None:
+            return range(self.num_envs)
+        if isinstance(indices, int):
+            return [indices]
+        return indices
+
+    def _params(self, info: dict[str, Any]) -> list[dict[str, float]]:
+        params = info.get("params", {})
+        names = [k for k in params if not k.startswith("_")]
+        return [{name: float(params[name][i]) for name in names} for i in range(self.num_envs)]

@@ -1,0 +1,252 @@
+"""FlexibleJoint-v0 against Gymnasium's and SB3's checkers, and its documented contract."""
+
+import math
+import pickle
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from scipy.integrate import solve_ivp
+
+import flexjoint_gym  # noqa: F401
+from flexjoint_gym.disturbances import SineDisturbance
+from flexjoint_gym.env import FlexibleJointEnv
+from flexjoint_gym.scenarios import ScenarioName
+
+ALL_SCENARIOS = [s.value for s in ScenarioName]
+
+
+@pytest.mark.parametrize("scenario", ALL_SCENARIOS)
+def test_gymnasium_and_sb3_checkers_pass_without_warnings(scenario):
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(gym.make("FlexibleJoint-v0", scenario=scenario).unwrapped)
+        sb3_check_env(FlexibleJointEnv(scenario), warn=True)
+
+
+def test_registered_without_a_step_limit():
+    spec = gym.spec("FlexibleJoint-v0")
+    assert spec.max_episode_steps is None
+    assert spec.vector_entry_point is not None
+
+
+def _rollout(env, seed, n=300):
+    obs, _ = env.reset(seed=seed)
+    rng = np.random.default_rng(0)
+    out = [obs]
+    for _ in range(n):
+        obs, r, term, trunc, info = env.step(rng.uniform(-1, 1, 1).astype(np.float32))
+        out.append(np.concatenate([obs, [r], info["state"]]))
+        if term or trunc:
+            break
+    return np.concatenate(out)
+
+
+def test_same_seed_gives_bit_identical_trajectories():
+    kwargs = dict(param_randomization={"k": 0.2}, observation_noise=0.01)
+    a = _rollout(gym.make("FlexibleJoint-v0", **kwargs), seed=42)
+    b = _rollout(gym.make("FlexibleJoint-v0", **kwargs), seed=42)
+    c = _rollout(gym.make("FlexibleJoint-v0", **kwargs), seed=43)
+    assert a.tobytes() == b.tobytes()
+    assert a.shape == c.shape and not np.array_equal(a, c)
+
+
+def test_reset_without_seed_continues_the_stream():
+    env = FlexibleJointEnv()
+    first, _ = env.reset(seed=5)
+    second, _ = env.reset()
+    env2 = FlexibleJointEnv()
+    env2.reset(seed=5)
+    again, _ = env2.reset()
+    assert not np.array_equal(first, second)
+    np.testing.assert_array_equal(second, again)
+
+
+def test_env_pickles_mid_episode():
+    env = FlexibleJointEnv(param_randomization={"J": 0.1})
+    env.reset(seed=1)
+    for _ in range(10):
+        env.step(np.array([0.3], np.float32))
+    clone = pickle.loads(pickle.dumps(env))
+    for _ in range(20):
+        a = np.array([-0.2], np.float32)
+        np.testing.assert_array_equal(env.step(a)[0], clone.step(a)[0])
+
+
+def test_trajectory_matches_solve_ivp_with_disturbance_at_stage_times():
+    """The env's state equals an independent simulation with u held and d(t) a function of time."""
+    env = FlexibleJointEnv("paper-regulation", episode_seconds=2.0)
+    obs, info = env.reset(seed=0)
+    rng = np.random.default_rng(2)
+    x = np.array(info["state"])
+    p = env.unwrapped.params
+    for step in range(200):
+        a = float(rng.uniform(-0.05, 0.05))
+        _, _, _, _, info = env.step(np.array([a], np.float32))
+        u = env.max_torque * float(np.float32(a))
+
+        def f(t, y, u=u):
+            return [
+                y[1],
+                -p.m * p.g * p.l / p.I * math.sin(y[0]) - p.k / p.I * (y[0] - y[2]),
+                y[3],
+                p.k / p.J * (y[0] - y[2]) + u / p.J + 0.4 * math.sin(3 * t),
+            ]
+
+        x = solve_ivp(f, (step * 0.01, (step + 1) * 0.01), x, method="DOP853", rtol=1e-10, atol=1e-12).y[:, -1]
+        assert info["torque"] == pytest.approx(u)
+    np.testing.assert_allclose(info["state"], x, atol=1e-6)
+
+
+def test_info_is_taken_at_the_end_of_the_step():
+    env = FlexibleJointEnv("paper-tracking-0.5hz", dt=0.02)
+    obs, info = env.reset(seed=0)
+    assert info["time"] == 0.0
+    np.testing.assert_array_equal(obs[:4], info["state"].astype(np.float32))
+    for k in range(1, 6):
+        obs, _, _, _, info = env.step(np.array([2.0], np.float32))
+        assert info["time"] == pytest.approx(0.02 * k)
+        assert info["torque"] == env.max_torque  # clipped from 2.0 to 1.0
+        np.testing.assert_array_equal(obs[:4], info["state"].astype(np.float32))
+        np.testing.assert_allclose(info["state"], env.state)
+        t = info["time"]
+        w = 2 * math.pi * 0.5
+        np.testing.assert_allclose(
+            info["reference"], [math.sin(w * t), w * math.cos(w * t), -(w**2) * math.sin(w * t), -(w**3) * math.cos(w * t), w**4 * math.sin(w * t)], rtol=1e-12, atol=1e-12
+        )
+        np.testing.assert_allclose(obs[4:], info["reference"].astype(np.float32))
+        assert info["disturbance"] == pytest.approx(0.4 * math.sin(3 * t), abs=1e-15)
+
+
+@pytest.mark.parametrize("dt", [0.001, 0.01, 0.02, 0.03])
+def test_episode_length_is_in_seconds(dt):
+    env = FlexibleJointEnv("paper-regulation", dt=dt, episode_seconds=0.6)
+    env.reset(seed=0)
+    steps = 0
+    while True:
+        steps += 1
+        _, _, term, trunc, info = env.step(np.zeros(1, np.float32))
+        if term or trunc:
+            break
+    assert trunc and not term
+    assert info["time"] == pytest.approx(0.6, abs=dt)
+    assert steps == math.ceil(0.6 / dt - 1e-9)
+
+
+def test_runaway_terminates_with_a_reason_and_a_finite_observation():
+    env = FlexibleJointEnv("paper-regulation", max_torque=5000.0)
+    env.reset(seed=0)
+    for _ in range(500):
+        obs, r, term, trunc, info = env.step(np.ones(1, np.float32))
+        if term:
+            break
+    assert term and info["termination"] == "runaway state"
+    assert np.all(np.isfinite(obs)) and env.observation_space.contains(obs)
+    assert env.scenario.reward_weights.lower_bound <= r <= 0.0
+
+
+@pytest.mark.parametrize(
+    "action, match",
+    [(np.array([np.nan], np.float32), "finite"), (np.array([np.inf]), "finite"), (np.zeros(2), "shape"), (np.zeros((1, 1)), "shape"), (0.5, "shape")],
+)
+def test_bad_actions_raise_value_error(action, match):
+    env = FlexibleJointEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=match):
+        env.step(action)
+
+
+def test_unknown_keyword_and_bad_values_raise():
+    with pytest.raises(TypeError):
+        gym.make("FlexibleJoint-v0", stiffness=3.0)
+    with pytest.raises(ValueError, match="valid scenarios"):
+        FlexibleJointEnv("trackin")
+    with pytest.raises(ValueError, match="dt"):
+        FlexibleJointEnv(dt=-0.01)
+    with pytest.raises(ValueError, match="max_torque"):
+        FlexibleJointEnv(max_torque=float("nan"))
+    with pytest.raises(ValueError, match="substeps"):
+        FlexibleJointEnv(substeps=0)
+    with pytest.raises(ValueError, match="observation_noise"):
+        FlexibleJointEnv(observation_noise=-1.0)
+    with pytest.raises(ValueError, match="param_randomization"):
+        FlexibleJointEnv(param_randomization={"stiffness": 0.1})
+    with pytest.raises(ValueError, match=r"\[0, 1\)"):
+        FlexibleJointEnv(param_randomization={"k": 1.5})
+    with pytest.raises(ValueError, match="render_mode"):
+        FlexibleJointEnv(render_mode="ascii")
+    with pytest.raises(ValueError, match="initial_state"):
+        FlexibleJointEnv(initial_state=[0.0, 0.0, np.nan, 0.0])
+
+
+def test_param_randomization_is_drawn_and_reported():
+    env = FlexibleJointEnv(param_randomization={"k": 0.4, "m": 0.2})
+    seen = []
+    for seed in range(20):
+        _, info = env.reset(seed=seed)
+        k = info["params"]["k"]
+        assert 60.0 <= k <= 140.0 and 0.8 <= info["params"]["m"] <= 1.2
+        assert env.plant_params.k == k and env.params.k == 100.0
+        seen.append(k)
+    assert np.std(seen) > 5.0
+
+
+def test_observation_noise_only_on_the_state():
+    env = FlexibleJointEnv("paper-regulation", observation_noise=[0.1, 0.0, 0.0, 0.2])
+    obs, info = env.reset(seed=0)
+    diffs = []
+    for _ in range(200):
+        obs, _, _, _, info = env.step(np.zeros(1, np.float32))
+        diffs.append(obs[:4] - info["state"])
+        np.testing.assert_allclose(obs[4:], info["reference"], atol=1e-6)
+    std = np.std(diffs, axis=0)
+    np.testing.assert_allclose(std, [0.1, 0.0, 0.0, 0.2], atol=0.025)
+
+
+def test_rewards_within_documented_bounds():
+    env = FlexibleJointEnv(reward_weights={"action_change": 0.5})
+    lo = env.scenario.reward_weights.lower_bound
+    assert lo == pytest.approx(-(math.pi**2 + 0.01 * 100 + 0.01 + 4 * 0.5))
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        obs, r, term, trunc, _ = env.step(rng.choice([-1.0, 1.0], 1).astype(np.float32))
+        assert lo <= r <= 0.0
+        assert env.observation_space.contains(obs)
+
+
+def test_reward_formula():
+    env = FlexibleJointEnv("paper-regulation", reward_weights={"error": 2.0, "velocity_error": 0.5, "effort": 0.3, "action_change": 0.1})
+    env.reset(seed=0)
+    _, r1, _, _, info = env.step(np.array([0.5], np.float32))
+    x, ref = info["state"], info["reference"]
+    assert r1 == pytest.approx(-(2.0 * (x[0] - ref[0]) ** 2 + 0.5 * (x[1] - ref[1]) ** 2 + 0.3 * 0.25 + 0.1 * 0.25))
+    _, r2, _, _, info = env.step(np.array([-0.5], np.float32))
+    x, ref = info["state"], info["reference"]
+    assert r2 == pytest.approx(-(2.0 * (x[0] - ref[0]) ** 2 + 0.5 * (x[1] - ref[1]) ** 2 + 0.3 * 0.25 + 0.1 * 1.0))
+
+
+def test_overrides_and_reset_options():
+    env = FlexibleJointEnv("tracking", disturbance=SineDisturbance(amplitude=0.1), initial_state=[0.1, 0, 0.1, 0])
+    _, info = env.reset(seed=0)
+    np.testing.assert_array_equal(info["state"], [0.1, 0, 0.1, 0])
+    _, info = env.reset(options={"initial_state": [0.2, 0.0, 0.0, 0.0]})
+    np.testing.assert_array_equal(info["state"], [0.2, 0, 0, 0])
+    assert info["disturbance"] == 0.0
+
+
+def test_rgb_array_render():
+    env = gym.make("FlexibleJoint-v0", render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape[2] == 3 and frame.dtype == np.uint8
+    env.close()
+
+
+def test_step_before_reset_raises():
+    with pytest.raises(gym.error.ResetNeeded):
+        FlexibleJointEnv().step(np.zeros(1, np.float32))
