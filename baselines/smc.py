@@ -1,0 +1,373 @@
+r"""The paper's sliding mode controller (SMC), with the corrections of ERRATA.md.
+
+Plant (ERRATA.md, "The plant"; viscous damping added, zero in the paper), with
+a = m g l / I::
+
+    x1' = x2
+    x2' = f1 = -a sin x1 - (k/I)(x1 - x3) - (c_l/I) x2
+    x3' = x4
+    x4' = f2 + b u + d,   f2 = (k/J)(x1 - x3) - (c_m/J) x4,   b = 1/J,   |d| <= D
+
+Error coordinates: e1 = x1 - xd and its first three time derivatives along the
+model (ERRATA.md, "The controller"; items 5 and 8)::
+
+    e2 = x2 - xd'
+    e3 = f1 - xd''
+    e4 = f1' - xd''',   f1' = (∂f1/∂x1) x2 + (∂f1/∂x2) f1 + (∂f1/∂x3) x4
+                            = -(a cos x1 + k/I) x2 - (c_l/I) f1 + (k/I) x4
+
+Sliding variable and its derivative, which is affine in u and d::
+
+    σ  = α1 e1 + α2 e2 + α3 e3 + e4
+    σ' = A + B u + C d,   B = k/(I J),   C = k/I
+    A  = α1 e2 + α2 e3 + α3 e4 + a sin(x1) x2² + (∂f1/∂x1) f1 - (c_l/I) f1' + (k/I) f2 - xd''''
+
+Control law (eqs. (14), (16)-(19) as corrected by ERRATA.md items 2, 6, 9, 10)::
+
+    u   = u_e + u_s
+    u_e = -A / B
+    u_s = -(Γ switch(σ/ε) + δ σ) / B,    Γ = β D + ρ
+
+so that σ' = -Γ switch(σ/ε) - δ σ + C d (ERRATA.md item 7). With ``switch = sat``
+and |σ| <= ε this is σ' = -(Γ/ε + δ) σ + C d: σ is driven into the boundary layer
+and stays there, and e1 stays bounded rather than going to zero (ERRATA.md item 11).
+With c_l = c_m = 0 every formula above is the one in ERRATA.md.
+
+References
+----------
+The paper in ``paper/smc_flexible_joint_paper.txt``, Sections 3.1-3.3, and
+ERRATA.md. M. W. Spong, "Modeling and Control of Elastic Joint Robots",
+J. Dyn. Sys., Meas., Control 109(4), 1987.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from enum import Enum
+
+import numpy as np
+
+from baselines.policy import DEFAULT_MAX_TORQUE, ObservationPolicy
+from flexjoint_gym.params import FlexibleJointParams
+
+__all__ = ["SlidingModeController", "Switching"]
+
+
+class Switching(Enum):
+    """The switching function of the reaching term, ``switch(σ/ε)``."""
+
+    #: sat(s) = s if |s| <= 1 else sign(s): the paper's boundary layer, eq. (18) (ERRATA.md item 11).
+    SAT = "sat"
+    #: sign(s): the ideal discontinuous law, for which the proof (21) is written. Chatters.
+    SIGN = "sign"
+    #: tanh(s): a smooth boundary layer.
+    TANH = "tanh"
+
+    @classmethod
+    def coerce(cls, value: Switching | str) -> Switching:
+        """The member for ``value`` (a member or its string value), else ValueError listing the valid ones."""
+        if isinstance(value, cls):
+            return value
+        for member in cls:
+            if value == member.value:
+                return member
+        valid = ", ".join(repr(m.value) for m in cls)
+        raise ValueError(f"switching must be a Switching or one of {valid}, got {value!r}")
+
+
+def _sat_float(s: float) -> float:
+    if s > 1.0:
+        return 1.0
+    if s < -1.0:
+        return -1.0
+    return s
+
+
+def _sign_float(s: float) -> float:
+    return float((s > 0.0) - (s < 0.0))
+
+
+def _sat_array(s: np.ndarray) -> np.ndarray:
+    return np.clip(s, -1.0, 1.0)
+
+
+#: switch(s) for Python floats (the predict fast path) and for arrays.
+_SWITCH_FLOAT: dict[Switching, Callable] = {
+    Switching.SAT: _sat_float,
+    Switching.SIGN: _sign_float,
+    Switching.TANH: math.tanh,
+}
+_SWITCH_ARRAY: dict[Switching, Callable] = {Switching.SAT: _sat_array, Switching.SIGN: np.sign, Switching.TANH: np.tanh}
+
+
+def _error_coordinates(x1, x2, x3, x4, xd, xd1, xd2, xd3, xd4, coeffs: tuple, sin: Callable, cos: Callable) -> tuple:
+    """The errors e1..e4 and the drift of e1'''' along the model, shared by SMC and feedback linearization.
+
+    Works on Python floats (``sin=math.sin, cos=math.cos``) and on arrays of one
+    broadcastable shape (``numpy.sin, numpy.cos``); ``coeffs`` is
+    :meth:`FlexibleJointParams.coefficients` = (a, k/I, k/J, 1/J, c_l/I, c_m/J).
+
+    Returns ``(e1, e2, e3, e4, w)`` with e2, e3, e4 the first three derivatives of
+    e1 = x1 - xd and ``e1'''' = w + B u + C d``, B = (k/I)(1/J), C = k/I, i.e.
+    ``w = f1'' - xd''''`` without its u and d terms.
+    """
+    a, k_i, k_j, _, c_l, c_m = coeffs
+    sin_x1 = sin(x1)
+    twist = x1 - x3
+    df1_dx1 = -a * cos(x1) - k_i  # ∂f1/∂x1; ∂f1/∂x3 = k/I is constant (ERRATA.md item 5)
+    f1 = -a * sin_x1 - k_i * twist - c_l * x2
+    f1_dot = df1_dx1 * x2 - c_l * f1 + k_i * x4
+    f2 = k_j * twist - c_m * x4  # sign as in eq. (6.2), not (8.2) (ERRATA.md items 2 and 6)
+    # f1'' = d/dt(∂f1/∂x1) x2 + ∂f1/∂x1 f1 - (c_l/I) f1' + (k/I) x4', with d/dt(∂f1/∂x1) = a sin(x1) x2
+    # and d/dt(∂f1/∂x3) = 0 (ERRATA.md item 5); x4' = f2 + b u + d gives the u and d terms.
+    w = a * sin_x1 * x2 * x2 + df1_dx1 * f1 - c_l * f1_dot + k_i * f2 - xd4
+    # e4 subtracts xd''' (ERRATA.md item 8); the reference terms stay inside A (items 9 and 10).
+    return x1 - xd, x2 - xd1, f1 - xd2, f1_dot - xd3, w
+
+
+def _state_and_reference(x: np.ndarray, reference: np.ndarray) -> tuple:
+    """The 9 components of (x, reference) as float64 arrays, after checking the last axes."""
+    x = np.asarray(x, dtype=np.float64)
+    reference = np.asarray(reference, dtype=np.float64)
+    if x.ndim == 0 or x.shape[-1] != 4:
+        raise ValueError(f"x must have shape (4,) or (N, 4), got {x.shape}")
+    if reference.ndim == 0 or reference.shape[-1] != 5:
+        raise ValueError(
+            f"reference must have shape (5,) or (N, 5) = (xd, xd', xd'', xd''', xd''''), got {reference.shape}"
+        )
+    return tuple(x[..., i] for i in range(4)) + tuple(reference[..., i] for i in range(5))
+
+
+def _input_gain(params: FlexibleJointParams) -> float | np.ndarray:
+    """B = (k/I)(1/J) = ∂σ'/∂u, as a float or an (N,) array."""
+    coeffs = params.coefficients()
+    return coeffs[1] * coeffs[3]
+
+
+def _finite(name: str, value: float) -> float:
+    v = float(value)
+    if not math.isfinite(v):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return v
+
+
+class SlidingModeController(ObservationPolicy):
+    r"""Sliding mode controller of the paper, corrected as in ERRATA.md.
+
+    The control law makes the sliding variable
+
+    .. math:: σ = α_1 e_1 + α_2 e_2 + α_3 e_3 + e_4,\quad e_1 = x_1 - x_d,\ e_{i+1} = \dot e_i
+
+    obey :math:`\dot σ = -Γ\,\mathrm{switch}(σ/ε) - δσ + (k/I) d` by
+
+    .. math:: u = -\frac{I J}{k}\left(A + Γ\,\mathrm{switch}(σ/ε) + δσ\right),\quad Γ = βD + ρ,
+
+    where :math:`A` is the drift of :math:`\dot σ` (see the module docstring for
+    the formulas, with viscous damping). On :math:`σ = 0` the error obeys
+    :math:`e_1''' + α_3 e_1'' + α_2 e_1' + α_1 e_1 = 0` (eq. (22)).
+
+    Gain conditions: :math:`s^3 + α_3 s^2 + α_2 s + α_1` Hurwitz (Routh: all
+    :math:`α_i > 0` and :math:`α_3 α_2 > α_1`); :math:`ε > 0`, :math:`δ \ge 0`,
+    :math:`ρ > 0`, :math:`D \ge 0`, :math:`β > 0`. The reaching condition
+    :math:`σ\dot σ < 0` outside the layer needs :math:`Γ > (k/I) D`, which the
+    default :math:`β = k/I + 0.1` (Assumption 3, :math:`|∂f_1/∂x_3| \le β`) gives.
+
+    Parameters
+    ----------
+    params : FlexibleJointParams
+        Nominal model the law is computed from. Fields may be (N,) arrays, to act on a
+        batch of N plants with per-plant models (then ``control`` takes (N, 4) states).
+    alpha : (α1, α2, α3)
+        Sliding-surface coefficients. The default (27, 27, 9) is (s + 3)³.
+    epsilon : float
+        Boundary-layer width ε of ``switch(σ/ε)``.
+    delta : float
+        Proportional reaching gain δ [1/s].
+    rho : float
+        Reaching margin ρ in Γ = β D + ρ. The paper's "σ = 1" in Section 4 is read as ρ = 1.
+    disturbance_bound : float
+        D, the bound |d| <= D on the motor-acceleration disturbance [rad/s²].
+    beta : float or None
+        β, a bound on |∂f1/∂x3| = k/I. ``None`` gives max(k/I) + 0.1, the paper's choice.
+    switching : Switching or {"sat", "sign", "tanh"}
+        Switching function.
+    max_torque : float
+        Torque [N·m] that the normalized action ±1 stands for (see :class:`ObservationPolicy`).
+
+    Notes
+    -----
+    With the paper's settings (α = (27, 27, 9), ε = 0.5, δ = 1, ρ = 1, D = 0.4, so
+    Γ = 41.04) and d = 0.4 sin 3t, σ stays in the layer with steady |σ| ≈ 0.48 and
+    |e1| ≈ 0.48 / |(3j + 3)³| ≈ 0.0063 rad (ERRATA.md, "What the corrected law does").
+
+    References
+    ----------
+    Sliding mode controller design: stability analysis and tracking control for flexible
+    joint manipulator (``paper/smc_flexible_joint_paper.txt``), eqs. (11)-(27), read with
+    ERRATA.md items 2 and 5-11.
+
+    Examples
+    --------
+    >>> ctrl = SlidingModeController()
+    >>> u = ctrl.control([0.3, 0.5, 0.3, 0.5], [0.0] * 5)         # N·m
+    >>> action, _ = ctrl.predict(obs)                              # doctest: +SKIP
+    """
+
+    def __init__(
+        self,
+        params: FlexibleJointParams = FlexibleJointParams(),  # noqa: B008 - frozen, immutable
+        alpha: Sequence[float] = (27.0, 27.0, 9.0),
+        epsilon: float = 0.5,
+        delta: float = 1.0,
+        rho: float = 1.0,
+        disturbance_bound: float = 0.4,
+        beta: float | None = None,
+        switching: Switching | str = Switching.SAT,
+        max_torque: float = DEFAULT_MAX_TORQUE,
+    ) -> None:
+        super().__init__(max_torque)
+        if not isinstance(params, FlexibleJointParams):
+            raise TypeError(f"params must be a FlexibleJointParams, got {type(params).__name__}")
+        self._params = params
+        self._coeffs = params.coefficients()
+        self._inv_B = 1.0 / _input_gain(params)
+        self._alpha = _check_alpha(alpha)
+        self._epsilon = _finite("epsilon", epsilon)
+        if self._epsilon <= 0.0:
+            raise ValueError(f"epsilon (boundary-layer width) must be > 0, got {epsilon!r}")
+        self._inv_epsilon = 1.0 / self._epsilon
+        self._delta = _finite("delta", delta)
+        if self._delta < 0.0:
+            raise ValueError(f"delta (proportional reaching gain) must be >= 0, got {delta!r}")
+        self._rho = _finite("rho", rho)
+        if self._rho <= 0.0:
+            raise ValueError(f"rho (reaching margin in Γ = βD + ρ) must be > 0, got {rho!r}")
+        self._D = _finite("disturbance_bound", disturbance_bound)
+        if self._D < 0.0:
+            raise ValueError(f"disturbance_bound D (|d| <= D) must be >= 0, got {disturbance_bound!r}")
+        if beta is None:
+            beta = float(np.max(params.link_stiffness)) + 0.1  # the paper's β = k/I + 0.1 (Section 4)
+        self._beta = _finite("beta", beta)
+        if self._beta <= 0.0:
+            raise ValueError(f"beta (bound on |∂f1/∂x3| = k/I) must be > 0, got {beta!r}")
+        self._gamma = self._beta * self._D + self._rho
+        self._switching = Switching.coerce(switching)
+        self._switch_float = _SWITCH_FLOAT[self._switching]
+        self._switch_array = _SWITCH_ARRAY[self._switching]
+        self._scalar_model = params.batch_size is None
+
+    # -- read-only configuration ---------------------------------------------------------
+    @property
+    def params(self) -> FlexibleJointParams:
+        """The nominal model."""
+        return self._params
+
+    @property
+    def alpha(self) -> tuple[float, float, float]:
+        """(α1, α2, α3)."""
+        return self._alpha
+
+    @property
+    def epsilon(self) -> float:
+        """Boundary-layer width ε."""
+        return self._epsilon
+
+    @property
+    def delta(self) -> float:
+        """Proportional reaching gain δ [1/s]."""
+        return self._delta
+
+    @property
+    def rho(self) -> float:
+        """Reaching margin ρ."""
+        return self._rho
+
+    @property
+    def disturbance_bound(self) -> float:
+        """D, the disturbance bound [rad/s²]."""
+        return self._D
+
+    @property
+    def beta(self) -> float:
+        """β, the bound on |∂f1/∂x3| = k/I."""
+        return self._beta
+
+    @property
+    def gamma(self) -> float:
+        """Γ = β D + ρ, the switching gain (eq. (19))."""
+        return self._gamma
+
+    @property
+    def switching(self) -> Switching:
+        """The switching function."""
+        return self._switching
+
+    def __repr__(self) -> str:
+        return (
+            f"{type(self).__name__}(alpha={self._alpha}, epsilon={self._epsilon}, delta={self._delta}, "
+            f"rho={self._rho}, disturbance_bound={self._D}, beta={self._beta}, "
+            f"switching={self._switching.value!r}, max_torque={self.max_torque})"
+        )
+
+    # -- the law ---------------------------------------------------------------------------
+    def _law(self, x1, x2, x3, x4, xd, xd1, xd2, xd3, xd4, sin, cos, switch):
+        e1, e2, e3, e4, w = _error_coordinates(x1, x2, x3, x4, xd, xd1, xd2, xd3, xd4, self._coeffs, sin, cos)
+        a1, a2, a3 = self._alpha
+        sigma = a1 * e1 + a2 * e2 + a3 * e3 + e4
+        drift = a1 * e2 + a2 * e3 + a3 * e4 + w  # A
+        # u = u_e + u_s = -(A + Γ switch(σ/ε) + δσ) / B (eqs. (16), (17); ERRATA.md items 6, 10, 11)
+        return -(drift + self._gamma * switch(sigma * self._inv_epsilon) + self._delta * sigma) * self._inv_B
+
+    def control(self, x: np.ndarray, reference: np.ndarray) -> np.ndarray:
+        """Motor torque u = u_e + u_s [N·m].
+
+        Parameters
+        ----------
+        x : array_like, shape (4,) or (N, 4)
+            State (x1, x2, x3, x4) [rad, rad/s, rad, rad/s].
+        reference : array_like, shape (5,) or (N, 5)
+            (xd, xd', xd'', xd''', xd'''') in rad and rad/sⁱ; zeros for regulation.
+
+        Returns
+        -------
+        u : float64, scalar or shape (N,)
+            Unclipped torque.
+        """
+        return self._law(*_state_and_reference(x, reference), np.sin, np.cos, self._switch_array)
+
+    def _control_values(self, values: list[float]) -> float:
+        if not self._scalar_model:
+            return super()._control_values(values)
+        return self._law(*values, math.sin, math.cos, self._switch_float)
+
+    def sliding_variable(self, x: np.ndarray, reference: np.ndarray) -> np.ndarray:
+        """σ = α1 e1 + α2 e2 + α3 e3 + e4, scalar or shape (N,) (same arguments as :meth:`control`)."""
+        e1, e2, e3, e4, _ = _error_coordinates(*_state_and_reference(x, reference), self._coeffs, np.sin, np.cos)
+        a1, a2, a3 = self._alpha
+        return a1 * e1 + a2 * e2 + a3 * e3 + e4
+
+    def equivalent_control(self, x: np.ndarray, reference: np.ndarray) -> np.ndarray:
+        """u_e = -A / B [N·m], the torque that gives σ' = C d (same arguments as :meth:`control`)."""
+        e1, e2, e3, e4, w = _error_coordinates(*_state_and_reference(x, reference), self._coeffs, np.sin, np.cos)
+        a1, a2, a3 = self._alpha
+        return -(a1 * e2 + a2 * e3 + a3 * e4 + w) * self._inv_B
+
+
+def _check_alpha(alpha: Sequence[float]) -> tuple[float, float, float]:
+    """α as three floats, or ValueError unless s³ + α3 s² + α2 s + α1 is Hurwitz."""
+    try:
+        values = tuple(float(v) for v in alpha)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"alpha must be three real numbers (α1, α2, α3), got {alpha!r}") from exc
+    if len(values) != 3:
+        raise ValueError(f"alpha must be three real numbers (α1, α2, α3), got {len(values)}: {alpha!r}")
+    if not all(math.isfinite(v) for v in values):
+        raise ValueError(f"alpha must be finite, got {alpha!r}")
+    a1, a2, a3 = values
+    why = "s³ + α3·s² + α2·s + α1 must be Hurwitz so that e1 → 0 on σ = 0 (Routh: "
+    if min(values) <= 0.0:
+        raise ValueError(f"alpha={alpha!r}: {why}every αi > 0)")
+    if a3 * a2 <= a1:
+        raise ValueError(f"alpha={alpha!r}: {why}α3·α2 > α1, got α3·α2 = {a3 * a2!r} <= α1 = {a1!r})")
+    return values

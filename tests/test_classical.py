@@ -1,0 +1,242 @@
+"""Tests of baselines.lqr and baselines.feedback_linearization.
+
+Oracles: python-control's lqr/dlqr on the same matrices; the linear error dynamics that
+feedback linearization promises, solved with a matrix exponential; finite differences of the
+flat trajectory against the model; the frequency response of C / Π(s - p_i) to the paper's
+disturbance.
+"""
+
+from __future__ import annotations
+
+import math
+
+import control
+import numpy as np
+import pytest
+import scipy.linalg
+from _closed_loop import PAPER_X0, paper_disturbance, simulate, sine_reference
+
+from baselines.feedback_linearization import FeedbackLinearizationController
+from baselines.lqr import DEFAULT_Q, DEFAULT_R, LQRController
+from baselines.smc import SlidingModeController
+from flexjoint_gym.dynamics import linearize, state_derivative
+from flexjoint_gym.params import FlexibleJointParams
+
+DAMPED = FlexibleJointParams(link_damping=0.3, motor_damping=0.2)
+
+# ---------------------------------------------------------------------------------------------
+# LQR
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("params", "Q", "R"),
+    [
+        (FlexibleJointParams(), None, None),
+        (DAMPED, np.diag([10.0, 0.5, 2.0, 0.0]), 0.3),
+        (FlexibleJointParams(k=30.0, J=0.5, m=2.0), np.eye(4), 1.0),
+    ],
+)
+def test_lqr_gain_matches_python_control(params, Q, R):
+    ctrl = LQRController(params, Q=Q, R=R)
+    A, B = linearize(params)
+    K, S, E = control.lqr(A, B, DEFAULT_Q if Q is None else Q, DEFAULT_R if R is None else R)
+    np.testing.assert_allclose(ctrl.K, K, rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(ctrl.S, S, rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(np.sort_complex(ctrl.poles), np.sort_complex(E), rtol=1e-8)
+    assert np.all(np.linalg.eigvals(A - B @ ctrl.K).real < 0.0)  # Hurwitz
+
+
+def test_discrete_lqr_matches_python_control():
+    dt = 0.01
+    ctrl = LQRController(DAMPED, dt=dt)
+    A, B = linearize(DAMPED)
+    sysd = control.c2d(control.ss(A, B, np.eye(4), np.zeros((4, 1))), dt, method="zoh")
+    K, _, E = control.dlqr(sysd.A, sysd.B, DEFAULT_Q, DEFAULT_R)
+    np.testing.assert_allclose(ctrl.K, K, rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(np.sort_complex(ctrl.poles), np.sort_complex(E), rtol=1e-8)
+    assert np.all(np.abs(ctrl.poles) < 1.0)  # Schur
+    assert ctrl.dt == dt and LQRController().dt is None
+
+
+def test_lqr_regulation_converges():
+    ctrl = LQRController()
+    run = simulate(ctrl.control, (0.05, 0.0, 0.05, 0.0), 5.0)
+    norms = np.max(np.abs(run.x), axis=1)
+    assert norms[0] == 0.05
+    assert norms[-1] < 1e-5
+    assert np.all(norms[run.after(2.5)] < 1e-3)
+
+
+def test_lqr_regulates_from_the_paper_state_with_disturbance():
+    run = simulate(LQRController().control, PAPER_X0, 10.0, disturbance=paper_disturbance)
+    # measured: steady |x1| ≈ 0.0038 rad, below the SMC's 0.0063 (its boundary layer costs accuracy)
+    assert np.max(np.abs(run.x[run.after(8.0), 0])) < 0.005
+
+
+def test_flat_trajectory_is_a_solution_of_the_model():
+    """d/dt x_d(t), by central differences, equals f(x_d, u_ff) of the damped nonlinear model."""
+    ctrl = LQRController(DAMPED)
+    reference = sine_reference(0.8, 0.7)
+    t = np.linspace(0.0, 2.0, 41)
+    h = 1e-4
+    xd, u_ff = ctrl.desired_state(reference(t)), ctrl.feedforward(reference(t))
+    assert xd.shape == (41, 4) and u_ff.shape == (41,)
+    rate = (ctrl.desired_state(reference(t + h)) - ctrl.desired_state(reference(t - h))) / (2 * h)
+    np.testing.assert_allclose(rate, state_derivative(xd, u_ff, 0.0, DAMPED), rtol=1e-6, atol=1e-5)
+    np.testing.assert_allclose(xd[:, 0], reference(t)[:, 0])
+    np.testing.assert_allclose(xd[:, 1], reference(t)[:, 1])
+
+
+def test_lqr_feedforward_tracks_from_the_flat_initial_state():
+    ctrl = LQRController()
+    reference = sine_reference(0.5, 0.5)
+    x0 = ctrl.desired_state(reference(np.zeros(1)))[0]
+    run = simulate(ctrl.control, x0, 5.0, reference=reference)
+    # the residual is the 1 ms zero-order hold of u_ff (measured 7.5e-5 rad)
+    assert np.max(np.abs(run.error)) < 2e-4
+
+    # without the feedforward the same feedback lags far behind
+    def feedback_only(x, ref):
+        return -(ctrl.K @ (x - ctrl.desired_state(ref)))[0]
+
+    lagging = simulate(feedback_only, x0, 5.0, reference=reference)
+    assert np.max(np.abs(lagging.error)) > 100 * np.max(np.abs(run.error))
+
+
+def test_feedforward_equals_feedback_linearization_at_zero_error():
+    lqr, fl = LQRController(DAMPED), FeedbackLinearizationController(DAMPED)
+    rng = np.random.default_rng(11)
+    refs = rng.uniform(-2.0, 2.0, (50, 5))
+    xd = lqr.desired_state(refs)
+    np.testing.assert_allclose(lqr.control(xd, refs), lqr.feedforward(refs), rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(fl.control(xd, refs), lqr.feedforward(refs), rtol=1e-9, atol=1e-9)
+
+
+def test_lqr_regulation_reference_is_plain_state_feedback():
+    ctrl = LQRController()
+    x = np.random.default_rng(12).uniform(-1, 1, (20, 4))
+    np.testing.assert_allclose(ctrl.control(x, np.zeros(5)), -(x @ ctrl.K.T)[:, 0], rtol=1e-12, atol=1e-12)
+    obs = np.concatenate([x, np.zeros((20, 5))], axis=1)
+    actions, _ = ctrl.predict(obs)
+    assert actions.shape == (20, 1) and actions.dtype == np.float32
+    for i in range(20):
+        np.testing.assert_allclose(ctrl.predict(obs[i])[0], actions[i], rtol=1e-6, atol=1e-7)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"Q": np.eye(3)}, r"4×4"),
+        ({"Q": np.diag([1.0, 1.0, 1.0, -1.0])}, r"positive semidefinite"),
+        ({"Q": np.triu(np.ones((4, 4)))}, r"symmetric"),
+        ({"Q": np.diag([1.0, 1.0, np.nan, 1.0])}, r"finite"),
+        ({"R": 0.0}, r"R must be one finite number > 0"),
+        ({"R": [1.0, 2.0]}, r"R must be one finite number > 0"),
+        ({"dt": 0.0}, r"dt must be finite and > 0"),
+        ({"params": FlexibleJointParams(k=np.array([90.0, 110.0]))}, r"scalar nominal model"),
+        ({"max_torque": -1.0}, r"max_torque"),
+    ],
+)
+def test_lqr_invalid_arguments_raise(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        LQRController(**kwargs)
+
+
+# ---------------------------------------------------------------------------------------------
+# Feedback linearization
+# ---------------------------------------------------------------------------------------------
+
+
+def _initial_errors(x0) -> np.ndarray:
+    """(e1, e2, e3, e4) at x0 for a zero reference, Table 1 model, written out by hand."""
+    x1, x2, x3, x4 = x0
+    f1 = -9.8 * math.sin(x1) - 100.0 * (x1 - x3)
+    f1_dot = -(9.8 * math.cos(x1) + 100.0) * x2 + 100.0 * x4
+    return np.array([x1, x2, f1, f1_dot])
+
+
+def _predicted_error(poles, e0: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """e1(t) of e1'''' + c3 e1''' + c2 e1'' + c1 e1' + c0 e1 = 0 from (e1, e1', e1'', e1''')(0) = e0."""
+    c = np.real(np.poly(poles))  # [1, c3, c2, c1, c0]
+    companion = np.vstack([np.eye(4)[1:], -c[:0:-1]])
+    return np.array([(scipy.linalg.expm(companion * ti) @ e0)[0] for ti in t])
+
+
+@pytest.mark.parametrize(
+    "poles",
+    [
+        (-3.0, -3.0, -3.0, -3.0),
+        (-2.0, -3.0, -4.0, -5.0),
+        (-3 + 2j, -3 - 2j, -4.0, -5.0),
+        (-2 + 1j, -4 + 3j, -2 - 1j, -4 - 3j),
+    ],
+)
+def test_feedback_linearization_error_follows_the_designed_poles(poles):
+    ctrl = FeedbackLinearizationController(poles=poles)
+    run = simulate(ctrl.control, PAPER_X0, 6.0)
+    predicted = _predicted_error(poles, _initial_errors(PAPER_X0), run.t)
+    peak = np.max(np.abs(predicted))
+    # measured: the 1 ms hold leaves at most ~0.5 % of the peak error (it halves when dt halves)
+    np.testing.assert_allclose(run.error, predicted, rtol=0.0, atol=0.01 * peak)
+    assert np.all(np.abs(run.error[run.after(5.0)]) < 1e-3 * peak)
+
+
+def test_feedback_linearization_mismatch_is_the_hold():
+    poles = (-3.0, -3.0, -3.0, -3.0)
+    ctrl = FeedbackLinearizationController(poles=poles)
+    e0 = _initial_errors(PAPER_X0)
+    gaps = []
+    for dt in (1e-3, 5e-4):
+        run = simulate(ctrl.control, PAPER_X0, 3.0, dt=dt)
+        gaps.append(np.max(np.abs(run.error - _predicted_error(poles, e0, run.t))))
+    assert gaps[1] < 0.6 * gaps[0]  # first order in dt
+
+
+def test_feedback_linearization_is_the_smc_without_switching():
+    params = DAMPED
+    fl = FeedbackLinearizationController(params)
+    smc = SlidingModeController(params)  # α = (27, 27, 9): (s + 3)³, and λ = 3
+    obs = np.random.default_rng(13).uniform(-1.5, 1.5, (100, 9))
+    x, ref = obs[:, :4], obs[:, 4:]
+    B = params.k / (params.I * params.J)
+    expected = smc.equivalent_control(x, ref) - 3.0 * smc.sliding_variable(x, ref) / B
+    np.testing.assert_allclose(fl.control(x, ref), expected, rtol=1e-10, atol=1e-9)
+    assert fl.coefficients == pytest.approx((81.0, 108.0, 54.0, 12.0))  # (s + 3)⁴
+
+
+def test_feedback_linearization_leaves_a_disturbance_residual_the_smc_removes():
+    fl = simulate(FeedbackLinearizationController().control, PAPER_X0, 10.0, disturbance=paper_disturbance)
+    smc = simulate(SlidingModeController().control, PAPER_X0, 10.0, disturbance=paper_disturbance)
+    fl_amplitude = np.max(np.abs(fl.x[fl.after(8.0), 0]))
+    smc_amplitude = np.max(np.abs(smc.x[smc.after(8.0), 0]))
+    # e1 = C / (s + 3)⁴ · d: amplitude (k/I) · 0.4 / |3j + 3|⁴ = 40 / 324 = 0.123 rad
+    assert fl_amplitude == pytest.approx(40.0 / 324.0, rel=0.05)
+    assert fl_amplitude > 15.0 * smc_amplitude  # measured: 0.123 against 0.0063 rad
+
+
+def test_feedback_linearization_batched_equals_single_calls():
+    ctrl = FeedbackLinearizationController(DAMPED, poles=(-2.0, -3.0, -4.0, -5.0))
+    obs = np.random.default_rng(14).uniform(-1.0, 1.0, (16, 9))
+    batched = ctrl.control(obs[:, :4], obs[:, 4:])
+    np.testing.assert_allclose(batched, [ctrl.control(o[:4], o[4:]) for o in obs], rtol=1e-14, atol=1e-12)
+    actions, _ = ctrl.predict(obs.astype(np.float32))
+    assert actions.shape == (16, 1) and actions.dtype == np.float32
+    np.testing.assert_allclose([ctrl.predict(o)[0][0] for o in obs.astype(np.float32)], actions[:, 0], rtol=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("poles", "match"),
+    [
+        ((-3.0, -3.0, -3.0), r"4 numbers"),
+        ((-3.0, -3.0, -3.0, 0.0), r"negative real parts"),
+        ((-3.0, -3.0, -3.0, 1.0), r"negative real parts"),
+        ((-3.0, -3.0, -3.0, math.inf), r"finite"),
+        ((-3.0, -3.0, -3 + 1j, -3 + 1j), r"conjugate pairs"),
+        ((-3.0, -3.0, -3 + 1j, -2 - 1j), r"conjugate pairs"),
+        (("a", "b", "c", "d"), r"4 numbers"),
+    ],
+)
+def test_feedback_linearization_invalid_poles_raise(poles, match):
+    with pytest.raises(ValueError, match=match):
+        FeedbackLinearizationController(poles=poles)
