@@ -88,6 +88,25 @@ def derivatives(theta: np.ndarray, t, n: int, order: int = 4) -> np.ndarray:
     return out
 
 
+def sine_derivatives(theta: np.ndarray, t) -> np.ndarray:
+    """:func:`derivatives` for a single sine (``n = 1``, ``theta = (A, f, φ)``), order 4, written out for speed.
+
+    Built derivative-major (contiguous rows) and returned as a ``batch + (5,)`` view.
+    """
+    amp, omega = theta[..., 0], TWO_PI * theta[..., 1]
+    arg = omega * np.asarray(t, dtype=float) + theta[..., 2]
+    sin, cos = np.sin(arg), np.cos(arg)
+    out = np.empty((5,) + arg.shape)
+    scale = amp * 1.0
+    for k in range(5):
+        row = out[k, ...]  # a view, also when the batch is 0-d
+        np.multiply(scale, cos if k % 2 else sin, out=row)
+        if k % 4 in (2, 3):
+            np.negative(row, out=row)
+        scale = scale * omega
+    return np.moveaxis(out, 0, -1)
+
+
 def derivative_bounds(total: float, max_frequency: float, order: int = 4) -> np.ndarray:
     """``total · (2π f_max)^k`` for ``k = 0..order``: bounds of ``|y^(k)|`` when ``sum |a_i| <= total``."""
     omega = TWO_PI * max_frequency

@@ -5,7 +5,7 @@ class                       signal                                        ``thet
 ==========================  ============================================  ====================================
 :class:`ZeroDisturbance`    d = 0                                         ``()``
 :class:`SineDisturbance`    d = A sin(ω t + φ); the paper's 0.4 sin(3 t)  ``(A, ω, φ)``
-:class:`RandomDisturbance`  smooth band-limited random multi-sine         ``(a_1..a_n, f_1..f_n, φ_1..φ_n)``
+:class:`RandomDisturbance`  random-phase multi-sine, fixed frequencies    ``(a_1..a_n, b_1..b_n)``          
 :class:`StepDisturbance`    d = magnitude for t >= time, else 0           ``(magnitude, time)``
 :class:`SumDisturbance`     the sum of its components (also ``a + b``)    the components' thetas, concatenated
 ==========================  ============================================  ====================================
@@ -123,12 +123,19 @@ class SineDisturbance(Disturbance):
 
 @dataclass(frozen=True)
 class RandomDisturbance(Disturbance):
-    """Smooth band-limited noise: a random sum of ``n_components`` sines.
+    """Smooth band-limited noise: a random-phase multi-sine on a fixed frequency grid.
 
-    Each episode draws frequencies uniformly in ``[bandwidth/20, bandwidth]`` [Hz], phases
-    uniformly in ``[0, 2π)`` and positive weights rescaled to sum to ``bound``, so
-    |d| <= bound and |d'| <= 2π bandwidth · bound. ``theta = (a_1..a_n, f_1..f_n, φ_1..φ_n)``
-    (weights [rad/s²], frequencies [Hz], phases [rad]).
+    d(t) = Σᵢ cᵢ sin(2π fᵢ t + φᵢ), the random-phase multi-sine of system identification.
+    The frequencies fᵢ are fixed by the spec (:attr:`frequencies`: ``n_components`` points
+    spaced geometrically from bandwidth/20 to ``bandwidth`` [Hz], so the signal does not
+    repeat within an episode); each episode draws the phases uniformly in [0, 2π) and
+    positive weights cᵢ rescaled to sum to ``bound``, so |d| ≤ bound and
+    |d'| ≤ 2π bandwidth · bound. ``theta = (a_1..a_n, b_1..b_n)`` with aᵢ = cᵢ cos φᵢ and
+    bᵢ = cᵢ sin φᵢ [rad/s²], so that d(t) = Σᵢ aᵢ sin ωᵢt + bᵢ cos ωᵢt.
+
+    Because the frequencies are shared by every realization, a batch of environments at
+    one common time needs the sines only once: :meth:`evaluate` then contracts them with
+    the batch's amplitudes in one matrix product, which keeps the vector environment fast.
 
     Attributes:
         bound: the sum of the component amplitudes, which is the promised bound D [rad/s²], >= 0.
@@ -148,13 +155,33 @@ class RandomDisturbance(Disturbance):
 
     @property
     def n_params(self) -> int:
-        return 3 * self.n_components
+        return 2 * self.n_components
+
+    @property
+    def frequencies(self) -> np.ndarray:
+        """The component frequencies fᵢ [Hz], geometric from ``bandwidth / 20`` to ``bandwidth``."""
+        n = self.n_components
+        if n == 1:
+            return np.array([self.bandwidth])
+        return self.bandwidth * ms.LOW_EDGE ** (1.0 - np.arange(n) / (n - 1))
 
     def sample(self, rng: np.random.Generator) -> np.ndarray:
-        return ms.sample(rng, self.bound, self.bandwidth, self.n_components)
+        weights = rng.uniform(*ms.WEIGHT_RANGE, size=self.n_components)
+        weights *= self.bound / weights.sum()
+        phases = rng.uniform(0.0, ms.TWO_PI, size=self.n_components)
+        return np.concatenate([weights * np.cos(phases), weights * np.sin(phases)])
 
     def evaluate(self, theta: np.ndarray, t: float | np.ndarray) -> np.ndarray:
-        return ms.value(ms.as_theta(theta, self.n_params, "RandomDisturbance"), t, self.n_components)
+        theta = ms.as_theta(theta, self.n_params, "RandomDisturbance")
+        t = np.asarray(t, dtype=float)
+        n = self.n_components
+        arg = t[..., None] * (ms.TWO_PI * self.frequencies)
+        sin, cos = np.sin(arg), np.cos(arg)
+        a, b = theta[..., :n], theta[..., n:]
+        if theta.ndim == 2 and t.ndim >= 1 and t.shape[-1] == 1:
+            # One time (per leading index) shared by the whole batch: one product per basis.
+            return sin[..., 0, :] @ a.T + cos[..., 0, :] @ b.T
+        return np.einsum("...i,...i->...", sin, a) + np.einsum("...i,...i->...", cos, b)
 
 
 @dataclass(frozen=True)

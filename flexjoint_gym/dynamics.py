@@ -42,7 +42,17 @@ def accelerations(x1, x2, x3, x4, u, d, coeffs: tuple, sin: Sin = np.sin) -> tup
     """
     a, k_i, k_j, b, c_l, c_m = coeffs
     twist = x1 - x3
-    return (-a * sin(x1) - k_i * twist - c_l * x2, k_j * twist + b * u - c_m * x4 + d)
+    # Augmented assignments update the fresh temporaries in place when they are arrays
+    # (fewer allocations in the vector env) and rebind when they are floats.
+    f1 = sin(x1)
+    f1 *= -a
+    f1 -= k_i * twist
+    f1 -= c_l * x2
+    f2 = k_j * twist
+    f2 += b * u
+    f2 -= c_m * x4
+    f2 += d
+    return f1, f2
 
 
 def derivatives(x1, x2, x3, x4, u, d, coeffs: tuple, sin: Sin = np.sin) -> tuple:

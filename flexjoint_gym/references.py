@@ -113,7 +113,7 @@ class Sine(Reference):
         return np.array([self.amplitude, self.frequency, self.phase])
 
     def evaluate(self, theta: np.ndarray, t: float | np.ndarray) -> np.ndarray:
-        return ms.derivatives(ms.as_theta(theta, 3, "Sine"), t, 1)
+        return ms.sine_derivatives(ms.as_theta(theta, 3, "Sine"), t)
 
     def bounds(self) -> np.ndarray:
         return ms.derivative_bounds(self.amplitude, self.frequency)
@@ -149,7 +149,7 @@ class RandomSine(Reference):
         return rng.uniform(low, high)
 
     def evaluate(self, theta: np.ndarray, t: float | np.ndarray) -> np.ndarray:
-        return ms.derivatives(ms.as_theta(theta, 3, "RandomSine"), t, 1)
+        return ms.sine_derivatives(ms.as_theta(theta, 3, "RandomSine"), t)
 
     def bounds(self) -> np.ndarray:
         return ms.derivative_bounds(max(abs(a) for a in self.amplitude), self.frequency[1])

@@ -155,8 +155,7 @@ class FlexibleJointVectorEnv(VectorEnv):
         a = np.clip(act[:, 0], -1.0, 1.0)
         u = self.max_torque * a
         sc = self.scenario
-        times = (self._stride * self._k + self._offsets) * self._h2
-        d = sc.disturbance.evaluate(self._dist_theta, times)
+        d = self._disturbance_at_stages()
         with np.errstate(invalid="ignore", over="ignore"):
             x = integrate(tuple(self._x), u, d, self.dt, sc.substeps, self._coeffs, np.sin)
             self._x = np.stack(x)
@@ -174,7 +173,7 @@ class FlexibleJointVectorEnv(VectorEnv):
             obs[done] = core.clip_observation(obs[done], self.single_observation_space)
             r = np.where(np.isfinite(r), r, sc.reward_weights.lower_bound)
         stepped = ~self._autoreset
-        info = self._info(stepped, ref)
+        info = self._info(stepped, ref, d[-1])
         info["torque"], info["_torque"] = np.where(stepped, u, 0.0), stepped
         if done.size:
             reasons = np.full(n, None, dtype=object)
@@ -245,6 +244,26 @@ class FlexibleJointVectorEnv(VectorEnv):
         self._a_prev[idx] = 0.0
         self._u[idx] = 0.0
 
+    def _disturbance_at_stages(self) -> np.ndarray:
+        """d at the 2S + 1 stage times of the step each copy is at, shape ``(2S + 1, N)``.
+
+        Copies at the same step share their stage times; each group of them is evaluated
+        with times of shape ``(2S + 1, 1)``, which a disturbance may exploit (the random
+        multi-sine computes its sines once per group).
+        """
+        k, dist, theta = self._k, self.scenario.disturbance, self._dist_theta
+        shape = (self._stride + 1, self.num_envs)
+        if k.min() == k.max():
+            return np.broadcast_to(dist.evaluate(theta, (self._stride * k[0] + self._offsets) * self._h2), shape)
+        groups = np.unique(k)
+        if len(groups) > 16:
+            return dist.evaluate(theta, (self._stride * k + self._offsets) * self._h2)
+        d = np.empty(shape)
+        for step in groups:
+            members = k == step
+            d[:, members] = dist.evaluate(theta[members], (self._stride * step + self._offsets) * self._h2)
+        return d
+
     def _reference(self) -> np.ndarray:
         t = (self._stride * self._k) * self._h2
         return np.broadcast_to(self.scenario.reference.evaluate(self._ref_theta, t), (self.num_envs, 5))
@@ -260,11 +279,12 @@ class FlexibleJointVectorEnv(VectorEnv):
         obs[:, 4:] = ref
         return obs
 
-    def _info(self, mask: np.ndarray, ref: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    def _info(self, mask: np.ndarray, ref: np.ndarray | None = None, d_now: np.ndarray | None = None) -> dict:
+        """The vector info at the current instant; ``ref`` and ``d_now`` are reused when given."""
         if ref is None:
             ref = self._reference()
         t = (self._stride * self._k) * self._h2
-        d0 = self.scenario.disturbance.evaluate(self._dist_theta, t)
+        d0 = self.scenario.disturbance.evaluate(self._dist_theta, t) if d_now is None else d_now
         info = {
             "time": t,
             "reference": np.array(ref),

@@ -49,9 +49,9 @@ def test_bound_holds_on_dense_grid(name, seed):
 def test_random_disturbance_bound_is_not_vacuous(seed, bound, bandwidth, n):
     dist = RandomDisturbance(bound=bound, bandwidth=bandwidth, n_components=n)
     theta = dist.sample(np.random.default_rng(seed))
-    weights, freqs = theta[:n], theta[n : 2 * n]
+    weights, freqs = np.hypot(theta[:n], theta[n:]), dist.frequencies
     assert np.all(weights > 0) and math.isclose(weights.sum(), bound, rel_tol=1e-12)
-    assert np.all((freqs > 0) & (freqs <= bandwidth))
+    assert np.all((freqs > 0) & (freqs <= bandwidth * (1 + 1e-12)))
     t = np.arange(0.0, 200.0 / bandwidth, 0.02 / bandwidth)  # 200 periods of the top frequency
     d = dist.evaluate(theta, t)
     assert 0.3 * bound < np.max(np.abs(d)) <= bound * (1 + 1e-12)
@@ -76,11 +76,25 @@ def test_random_disturbance_is_band_limited_and_smooth(seed, bandwidth, n):
 
 def test_random_disturbance_draws_spread_over_their_ranges():
     dist = RandomDisturbance(bound=0.4, bandwidth=2.0, n_components=8)
+    np.testing.assert_allclose(dist.frequencies[[0, -1]], [0.1, 2.0])  # geometric grid over the band
+    assert np.all(np.diff(np.log(dist.frequencies)) > 0)
     thetas = np.stack([dist.sample(np.random.default_rng(seed)) for seed in range(300)])
-    freqs, phases = thetas[:, 8:16].ravel(), thetas[:, 16:].ravel()
-    assert freqs.min() < 0.2 and freqs.max() > 1.9 and abs(freqs.mean() - 1.05) < 0.05  # uniform on [0.1, 2]
+    phases = np.arctan2(thetas[:, 8:], thetas[:, :8]).ravel()
+    weights = np.hypot(thetas[:, 8:], thetas[:, :8])
     assert abs(np.mean(np.exp(1j * phases))) < 0.05  # phases uniform on the circle
-    assert np.std(thetas[:, :8] / 0.05) > 0.05  # weights are random, not all bound / n
+    assert np.std(weights / 0.05) > 0.05  # weights are random, not all bound / n
+
+
+def test_random_disturbance_shared_time_fast_path_equals_the_general_one():
+    dist = RandomDisturbance()
+    theta = np.stack([dist.sample(np.random.default_rng(s)) for s in range(7)])
+    t_shared = np.array([[0.0], [0.013], [4.2]])
+    fast = dist.evaluate(theta, t_shared)
+    general = dist.evaluate(theta, np.broadcast_to(t_shared, (3, 7)))
+    assert fast.shape == (3, 7)
+    np.testing.assert_allclose(fast, general, rtol=1e-13, atol=1e-16)
+    for i in range(7):
+        np.testing.assert_allclose(fast[:, i], dist.evaluate(theta[i], t_shared[:, 0]), rtol=1e-13, atol=1e-16)
 
 
 def test_sine_is_the_papers_disturbance():
@@ -112,14 +126,15 @@ def test_sum_value_and_bound_are_sums_of_components(seed):
     assert [type(c) for c in dist.components] == [SineDisturbance, RandomDisturbance, StepDisturbance, ZeroDisturbance]
     assert math.isclose(dist.bound, 0.4 + 0.2 + 0.1 + 0.0, rel_tol=1e-15)
     theta = dist.sample(np.random.default_rng(seed))
-    assert theta.shape == (dist.n_params,) == (3 + 24 + 2 + 0,)
+    assert theta.shape == (dist.n_params,) == (3 + 16 + 2 + 0,)
     t = np.linspace(0, 10, 1001)
     expected = 0.4 * np.sin(3 * t)
     random_part, step_part = dist.components[1], dist.components[2]
-    expected += random_part.evaluate(theta[3:27], t) + step_part.evaluate(theta[27:29], t)
+    expected += random_part.evaluate(theta[3:19], t) + step_part.evaluate(theta[19:21], t)
     np.testing.assert_allclose(dist.evaluate(theta, t), expected, rtol=0, atol=1e-14)
-    np.testing.assert_array_equal(theta[27:29], [-0.1, 1.0])
-    assert math.isclose(theta[3:27][:8].sum(), 0.2, rel_tol=1e-12)  # the random part's weights sum to its bound
+    np.testing.assert_array_equal(theta[19:21], [-0.1, 1.0])
+    weights = np.hypot(theta[3:11], theta[11:19])
+    assert math.isclose(weights.sum(), 0.2, rel_tol=1e-12)  # the random part's weights sum to its bound
 
 
 def test_addition_flattens_and_builtin_sum_works():

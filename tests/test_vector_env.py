@@ -20,9 +20,24 @@ CONFIGS = {
         observation_noise=[0.01, 0.05, 0.01, 0.05],
     ),
     "runaway": dict(scenario="paper-regulation", episode_seconds=0.5, max_torque=2000.0),
+    # runaways desynchronize the copies: the grouped disturbance evaluation is exercised
+    "desync": dict(scenario="tracking", episode_seconds=0.4, max_torque=3000.0),
     "fine-dt": dict(scenario="paper-tracking-1hz", dt=0.004, substeps=3, episode_seconds=0.1),
 }
 STEP_KEYS = ("time", "reference", "disturbance", "state", "torque")
+# The random multi-sine disturbance contracts its sines with a matrix product in the vector
+# env (one basis per group of copies at the same step) and per copy in the single env; the
+# two round differently in the last bit. Everything else is bit-identical.
+ROUNDS_DIFFERENTLY = {"tracking", "randomized-noisy", "desync"}
+
+
+def _assert_equal(a, b, exact, err_msg=""):
+    a, b = np.asarray(a), np.asarray(b)
+    if exact or a.dtype == bool or a.dtype == object:
+        np.testing.assert_array_equal(a, b, err_msg=err_msg)
+    else:
+        tol = 1e-6 if a.dtype == np.float32 else 1e-12
+        np.testing.assert_allclose(a, b, rtol=tol, atol=tol * 1e-2, err_msg=err_msg)
 
 
 def _actions(n_envs, n_steps, seed=0):
@@ -30,39 +45,37 @@ def _actions(n_envs, n_steps, seed=0):
     return rng.uniform(-1.0, 2.0, size=(n_steps, n_envs, 1)).astype(np.float32)  # biased: some run away
 
 
-def _assert_info_equal(vec_info, ref_info, keys):
+def _assert_info_equal(vec_info, ref_info, keys, exact=True):
     for key in keys:
         if key not in ref_info:
             assert key not in vec_info or not vec_info["_" + key].any(), key
             continue
         np.testing.assert_array_equal(vec_info["_" + key], ref_info["_" + key], err_msg=key)
         mask = ref_info["_" + key]
-        np.testing.assert_array_equal(np.asarray(vec_info[key])[mask], np.asarray(ref_info[key])[mask], err_msg=key)
+        _assert_equal(np.asarray(vec_info[key])[mask], np.asarray(ref_info[key])[mask], exact, err_msg=key)
 
 
 @pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
 @pytest.mark.parametrize("name", sorted(CONFIGS))
 def test_vector_env_equals_sync_vector_env_of_single_envs(name, mode):
-    kwargs, n = CONFIGS[name], 5
+    kwargs, n, exact = CONFIGS[name], 5, name not in ROUNDS_DIFFERENTLY
     vec = FlexibleJointVectorEnv(n, autoreset_mode=mode, **kwargs)
     ref = SyncVectorEnv([lambda: FlexibleJointEnv(**kwargs) for _ in range(n)], autoreset_mode=mode)
     obs_v, info_v = vec.reset(seed=123)
     obs_r, info_r = ref.reset(seed=123)
     np.testing.assert_array_equal(obs_v, obs_r)
-    _assert_info_equal(info_v, info_r, ("time", "reference", "disturbance", "state"))
+    _assert_info_equal(info_v, info_r, ("time", "reference", "disturbance", "state"), exact)
     n_done = 0
     for actions in _actions(n, 120):
         out_v, out_r = vec.step(actions), ref.step(actions)
         for a, b in zip(out_v[:4], out_r[:4]):
-            np.testing.assert_array_equal(a, b)
-        _assert_info_equal(out_v[4], out_r[4], STEP_KEYS)
+            _assert_equal(a, b, exact)
+        _assert_info_equal(out_v[4], out_r[4], STEP_KEYS, exact)
         if mode is AutoresetMode.SAME_STEP and "final_obs" in out_r[4]:
             mask = out_r[4]["_final_obs"]
             np.testing.assert_array_equal(out_v[4]["_final_obs"], mask)
-            np.testing.assert_array_equal(
-                out_v[4]["final_obs"][mask], np.stack(list(out_r[4]["final_obs"][mask]))
-            )
-            _assert_info_equal(out_v[4]["final_info"], out_r[4]["final_info"], STEP_KEYS)
+            _assert_equal(out_v[4]["final_obs"][mask], np.stack(list(out_r[4]["final_obs"][mask])), exact)
+            _assert_info_equal(out_v[4]["final_info"], out_r[4]["final_info"], STEP_KEYS, exact)
         n_done += int(np.sum(out_r[2] | out_r[3]))
     assert n_done >= n  # autoreset really was exercised
 

@@ -1,0 +1,152 @@
+"""Speed of FlexibleJoint-v0: single-env step against Pendulum-v1, vector-env throughput,
+a whole paper-regulation episode, and the controllers' predict.
+
+    python scripts/benchmark_env.py                 # prints Markdown tables
+    python scripts/benchmark_env.py --json out.json # and writes the figures
+
+Every figure is a median over repeats, and every ratio is measured in the same run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import tempfile
+import time
+
+import gymnasium as gym
+import numpy as np
+
+import flexjoint_gym  # noqa: F401
+from flexjoint_gym.vector_env import FlexibleJointVectorEnv
+
+
+def _per_step_us(env, action, steps: int, repeats: int) -> float:
+    """Median over repeats of the mean time of one env.step [µs], resets excluded."""
+    env.reset(seed=0)
+    for _ in range(200):
+        env.step(action)
+    samples = []
+    for r in range(repeats):
+        env.reset(seed=r)
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            env.step(action)
+        samples.append((time.perf_counter() - t0) / steps * 1e6)
+    return statistics.median(samples)
+
+
+def single_env(repeats: int) -> dict:
+    a = np.zeros(1, np.float32)
+    ours = gym.make("FlexibleJoint-v0")
+    pendulum = gym.make("Pendulum-v1")
+    # Interleave the two so that both see the same machine load.
+    f_samples, p_samples = [], []
+    for _ in range(repeats):
+        f_samples.append(_per_step_us(ours, a, 1000, 1))
+        p_samples.append(_per_step_us(pendulum, a, 200, 5))
+    f, p = statistics.median(f_samples), statistics.median(p_samples)
+    return {"flexjoint_step_us": f, "pendulum_step_us": p, "ratio": f / p}
+
+
+def episode_ms(repeats: int) -> float:
+    env = gym.make("FlexibleJoint-v0", scenario="paper-regulation")
+    a = np.zeros(1, np.float32)
+    samples = []
+    for r in range(repeats):
+        t0 = time.perf_counter()
+        env.reset(seed=r)
+        done = False
+        while not done:
+            _, _, term, trunc, _ = env.step(a)
+            done = term or trunc
+        samples.append((time.perf_counter() - t0) * 1e3)
+    return statistics.median(samples)
+
+
+def vector_env(sizes: list[int], seconds: float) -> list[dict]:
+    rows = []
+    for n in sizes:
+        env = FlexibleJointVectorEnv(n)
+        env.reset(seed=0)
+        a = np.zeros((n, 1), np.float32)
+        for _ in range(3):
+            env.step(a)
+        samples, spent = [], 0.0
+        while spent < seconds or len(samples) < 5:
+            t0 = time.perf_counter()
+            env.step(a)
+            dt = time.perf_counter() - t0
+            samples.append(dt)
+            spent += dt
+        step_s = statistics.median(samples)
+        rows.append({"num_envs": n, "step_us": step_s * 1e6, "env_steps_per_s": n / step_s})
+        env.close()
+    return rows
+
+
+def controllers(repeats: int) -> list[dict]:
+    from baselines.feedback_linearization import FeedbackLinearizationController
+    from baselines.lqr import LQRController
+    from baselines.smc import SlidingModeController
+
+    env = gym.make("FlexibleJoint-v0")
+    obs, _ = env.reset(seed=0)
+    batch = np.repeat(obs[None], 4096, axis=0)
+    rows = []
+    for cls in (SlidingModeController, LQRController, FeedbackLinearizationController):
+        ctrl = cls.for_env(env)
+        single, batched = [], []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            for _ in range(2000):
+                ctrl.predict(obs)
+            single.append((time.perf_counter() - t0) / 2000 * 1e6)
+            t0 = time.perf_counter()
+            for _ in range(20):
+                ctrl.predict(batch)
+            batched.append((time.perf_counter() - t0) / 20 * 1e6)
+        rows.append({"controller": cls.__name__, "predict_us": statistics.median(single), "predict_4096_us": statistics.median(batched)})
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--repeats", type=int, default=15, help="repeats per figure (default 15)")
+    parser.add_argument("--sizes", type=int, nargs="+", default=[1, 16, 256, 1024, 4096, 16384, 65536])
+    parser.add_argument("--seconds", type=float, default=1.0, help="time spent per vector size (default 1 s)")
+    parser.add_argument("--json", help="also write the figures to this JSON file")
+    args = parser.parse_args()
+    if args.repeats < 1 or args.seconds <= 0 or any(n < 1 for n in args.sizes):
+        parser.error("--repeats and --sizes must be >= 1 and --seconds > 0")
+
+    results = {"machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, numpy {np.__version__}"}
+    results["single"] = single_env(args.repeats)
+    results["episode_ms"] = episode_ms(args.repeats)
+    results["vector"] = vector_env(args.sizes, args.seconds)
+    results["controllers"] = controllers(max(3, args.repeats // 3))
+
+    s = results["single"]
+    print("| measure | value |\n|---|---|")
+    print(f"| `env.step` through `gym.make`, default settings | {s['flexjoint_step_us']:.2f} µs |")
+    print(f"| Pendulum-v1 `env.step`, same run | {s['pendulum_step_us']:.2f} µs |")
+    print(f"| ratio FlexibleJoint / Pendulum | {s['ratio']:.2f} |")
+    print(f"| 10 s `paper-regulation` episode, zero action (1000 steps, reset included) | {results['episode_ms']:.1f} ms |")
+    print("\n| num_envs | step | env-steps/s |\n|---:|---:|---:|")
+    for row in results["vector"]:
+        print(f"| {row['num_envs']} | {row['step_us']:.0f} µs | {row['env_steps_per_s'] / 1e6:.2f} M |")
+    print("\n| controller | `predict`, one observation | `predict`, 4096 observations |\n|---|---:|---:|")
+    for row in results["controllers"]:
+        print(f"| {row['controller']} | {row['predict_us']:.2f} µs | {row['predict_4096_us']:.0f} µs |")
+    if args.json:
+        folder = os.path.dirname(os.path.abspath(args.json))
+        with tempfile.NamedTemporaryFile("w", dir=folder, delete=False, suffix=".tmp") as f:
+            json.dump(results, f, indent=2)
+        os.replace(f.name, args.json)
+
+
+if __name__ == "__main__":
+    main()
