@@ -174,14 +174,12 @@ class RandomDisturbance(Disturbance):
     def evaluate(self, theta: np.ndarray, t: float | np.ndarray) -> np.ndarray:
         theta = ms.as_theta(theta, self.n_params, "RandomDisturbance")
         t = np.asarray(t, dtype=float)
-        n = self.n_components
         arg = t[..., None] * (ms.TWO_PI * self.frequencies)
-        sin, cos = np.sin(arg), np.cos(arg)
-        a, b = theta[..., :n], theta[..., n:]
+        basis = np.concatenate([np.sin(arg), np.cos(arg)], axis=-1)  # pairs with theta = (a, b)
         if theta.ndim == 2 and t.ndim >= 1 and t.shape[-1] == 1:
-            # One time (per leading index) shared by the whole batch: one product per basis.
-            return sin[..., 0, :] @ a.T + cos[..., 0, :] @ b.T
-        return np.einsum("...i,...i->...", sin, a) + np.einsum("...i,...i->...", cos, b)
+            # One time (per leading index) shared by the whole batch: a single matrix product.
+            return basis[..., 0, :] @ theta.T
+        return np.einsum("...i,...i->...", basis, theta)
 
 
 @dataclass(frozen=True)

@@ -37,7 +37,7 @@ def accelerations(x1, x2, x3, x4, u, d, coeffs: tuple, sin: Sin = np.sin) -> tup
         x1, x2, x3, x4: the state components (floats or arrays of one shape).
         u: motor torque [N·m].
         d: disturbance on the motor acceleration [rad/s²].
-        coeffs: :meth:`FlexibleJointParams.coefficients`.
+        coeffs: :func:`plant_coefficients` (or :meth:`FlexibleJointParams.coefficients`).
         sin: ``math.sin`` for floats, ``numpy.sin`` for arrays.
     """
     a, k_i, k_j, b, c_l, c_m = coeffs
@@ -47,12 +47,24 @@ def accelerations(x1, x2, x3, x4, u, d, coeffs: tuple, sin: Sin = np.sin) -> tup
     f1 = sin(x1)
     f1 *= -a
     f1 -= k_i * twist
-    f1 -= c_l * x2
+    if c_l is not None:
+        f1 -= c_l * x2
     f2 = k_j * twist
     f2 += b * u
-    f2 -= c_m * x4
+    if c_m is not None:
+        f2 -= c_m * x4
     f2 += d
     return f1, f2
+
+
+def plant_coefficients(params: FlexibleJointParams) -> tuple:
+    """:meth:`FlexibleJointParams.coefficients`, with each damping that is zero given as ``None``.
+
+    The integrator then skips the damping terms, which the paper's undamped plant does not
+    need (a sixth of the arithmetic of a step).
+    """
+    a, k_i, k_j, b, c_l, c_m = params.coefficients()
+    return a, k_i, k_j, b, (None if not np.any(c_l) else c_l), (None if not np.any(c_m) else c_m)
 
 
 def derivatives(x1, x2, x3, x4, u, d, coeffs: tuple, sin: Sin = np.sin) -> tuple:
@@ -86,7 +98,7 @@ def integrate(
         d_stages: ``2 * substeps + 1`` disturbance values [rad/s²].
         dt: control period [s].
         substeps: RK4 steps per control period.
-        coeffs: :meth:`FlexibleJointParams.coefficients`.
+        coeffs: :func:`plant_coefficients`.
         sin: ``math.sin`` for floats, ``numpy.sin`` for arrays.
 
     Returns:

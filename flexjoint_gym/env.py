@@ -10,7 +10,7 @@ import numpy as np
 from gymnasium import spaces
 
 from flexjoint_gym import core
-from flexjoint_gym.dynamics import integrate
+from flexjoint_gym.dynamics import integrate, plant_coefficients
 from flexjoint_gym.params import FlexibleJointParams
 from flexjoint_gym.reward import reward
 from flexjoint_gym.scenarios import Scenario, ScenarioName, get_scenario
@@ -229,7 +229,7 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
         if options and "initial_state" in options:
             ep = ep._replace(x0=_checked_state(options["initial_state"]))
         self._episode = ep
-        self._coeffs = ep.params.coefficients()
+        self._coeffs = plant_coefficients(ep.params)
         self._n_steps = sc.n_steps
         self._tabulate(self._n_steps)
         self._x = tuple(float(v) for v in ep.x0)
@@ -245,20 +245,25 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
     def step(self, action):
         if self._x is None:
             raise gym.error.ResetNeeded("call reset() before step()")
-        a = action_to_unit(action)
+        if type(action) is np.ndarray and action.shape == (1,) and -1.0 <= action[0] <= 1.0:
+            a = float(action[0])  # the common case: a valid action needs no clipping
+        else:
+            a = action_to_unit(action)
         u = self.max_torque * a
         k = self._k
         if k >= self._n_steps:
             self._tabulate(2 * k + 1)
-        i = self._stride * k
-        x = integrate(self._x, u, self._d[i : i + self._stride + 1], self.dt, self._substeps, self._coeffs, math.sin)
+        stride = self._stride
+        i = stride * k
+        x = integrate(self._x, u, self._d[i : i + stride + 1], self.dt, self._substeps, self._coeffs, math.sin)
         self._x = x
         self._k = k = k + 1
         self._u = u
         ref = self._ref[k]
-        r = reward(x[0] - ref[0], x[1] - ref[1], a, self._a_prev, self._weights)
+        x1, x2, x3, x4 = x
+        r = reward(x1 - ref[0], x2 - ref[1], a, self._a_prev, self._weights)
         self._a_prev = a
-        terminated = not core.within_limits(x[0], x[1], x[2], x[3], self._angle_limit, self._velocity_limit)
+        terminated = not core.within_limits(x1, x2, x3, x4, self._angle_limit, self._velocity_limit)
         obs, info = self._observe_with_info()
         info["torque"] = u
         if terminated:

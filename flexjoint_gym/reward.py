@@ -84,5 +84,12 @@ def reward(e1, e2, a, a_prev, weights: tuple, minimum=min):
         minimum: ``min`` for floats, ``numpy.minimum`` for arrays.
     """
     w_e, w_v, w_u, w_d, c_e2, c_v2 = weights
-    da = a - a_prev
-    return -(w_e * minimum(e1 * e1, c_e2) + w_v * minimum(e2 * e2, c_v2) + w_u * a * a + w_d * da * da)
+    cost = w_e * minimum(e1 * e1, c_e2)
+    if w_v:  # terms whose weight is zero are skipped, not computed and multiplied by 0
+        cost += w_v * minimum(e2 * e2, c_v2)
+    if w_u:
+        cost += w_u * (a * a)
+    if w_d:
+        da = a - a_prev
+        cost += w_d * (da * da)
+    return -cost

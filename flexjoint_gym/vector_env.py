@@ -18,7 +18,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from flexjoint_gym import core
-from flexjoint_gym.dynamics import integrate
+from flexjoint_gym.dynamics import integrate, plant_coefficients
 from flexjoint_gym.params import FlexibleJointParams
 from flexjoint_gym.reward import reward
 from flexjoint_gym.scenarios import Scenario, ScenarioName, get_scenario
@@ -133,8 +133,9 @@ class FlexibleJointVectorEnv(VectorEnv):
         first_dist = sc.disturbance.sample(np.random.default_rng(0))
         self._ref_theta = np.zeros((n, np.size(first_ref)))
         self._dist_theta = np.zeros((n, np.size(first_dist)))
-        coeffs = sc.params.coefficients()
-        self._coeffs = tuple(np.full(n, c) for c in coeffs) if self._randomized else coeffs
+        # Randomization is relative, so a damping that is zero stays zero (None: skipped).
+        coeffs = plant_coefficients(sc.params)
+        self._coeffs = tuple(None if c is None else np.full(n, c) for c in coeffs) if self._randomized else coeffs
         self._noise = np.zeros((n, self._n_steps + 1, 4), np.float32) if sc.has_noise else None
         self._drawn = [{} for _ in range(n)]
         self._autoreset = np.zeros(n, dtype=bool)
@@ -236,7 +237,8 @@ class FlexibleJointVectorEnv(VectorEnv):
             self._dist_theta[i] = ep.disturbance_theta
             if self._randomized:
                 for c, value in zip(self._coeffs, ep.params.coefficients()):
-                    c[i] = value
+                    if c is not None:
+                        c[i] = value
             if self._noise is not None:
                 self._noise[i] = ep.noise
             self._drawn[i] = ep.drawn_params
