@@ -3,15 +3,18 @@
 With e1 = x1 − xd [rad], e2 = x2 − xd' [rad/s], the normalized action a ∈ [−1, 1]
 (torque u = max_torque · a) and the previous step's action a⁻::
 
-    r = −( w_e · min(|e1|, c_e)²  +  w_v · min(|e2|, c_v)²  +  w_u · a²  +  w_Δ · (a − a⁻)² )
+    r = −( w_e · min(|e1|, c_e)²  +  w_a · min(|e1|, c_e)  +  w_v · min(|e2|, c_v)²
+           +  w_u · a²  +  w_Δ · (a − a⁻)² )
 
 The errors are clipped at c_e and c_v so that the reward stays bounded:
 
-    −(w_e c_e² + w_v c_v² + w_u + 4 w_Δ)  ≤  r  ≤  0,
+    −(w_e c_e² + w_a c_e + w_v c_v² + w_u + 4 w_Δ)  ≤  r  ≤  0,
 
 with r = 0 only when the link follows the reference exactly with zero torque. With
-the default weights the lower bound is −(π² + 0.01·10² + 0.01 + 0) = −10.88.
-The last term penalizes changes of the action between steps (chattering).
+the default weights the lower bound is −(π² + 0 + 0.01·10² + 0.01 + 0) = −10.88.
+The quadratic term alone gives a vanishing gradient near zero error; the absolute term
+w_a keeps a constant pull there. The last term penalizes changes of the action between
+steps (chattering).
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ class RewardWeights:
 
     Attributes:
         error: w_e, per rad² of link-angle error e1.
+        abs_error: w_a, per rad of |e1|.
         velocity_error: w_v, per (rad/s)² of link-velocity error e2.
         effort: w_u, per unit of squared normalized action a².
         action_change: w_Δ, per unit of squared action change (a − a⁻)².
@@ -34,6 +38,7 @@ class RewardWeights:
     """
 
     error: float = 1.0
+    abs_error: float = 0.0
     velocity_error: float = 0.01
     effort: float = 0.01
     action_change: float = 0.0
@@ -41,7 +46,7 @@ class RewardWeights:
     velocity_error_clip: float = 10.0
 
     def __post_init__(self) -> None:
-        for name in ("error", "velocity_error", "effort", "action_change"):
+        for name in ("error", "abs_error", "velocity_error", "effort", "action_change"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"RewardWeights.{name} must be a finite number >= 0, got {value!r}")
@@ -55,19 +60,21 @@ class RewardWeights:
         """The smallest reward any step can give."""
         return -(
             self.error * self.error_clip**2
+            + self.abs_error * self.error_clip
             + self.velocity_error * self.velocity_error_clip**2
             + self.effort
             + 4.0 * self.action_change
         )
 
     def as_tuple(self) -> tuple[float, ...]:
-        """``(w_e, w_v, w_u, w_Δ, c_e², c_v²)`` as floats, the form :func:`reward` takes."""
+        """``(w_e, w_a, w_v, w_u, w_Δ, c_e, c_v²)`` as floats, the form :func:`reward` takes."""
         return (
             float(self.error),
+            float(self.abs_error),
             float(self.velocity_error),
             float(self.effort),
             float(self.action_change),
-            float(self.error_clip) ** 2,
+            float(self.error_clip),
             float(self.velocity_error_clip) ** 2,
         )
 
@@ -83,9 +90,11 @@ def reward(e1, e2, a, a_prev, weights: tuple, minimum=min):
         weights: :meth:`RewardWeights.as_tuple`.
         minimum: ``min`` for floats, ``numpy.minimum`` for arrays.
     """
-    w_e, w_v, w_u, w_d, c_e2, c_v2 = weights
-    cost = w_e * minimum(e1 * e1, c_e2)
-    if w_v:  # terms whose weight is zero are skipped, not computed and multiplied by 0
+    w_e, w_a, w_v, w_u, w_d, c_e, c_v2 = weights
+    cost = w_e * minimum(e1 * e1, c_e * c_e)
+    if w_a:  # terms whose weight is zero are skipped, not computed and multiplied by 0
+        cost += w_a * minimum(abs(e1), c_e)
+    if w_v:
         cost += w_v * minimum(e2 * e2, c_v2)
     if w_u:
         cost += w_u * (a * a)

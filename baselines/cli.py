@@ -1,0 +1,101 @@
+"""The ``flexjoint`` command: ``train`` an agent, ``compare`` every controller, ``reproduce`` the paper.
+
+    flexjoint compare                      # the main job: SMC vs LQR vs FL vs RL, with tables and plots
+    flexjoint train --algo sac --out runs/sac
+    flexjoint train --resume runs/sac      # continue an interrupted run
+    python -m baselines.cli ...            # the same without the console script
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+from collections.abc import Sequence
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(float(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value <= 0 or value != float(text):
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def _train(args: argparse.Namespace, argv: Sequence[str]) -> int:
+    from baselines.train import train
+
+    if args.resume is None and (args.algo is None or args.out is None):
+        raise SystemExit("flexjoint train: --algo and --out are required (or --resume DIR)")
+    manifest = train(
+        algo=args.algo or "",
+        scenario=args.scenario,
+        seed=args.seed,
+        timesteps=args.timesteps,
+        out=args.resume or args.out,
+        resume=args.resume is not None,
+        force=args.force,
+        checkpoint_every=args.checkpoint_every,
+        progress_bar=not args.no_progress,
+        evaluate_seeds=args.eval_seeds,
+        command="flexjoint " + " ".join(shlex.quote(a) for a in argv),
+    )
+    ev = manifest.get("evaluation", {})
+    print(
+        f"{manifest['algo']}: {manifest['timesteps']} steps in {manifest['wall_seconds']:.0f} s "
+        f"({manifest['env_steps_per_second']:.0f} steps/s); e1 RMSE {ev.get('e1_rmse')}, "
+        f"steady RMSE {ev.get('e1_rmse_after')}, RMS torque {ev.get('torque_rms')}"
+    )
+    return 0
+
+
+def _compare(args: argparse.Namespace, argv: Sequence[str]) -> int:
+    from baselines.compare import main as compare_main
+
+    return compare_main(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from baselines.agents import Algo
+    from flexjoint_gym.scenarios import ScenarioName
+
+    parser = argparse.ArgumentParser(prog="flexjoint", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    t = sub.add_parser("train", help="train an RL agent with stable-baselines3")
+    t.add_argument("--algo", choices=[a.value for a in Algo], help="the algorithm")
+    t.add_argument("--scenario", default=ScenarioName.TRACKING.value, choices=[s.value for s in ScenarioName])
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--timesteps", type=_positive_int, default=None, help="env steps (default: the YAML's n_timesteps)")
+    t.add_argument("--out", help="the run folder")
+    t.add_argument("--resume", metavar="DIR", help="continue the interrupted run in DIR from its last checkpoint")
+    t.add_argument("--force", action="store_true", help="replace a run already in --out")
+    t.add_argument("--checkpoint-every", type=_positive_int, default=50_000, metavar="K", help="steps between checkpoints")
+    t.add_argument("--eval-seeds", type=int, default=5, help="episodes evaluated after training (0: none)")
+    t.add_argument("--no-progress", action="store_true", help="no progress bar")
+    t.set_defaults(func=_train)
+
+    from baselines.compare import add_arguments
+
+    c = sub.add_parser("compare", help="benchmark every controller and agent on the scenario suite")
+    add_arguments(c)
+    c.set_defaults(func=_compare)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = build_parser().parse_args(argv)
+    from baselines.train import RunError
+
+    try:
+        return args.func(args, argv)
+    except (RunError, ValueError) as err:
+        print(f"flexjoint {args.command}: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

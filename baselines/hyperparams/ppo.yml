@@ -1,0 +1,26 @@
+# PPO on FlexibleJoint-v0, in the style of rl-baselines3-zoo's hyperparams/ppo.yml.
+# Starting point: the zoo's Pendulum-v1 block (n_steps 1024, gae_lambda 0.95, gamma 0.9,
+# n_epochs 10, ent_coef 0.0, learning_rate 1e-3, clip_range 0.2, use_sde True,
+# sde_sample_freq 4, normalize true). Changed for this plant: a 10 ms step makes a horizon
+# of a second 100 steps, so gamma 0.99; observations are already scaled features
+# (baselines/features.py), so no observation normalization, only the reward's.
+FlexibleJoint-v0:
+  n_envs: 16
+  n_timesteps: 3.0e6
+  policy: MlpPolicy
+  n_steps: 256
+  batch_size: 512
+  gae_lambda: 0.95
+  gamma: 0.99
+  n_epochs: 10
+  ent_coef: 0.0
+  learning_rate: 3.0e-4
+  clip_range: 0.2
+  use_sde: true
+  sde_sample_freq: 4
+  normalize_reward: true
+  policy_kwargs:
+    net_arch: [256, 256]
+    log_std_init: -2.0
+  env_kwargs:
+    reward_weights: {error: 100.0, abs_error: 10.0, velocity_error: 0.1, effort: 0.1, action_change: 1.0, error_clip: 1.0}

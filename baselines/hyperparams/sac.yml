@@ -1,0 +1,21 @@
+# SAC on FlexibleJoint-v0, in the style of rl-baselines3-zoo's hyperparams/sac.yml.
+# Starting point: the zoo's Pendulum-v1 block (n_timesteps 2e4, learning_rate 1e-3, defaults
+# otherwise). Changed for this plant: gamma 0.99 (100 steps of 10 ms per second of horizon),
+# a longer run, [128, 128] networks (twice the gradient steps per second of [256, 256] on
+# one CPU thread), and the reward of baselines/hyperparams/ppo.yml.
+FlexibleJoint-v0:
+  n_envs: 1
+  n_timesteps: 3.0e5
+  policy: MlpPolicy
+  learning_rate: 1.0e-3
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 5000
+  gamma: 0.99
+  tau: 0.005
+  train_freq: 1
+  gradient_steps: 1
+  policy_kwargs:
+    net_arch: [128, 128]
+  env_kwargs:
+    reward_weights: {error: 100.0, abs_error: 10.0, velocity_error: 0.1, effort: 0.1, action_change: 1.0, error_clip: 1.0}

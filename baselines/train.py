@@ -1,0 +1,291 @@
+"""Train PPO, SAC or TD3 on FlexibleJoint-v0 with stable-baselines3, resumably.
+
+Hyperparameters live in ``baselines/hyperparams/<algo>.yml``, one block per env id, in the
+style of rl-baselines3-zoo. A run folder holds::
+
+    config.json        the run's arguments and hyperparameters (written first)
+    checkpoint/        the last checkpoint: model.zip, replay_buffer.pkl (off-policy),
+                       state.json (steps done, wall time); every file replaced atomically
+    tb/                TensorBoard logs, if tensorboard is installed
+    model.zip          the final model
+    manifest.json      written last: algorithm, seed, timesteps, command, wall time,
+                       throughput and evaluation figures; its presence marks a finished run
+
+``--resume DIR`` continues an interrupted run from its last checkpoint; a finished run is
+never overwritten unless ``--force`` is given.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import shlex
+import shutil
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from baselines.agents import Algo, AgentPolicy
+from baselines.features import FeatureVecEnv
+from flexjoint_gym.scenarios import get_scenario
+
+ENV_ID = "FlexibleJoint-v0"
+HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
+_ACTIVATIONS = ("ReLU", "Tanh", "ELU", "LeakyReLU", "SiLU", "GELU")
+
+
+class RunError(RuntimeError):
+    """A training request that cannot be carried out (bad input, or a run in the way)."""
+
+
+def write_atomic(path: Path, data: bytes | str) -> None:
+    """Write ``data`` to ``path`` through a temporary file and ``os.replace``."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    with os.fdopen(fd, "wb") as f:
+        f.write(data.encode() if isinstance(data, str) else data)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def _save_atomic(save: Any, path: Path) -> None:
+    """Call ``save(tmp_path)`` (an SB3 saver), then move the file into place."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp{path.suffix}")
+    save(tmp)
+    os.replace(tmp, path)
+
+
+def load_hyperparams(algo: Algo, path: Path | None = None, env_id: str = ENV_ID) -> dict[str, Any]:
+    """The hyperparameter block of ``env_id`` in ``<algo>.yml`` (a copy)."""
+    import yaml
+
+    path = path or HYPERPARAMS_DIR / f"{algo.value}.yml"
+    blocks = yaml.safe_load(path.read_text())
+    if env_id not in blocks:
+        raise RunError(f"{path} has no block for {env_id}; blocks: {sorted(blocks)}")
+    return json.loads(json.dumps(blocks[env_id]))
+
+
+def _policy_kwargs(raw: dict[str, Any] | None) -> dict[str, Any]:
+    """YAML's policy_kwargs, with the activation named (no eval of strings, unlike the zoo)."""
+    import torch
+
+    kwargs = dict(raw or {})
+    if "activation_fn" in kwargs:
+        name = kwargs["activation_fn"]
+        if name not in _ACTIVATIONS:
+            raise RunError(f"policy_kwargs.activation_fn must be one of {_ACTIVATIONS}, got {name!r}")
+        kwargs["activation_fn"] = getattr(torch.nn, name)
+    return kwargs
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    algo: str
+    scenario: str
+    seed: int
+    timesteps: int
+    checkpoint_every: int
+    hyperparams: dict
+
+    def to_json(self) -> str:
+        return json.dumps(self.__dict__, indent=2)
+
+
+def make_vec_env(hp: dict[str, Any], scenario: str, seed: int):
+    """The training VecEnv: native batched env → SB3 adapter → features → monitor."""
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    from flexjoint_gym.sb3 import SB3VecEnv
+
+    venv = SB3VecEnv(int(hp.get("n_envs", 1)), scenario=scenario, **hp.get("env_kwargs", {}))
+    venv.seed(seed)
+    venv = VecMonitor(FeatureVecEnv(venv))
+    if hp.get("normalize_reward", False):
+        venv = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=hp.get("gamma", 0.99))
+    return venv
+
+
+def _model_kwargs(algo: Algo, hp: dict[str, Any], n_actions: int) -> dict[str, Any]:
+    kwargs = {k: v for k, v in hp.items() if k not in {"n_envs", "env_kwargs", "normalize_reward", "policy", "noise_std", "n_timesteps"}}
+    kwargs["policy_kwargs"] = _policy_kwargs(kwargs.get("policy_kwargs"))
+    if "noise_std" in hp:
+        from stable_baselines3.common.noise import NormalActionNoise
+
+        kwargs["action_noise"] = NormalActionNoise(np.zeros(n_actions), hp["noise_std"] * np.ones(n_actions))
+    if "train_freq" in kwargs and isinstance(kwargs["train_freq"], list):
+        kwargs["train_freq"] = tuple(kwargs["train_freq"])
+    return kwargs
+
+
+def _checkpoint_callback(run: Path, every: int, started: float, done_before: float):
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    class AtomicCheckpoint(BaseCallback):
+        """Every ``every`` steps, replace the checkpoint files one by one, state.json last."""
+
+        def __init__(self):
+            super().__init__()
+            self.last = 0
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps - self.last >= every:
+                self.last = self.num_timesteps
+                save_checkpoint(self.model, run, started, done_before)
+            return True
+
+    def save_checkpoint(model, run_dir, t0, before):
+        ck = run_dir / "checkpoint"
+        _save_atomic(model.save, ck / "model.zip")
+        if hasattr(model, "replay_buffer") and model.replay_buffer is not None:
+            _save_atomic(model.save_replay_buffer, ck / "replay_buffer.pkl")
+        env = model.get_env()
+        if isinstance(env, VecNormalize):
+            _save_atomic(env.save, ck / "vecnormalize.pkl")
+        state = {"num_timesteps": int(model.num_timesteps), "wall_seconds": before + time.time() - t0}
+        write_atomic(ck / "state.json", json.dumps(state))
+
+    return AtomicCheckpoint(), save_checkpoint
+
+
+def train(
+    algo: str,
+    scenario: str = "tracking",
+    seed: int = 0,
+    timesteps: int | None = None,
+    out: str | Path = "runs/run",
+    *,
+    resume: bool = False,
+    force: bool = False,
+    checkpoint_every: int = 50_000,
+    hyperparams: Path | None = None,
+    progress_bar: bool = True,
+    evaluate_seeds: int = 5,
+    command: str | None = None,
+) -> dict[str, Any]:
+    """Train (or resume) one agent and write its run folder; returns the manifest."""
+    import torch
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    torch.set_num_threads(1)
+    run = Path(out)
+    if resume:
+        if not (run / "config.json").is_file():
+            raise RunError(f"--resume: {run} holds no run (no config.json)")
+        if (run / "manifest.json").is_file():
+            raise RunError(f"--resume: the run in {run} is already finished (manifest.json exists)")
+        cfg = TrainConfig(**json.loads((run / "config.json").read_text()))
+    else:
+        a = Algo.parse(algo)
+        get_scenario(scenario)
+        if timesteps is not None and (not isinstance(timesteps, int) or timesteps <= 0):
+            raise RunError(f"--timesteps must be a positive integer, got {timesteps!r}")
+        if not isinstance(checkpoint_every, int) or checkpoint_every <= 0:
+            raise RunError(f"--checkpoint-every must be a positive integer, got {checkpoint_every!r}")
+        if run.exists() and any(run.iterdir()):
+            finished = (run / "manifest.json").is_file()
+            if not force:
+                what = "a finished run" if finished else "an unfinished run (continue it with --resume)"
+                raise RunError(f"{run} already holds {what}; pass --force to replace it")
+            shutil.rmtree(run)
+        hp = load_hyperparams(a, hyperparams)
+        steps = int(timesteps if timesteps is not None else float(hp.get("n_timesteps", 100_000)))
+        cfg = TrainConfig(a.value, scenario, int(seed), steps, int(checkpoint_every), hp)
+        write_atomic(run / "config.json", cfg.to_json())
+
+    a = Algo.parse(cfg.algo)
+    hp = cfg.hyperparams
+    venv = make_vec_env(hp, cfg.scenario, cfg.seed)
+    tb = str(run / "tb") if _has_tensorboard() else None
+    state_file = run / "checkpoint" / "state.json"
+    if resume and state_file.is_file():
+        state = json.loads(state_file.read_text())
+        if (run / "checkpoint" / "vecnormalize.pkl").is_file() and isinstance(venv, VecNormalize):
+            venv = VecNormalize.load(str(run / "checkpoint" / "vecnormalize.pkl"), venv.venv)
+        model = a.model_class.load(run / "checkpoint" / "model.zip", env=venv, device="cpu", tensorboard_log=tb)
+        if (run / "checkpoint" / "replay_buffer.pkl").is_file():
+            model.load_replay_buffer(run / "checkpoint" / "replay_buffer.pkl")
+        done_before, wall_before = int(state["num_timesteps"]), float(state["wall_seconds"])
+    else:
+        kwargs = _model_kwargs(a, hp, venv.action_space.shape[0])
+        model = a.model_class(hp.get("policy", "MlpPolicy"), venv, seed=cfg.seed, device="cpu", tensorboard_log=tb, verbose=0, **kwargs)
+        done_before, wall_before = 0, 0.0
+    t0 = time.time()
+    callback, save_checkpoint = _checkpoint_callback(run, cfg.checkpoint_every, t0, wall_before)
+    remaining = cfg.timesteps - done_before
+    if remaining > 0:
+        model.learn(remaining, callback=callback, progress_bar=progress_bar and _has_progress_bar(), reset_num_timesteps=not resume, tb_log_name=a.value)
+    wall = wall_before + time.time() - t0
+    save_checkpoint(model, run, t0, wall_before)
+    _save_atomic(model.save, run / "model.zip")
+    manifest = {
+        "name": a.value,
+        "algo": a.value,
+        "env_id": ENV_ID,
+        "scenario": cfg.scenario,
+        "seed": cfg.seed,
+        "timesteps": int(model.num_timesteps),
+        "command": command or f"flexjoint train --algo {a.value} --scenario {cfg.scenario} --seed {cfg.seed} --timesteps {cfg.timesteps} --out {shlex.quote(str(run))}",
+        "wall_seconds": round(wall, 1),
+        "env_steps_per_second": round(model.num_timesteps / wall, 1) if wall > 0 else None,
+        "dt": float(venv.get_attr("dt")[0]),
+        "max_torque": float(venv.get_attr("max_torque")[0]),
+        "params": {k: float(v) for k, v in dataclasses.asdict(venv.get_attr("params")[0]).items()},
+        "hyperparams": hp,
+        "torch_threads": torch.get_num_threads(),
+        "python": sys.version.split()[0],
+    }
+    venv.close()
+    if evaluate_seeds > 0:
+        policy = AgentPolicy(model, _nominal(manifest), manifest["dt"], manifest["max_torque"], a.value)
+        manifest["evaluation"] = evaluate_agent(policy, cfg.scenario, evaluate_seeds)
+    write_atomic(run / "manifest.json", json.dumps(manifest, indent=2))
+    return manifest
+
+
+def _nominal(manifest: dict[str, Any]):
+    from flexjoint_gym.params import FlexibleJointParams
+
+    return FlexibleJointParams(**manifest["params"])
+
+
+def evaluate_agent(policy: Any, scenario: str, n_seeds: int, first_seed: int = 10_000) -> dict[str, Any]:
+    """Median metrics over ``n_seeds`` episodes (seeds ``first_seed + i``), through the one rollout."""
+    import gymnasium as gym
+
+    from baselines.metrics import episode_metrics, rollout
+
+    env = gym.make(ENV_ID, scenario=scenario)
+    rows = [episode_metrics(rollout(env, policy, first_seed + i)) for i in range(n_seeds)]
+    keys = ("e1_rmse", "e1_rmse_after", "steady_amplitude", "torque_rms", "torque_tv_rate", "saturation_fraction")
+    out = {k: float(np.median([getattr(r, k) for r in rows])) for k in keys}
+    out["seeds"] = [first_seed + i for i in range(n_seeds)]
+    out["terminated"] = int(sum(r.terminated for r in rows))
+    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in out.items()}
+
+
+def _has_tensorboard() -> bool:
+    try:
+        import tensorboard  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _has_progress_bar() -> bool:
+    try:
+        import rich  # noqa: F401
+        import tqdm  # noqa: F401
+    except ImportError:
+        return False
+    return True
