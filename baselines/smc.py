@@ -45,13 +45,35 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from enum import Enum
+from types import MappingProxyType
 
 import numpy as np
 
 from baselines.policy import DEFAULT_MAX_TORQUE, ObservationPolicy
 from flexjoint_gym.params import FlexibleJointParams
 
-__all__ = ["SlidingModeController", "Switching"]
+__all__ = ["PAPER_GAINS", "TUNED_10MS_GAINS", "SlidingModeController", "Switching"]
+
+#: The paper's gains (Section 4; ERRATA.md, "The paper's settings"): the constructor's defaults.
+PAPER_GAINS = MappingProxyType({"alpha": (27.0, 27.0, 9.0), "epsilon": 0.5, "delta": 1.0, "rho": 1.0})
+
+_TUNED_10MS_POLE = 7.32  # the surface (s + p)³, p in 1/s
+#: Gains tuned for the environment's default 10 ms control period (sat switching, D = 0.4 and
+#: β = k/I + 0.1 as in the paper), chosen by ``python scripts/tune_smc.py --out docs/results``
+#: (the search, its objective and constraints are in docs/results/smc_tuning.md): among 1060
+#: candidates (α = (p³, 3p², 3p), ε, δ, ρ), the lowest RMSE of e1 after 2 s relative to the
+#: paper gains, over paper-regulation, paper-tracking-0.5hz, -1hz and 3 seeds of ``tracking``,
+#: with RMS torque ≤ 1.2×, total variation of u ≤ 2× and steady RMSE ≤ 1× the paper gains' on
+#: every episode. At 10 ms it lowers the steady error about tenfold (1 Hz: amplitude 0.20 → 0.023
+#: rad). Inside the layer σ decays at K = Γ/ε + δ = 105 /s, K·Ts = 1.05 < 2 (ERRATA.md, "Sampled data").
+TUNED_10MS_GAINS = MappingProxyType(
+    {
+        "alpha": (_TUNED_10MS_POLE**3, 3.0 * _TUNED_10MS_POLE**2, 3.0 * _TUNED_10MS_POLE),
+        "epsilon": 0.665,
+        "delta": 5.77,
+        "rho": 25.9,
+    }
+)
 
 
 class Switching(Enum):
@@ -256,6 +278,19 @@ class SlidingModeController(ObservationPolicy):
         self._switch_float = _SWITCH_FLOAT[self._switching]
         self._switch_array = _SWITCH_ARRAY[self._switching]
         self._scalar_model = params.batch_size is None
+
+    @classmethod
+    def tuned_for_10ms(
+        cls,
+        params: FlexibleJointParams = FlexibleJointParams(),  # noqa: B008 - frozen, immutable
+        max_torque: float = DEFAULT_MAX_TORQUE,
+        switching: Switching | str = Switching.SAT,
+    ) -> SlidingModeController:
+        """The SMC with :data:`TUNED_10MS_GAINS`, the gains tuned for a 10 ms control period.
+
+        For an env: ``SlidingModeController.for_env(env, **TUNED_10MS_GAINS)``.
+        """
+        return cls(params, max_torque=max_torque, switching=switching, **TUNED_10MS_GAINS)
 
     # -- read-only configuration ---------------------------------------------------------
     @property
