@@ -49,19 +49,28 @@ def write_atomic(path: Path, data: bytes | str) -> None:
     """Write ``data`` to ``path`` through a temporary file and ``os.replace``."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    with os.fdopen(fd, "wb") as f:
-        f.write(data.encode() if isinstance(data, str) else data)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    try:
+        os.chmod(tmp, 0o644)  # mkstemp makes it private; these are ordinary result files
+        with os.fdopen(fd, "wb") as f:
+            f.write(data.encode() if isinstance(data, str) else data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:  # an interrupted write leaves the old file, and no temporary one
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 def _save_atomic(save: Any, path: Path) -> None:
     """Call ``save(tmp_path)`` (an SB3 saver), then move the file into place."""
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp{path.suffix}")
-    save(tmp)
-    os.replace(tmp, path)
+    try:
+        save(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def load_hyperparams(algo: Algo, path: Path | None = None, env_id: str = ENV_ID) -> dict[str, Any]:
@@ -132,16 +141,27 @@ def _checkpoint_callback(run: Path, every: int, started: float, done_before: flo
     from stable_baselines3.common.vec_env import VecNormalize
 
     class AtomicCheckpoint(BaseCallback):
-        """Every ``every`` steps, replace the checkpoint files one by one, state.json last."""
+        """Every ``every`` steps, replace the checkpoint files one by one, state.json last.
+
+        A checkpoint is taken when a rollout starts, i.e. after the update on the steps
+        collected so far: a PPO checkpoint never counts the steps of a half-collected rollout
+        (which a resumed run would collect again), and an off-policy checkpoint holds every
+        counted step in its replay buffer (``_on_step`` comes before the step is stored).
+        """
 
         def __init__(self):
             super().__init__()
             self.last = 0
 
-        def _on_step(self) -> bool:
-            if self.num_timesteps - self.last >= every:
-                self.last = self.num_timesteps
+        def _on_training_start(self) -> None:
+            self.last = self.model.num_timesteps  # a resumed run does not checkpoint at once
+
+        def _on_rollout_start(self) -> None:
+            if self.model.num_timesteps - self.last >= every:
+                self.last = self.model.num_timesteps
                 save_checkpoint(self.model, run, started, done_before)
+
+        def _on_step(self) -> bool:
             return True
 
     def save_checkpoint(model, run_dir, t0, before):
@@ -190,6 +210,8 @@ def train(
         get_scenario(scenario)
         if timesteps is not None and (not isinstance(timesteps, int) or timesteps <= 0):
             raise RunError(f"--timesteps must be a positive integer, got {timesteps!r}")
+        if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32:
+            raise RunError(f"--seed must be an integer in [0, 2**32), got {seed!r}")
         if not isinstance(checkpoint_every, int) or checkpoint_every <= 0:
             raise RunError(f"--checkpoint-every must be a positive integer, got {checkpoint_every!r}")
         if run.exists() and any(run.iterdir()):
@@ -263,12 +285,14 @@ def evaluate_agent(policy: Any, scenario: str, n_seeds: int, first_seed: int = 1
     """Median metrics over ``n_seeds`` episodes (seeds ``first_seed + i``), through the one rollout."""
     import gymnasium as gym
 
+    from baselines.compare import STEADY_FROM  # e1_rmse_after as the benchmark defines it (t > 5 s)
     from baselines.metrics import episode_metrics, rollout
 
     env = gym.make(ENV_ID, scenario=scenario)
-    rows = [episode_metrics(rollout(env, policy, first_seed + i)) for i in range(n_seeds)]
+    rows = [episode_metrics(rollout(env, policy, first_seed + i), transient_time=STEADY_FROM) for i in range(n_seeds)]
     keys = ("e1_rmse", "e1_rmse_after", "steady_amplitude", "torque_rms", "torque_tv_rate", "saturation_fraction")
     out = {k: float(np.median([getattr(r, k) for r in rows])) for k in keys}
+    out["steady_from"] = STEADY_FROM
     out["seeds"] = [first_seed + i for i in range(n_seeds)]
     out["terminated"] = int(sum(r.terminated for r in rows))
     return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in out.items()}

@@ -13,7 +13,7 @@ from flexjoint_gym import core
 from flexjoint_gym.dynamics import integrate, plant_coefficients
 from flexjoint_gym.params import FlexibleJointParams
 from flexjoint_gym.reward import reward
-from flexjoint_gym.scenarios import Scenario, ScenarioName, get_scenario
+from flexjoint_gym.scenarios import Scenario, ScenarioName, resolve_scenario
 
 
 def action_to_unit(action: Any) -> float:
@@ -96,11 +96,13 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
 
     With e1 = x1 − xd, e2 = x2 − xd', the normalized action a and the previous one a⁻::
 
-        r = −( w_e min(|e1|, c_e)² + w_v min(|e2|, c_v)² + w_u a² + w_Δ (a − a⁻)² )
+        r = −( w_e min(|e1|, c_e)² + w_a min(|e1|, c_e) + w_v min(|e2|, c_v)²
+               + w_u a² + w_Δ (a − a⁻)² )
 
-    so −(w_e c_e² + w_v c_v² + w_u + 4 w_Δ) ≤ r ≤ 0. With the defaults
-    (w_e = 1, w_v = 0.01, w_u = 0.01, w_Δ = 0, c_e = π rad, c_v = 10 rad/s) the
-    minimum is −10.88 and the maximum 0 (exact tracking with zero torque).
+    so −(w_e c_e² + w_a c_e + w_v c_v² + w_u + 4 w_Δ) ≤ r ≤ 0. With the defaults
+    (w_e = 1, w_a = 0, w_v = 0.01, w_u = 0.01, w_Δ = 0, c_e = π rad, c_v = 10 rad/s)
+    the minimum is −10.88 and the maximum 0 (exact tracking with zero torque). The
+    weights are the ``reward_weights`` argument (:class:`~flexjoint_gym.RewardWeights`).
 
     ## Starting State
 
@@ -169,19 +171,7 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
         reward_weights: Any = None,
         render_mode: str | None = None,
     ):
-        self.scenario: Scenario = get_scenario(scenario).with_overrides(
-            params=params,
-            reference=reference,
-            disturbance=disturbance,
-            dt=dt,
-            substeps=substeps,
-            max_torque=max_torque,
-            episode_seconds=episode_seconds,
-            initial_state=initial_state,
-            param_randomization=param_randomization,
-            observation_noise=observation_noise,
-            reward_weights=reward_weights,
-        )
+        self.scenario: Scenario = resolve_scenario(scenario, locals())
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
         self.render_mode = render_mode

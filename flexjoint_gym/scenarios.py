@@ -267,6 +267,16 @@ SCENARIOS: dict[ScenarioName, Scenario] = {
 }
 
 
+def resolve_scenario(scenario: str | ScenarioName | Scenario, arguments: Mapping[str, Any]) -> Scenario:
+    """The scenario with those of ``arguments`` that name a :class:`Scenario` field applied.
+
+    The environments pass their keyword arguments (``locals()``), whose names are the
+    scenario's field names; ``None`` means "keep the scenario's value".
+    """
+    fields = {f.name for f in dataclasses.fields(Scenario)} - {"name"}
+    return get_scenario(scenario).with_overrides(**{k: v for k, v in arguments.items() if k in fields})
+
+
 def get_scenario(scenario: str | ScenarioName | Scenario) -> Scenario:
     """The named preset (or the :class:`Scenario` itself). An unknown name raises ``ValueError``."""
     if isinstance(scenario, Scenario):

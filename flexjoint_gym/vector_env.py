@@ -21,7 +21,7 @@ from flexjoint_gym import core
 from flexjoint_gym.dynamics import integrate, plant_coefficients
 from flexjoint_gym.params import FlexibleJointParams
 from flexjoint_gym.reward import reward
-from flexjoint_gym.scenarios import Scenario, ScenarioName, get_scenario
+from flexjoint_gym.scenarios import Scenario, ScenarioName, resolve_scenario
 
 
 class FlexibleJointVectorEnv(VectorEnv):
@@ -61,19 +61,7 @@ class FlexibleJointVectorEnv(VectorEnv):
     ):
         if not (isinstance(num_envs, (int, np.integer)) and num_envs >= 1):
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
-        sc = get_scenario(scenario).with_overrides(
-            params=params,
-            reference=reference,
-            disturbance=disturbance,
-            dt=dt,
-            substeps=substeps,
-            max_torque=max_torque,
-            episode_seconds=episode_seconds,
-            initial_state=initial_state,
-            param_randomization=param_randomization,
-            observation_noise=observation_noise,
-            reward_weights=reward_weights,
-        )
+        sc = resolve_scenario(scenario, locals())
         if max_episode_steps is not None:
             if not (isinstance(max_episode_steps, (int, np.integer)) and max_episode_steps >= 1):
                 raise ValueError(f"max_episode_steps must be an integer >= 1, got {max_episode_steps!r}")

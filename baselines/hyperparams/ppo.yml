@@ -3,7 +3,9 @@
 # n_epochs 10, ent_coef 0.0, learning_rate 1e-3, clip_range 0.2, use_sde True,
 # sde_sample_freq 4, normalize true). Changed for this plant: a 10 ms step makes a horizon
 # of a second 100 steps, so gamma 0.99; observations are already scaled features
-# (baselines/features.py), so no observation normalization, only the reward's.
+# (baselines/features.py), so no observation normalization, only the reward's; the gSDE
+# policy squashes its output with tanh, as SAC does, so that the mean cannot sit beyond the
+# torque limit (unsquashed, PPO learned to bang between the limits).
 FlexibleJoint-v0:
   n_envs: 16
   n_timesteps: 3.0e6
@@ -22,5 +24,6 @@ FlexibleJoint-v0:
   policy_kwargs:
     net_arch: [256, 256]
     log_std_init: -2.0
+    squash_output: true
   env_kwargs:
-    reward_weights: {error: 100.0, abs_error: 10.0, velocity_error: 0.1, effort: 0.1, action_change: 1.0, error_clip: 1.0}
+    reward_weights: {error: 100.0, abs_error: 10.0, velocity_error: 0.1, effort: 1.0, action_change: 10.0, error_clip: 1.0}

@@ -18,4 +18,4 @@ FlexibleJoint-v0:
   policy_kwargs:
     net_arch: [128, 128]
   env_kwargs:
-    reward_weights: {error: 100.0, abs_error: 10.0, velocity_error: 0.1, effort: 0.1, action_change: 1.0, error_clip: 1.0}
+    reward_weights: {error: 100.0, abs_error: 10.0, velocity_error: 0.1, effort: 1.0, action_change: 10.0, error_clip: 1.0}
