@@ -1,4 +1,4 @@
-"""The ``flexjoint`` command: ``train`` an agent, ``compare`` every controller, ``reproduce`` the paper.
+"""The ``flexjoint`` command: ``train`` an agent, ``compare`` every controller and agent.
 
     flexjoint compare                      # the main job: SMC vs LQR vs FL vs RL, with tables and plots
     flexjoint train --algo sac --out runs/sac
@@ -17,7 +17,7 @@ from collections.abc import Sequence
 def _positive_int(text: str) -> int:
     try:
         value = int(float(text))
-    except ValueError:
+    except (ValueError, OverflowError):  # OverflowError: "inf"
         raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
     if value <= 0 or value != float(text):
         raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")

@@ -214,6 +214,8 @@ def train(
             raise RunError(f"--seed must be an integer in [0, 2**32), got {seed!r}")
         if not isinstance(checkpoint_every, int) or checkpoint_every <= 0:
             raise RunError(f"--checkpoint-every must be a positive integer, got {checkpoint_every!r}")
+        if run.exists() and not run.is_dir():
+            raise RunError(f"{run} is a file, not a run folder")
         if run.exists() and any(run.iterdir()):
             finished = (run / "manifest.json").is_file()
             if not force:
@@ -237,7 +239,8 @@ def train(
         model = a.model_class.load(run / "checkpoint" / "model.zip", env=venv, device="cpu", tensorboard_log=tb)
         if (run / "checkpoint" / "replay_buffer.pkl").is_file():
             model.load_replay_buffer(run / "checkpoint" / "replay_buffer.pkl")
-        done_before, wall_before = int(state["num_timesteps"]), float(state["wall_seconds"])
+        # the model's own count: state.json is replaced last, so it may lag a newer model.zip
+        done_before, wall_before = int(model.num_timesteps), float(state["wall_seconds"])
     else:
         kwargs = _model_kwargs(a, hp, venv.action_space.shape[0])
         model = a.model_class(hp.get("policy", "MlpPolicy"), venv, seed=cfg.seed, device="cpu", tensorboard_log=tb, verbose=0, **kwargs)

@@ -1,0 +1,70 @@
+"""Tiny training runs for the tests: a few-unit network, 2 copies, 1-second episodes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+
+import baselines.train as tr
+
+N_ENVS = 2
+ROLLOUT = 64 * N_ENVS  # PPO's n_steps · n_envs
+ENV_KWARGS = {"episode_seconds": 1.0}  # episode ends (and terminal observations) within a short run
+TINY = {
+    "ppo": {  # the features of the shipped block: gSDE, squashed output, reward normalization
+        "n_envs": N_ENVS,
+        "n_steps": 64,
+        "batch_size": 64,
+        "n_epochs": 2,
+        "use_sde": True,
+        "sde_sample_freq": 4,
+        "normalize_reward": True,
+        "policy_kwargs": {"net_arch": [8], "log_std_init": -2.0, "squash_output": True, "activation_fn": "Tanh"},
+        "env_kwargs": ENV_KWARGS,
+    },
+    "sac": {
+        "n_envs": N_ENVS,
+        "buffer_size": 5000,
+        "batch_size": 32,
+        "learning_starts": 100,
+        "train_freq": 1,
+        "gradient_steps": 1,
+        "policy_kwargs": {"net_arch": [8]},
+        "env_kwargs": ENV_KWARGS,
+    },
+    "td3": {
+        "n_envs": N_ENVS,
+        "buffer_size": 5000,
+        "batch_size": 32,
+        "learning_starts": 100,
+        "train_freq": [1, "step"],
+        "gradient_steps": 1,
+        "noise_std": 0.1,
+        "policy_kwargs": {"net_arch": [8]},
+        "env_kwargs": ENV_KWARGS,
+    },
+}
+
+
+def tiny_yaml(folder: Path, algo: str, **changes) -> Path:
+    path = folder / f"tiny_{algo}.yml"
+    path.write_text(yaml.safe_dump({tr.ENV_ID: {**TINY[algo], **changes}}))
+    return path
+
+
+def run_tiny(folder: Path, algo: str, timesteps: int, name: str = "run", **kwargs) -> dict:
+    kwargs.setdefault("evaluate_seeds", 0)
+    return tr.train(
+        algo,
+        scenario="paper-regulation",
+        timesteps=timesteps,
+        out=folder / name,
+        hyperparams=tiny_yaml(folder, algo),
+        progress_bar=False,
+        **kwargs,
+    )
+
+
+def temporary_files(folder: Path) -> list[Path]:
+    return [p for p in folder.rglob("*") if ".tmp" in p.name]

@@ -1,0 +1,316 @@
+"""Tests of baselines.train: short runs of each algorithm, resuming, atomic files, seeding.
+
+Every run here uses a tiny hyperparameter block (a few-unit network, 2 copies, 1-second
+episodes so that episode ends occur during training) passed through ``hyperparams=``;
+the shipped YAML blocks are only checked to build their models.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+torch = pytest.importorskip("torch")
+yaml = pytest.importorskip("yaml")
+
+import gymnasium as gym  # noqa: E402
+from _training import N_ENVS, ROLLOUT, TINY, run_tiny, temporary_files  # noqa: E402
+from stable_baselines3.common.save_util import load_from_pkl  # noqa: E402
+
+import baselines.train as tr  # noqa: E402
+from baselines import cli  # noqa: E402
+from baselines.agents import AgentPolicy, Algo  # noqa: E402
+from baselines.metrics import episode_metrics, rollout  # noqa: E402
+
+MANIFEST_KEYS = {
+    "algo",
+    "seed",
+    "timesteps",
+    "command",
+    "wall_seconds",
+    "env_steps_per_second",
+    "evaluation",
+    "dt",
+    "params",
+}
+
+
+@pytest.fixture(autouse=True)
+def _one_thread():
+    torch.set_num_threads(1)
+
+
+class Interrupted(Exception):
+    """Stands for a crash or a Ctrl-C in the middle of training."""
+
+
+def instrument(monkeypatch, stop_at: int | None = None) -> dict:
+    """Wrap the checkpoint callback: count the env steps of this run, note what the model
+    held at its first step, and raise :class:`Interrupted` once ``stop_at`` steps are done."""
+    real = tr._checkpoint_callback
+    seen = {"steps": 0}
+
+    def wrapped(run, every, started, done_before):
+        callback, save = real(run, every, started, done_before)
+        on_step = callback.on_step
+
+        def counting_on_step() -> bool:
+            model = callback.model
+            if seen["steps"] == 0:
+                seen["first_num_timesteps"] = model.num_timesteps - model.n_envs
+                if getattr(model, "replay_buffer", None) is not None:
+                    seen["replay_transitions"] = model.replay_buffer.size() * model.n_envs
+                if hasattr(model.get_env(), "ret_rms"):
+                    seen["return_count"] = model.get_env().ret_rms.count
+            seen["steps"] += model.n_envs
+            if stop_at is not None and model.num_timesteps >= stop_at:
+                raise Interrupted
+            return on_step()
+
+        callback.on_step = counting_on_step
+        return callback, save
+
+    monkeypatch.setattr(tr, "_checkpoint_callback", wrapped)
+    return seen
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("algo", [a.value for a in Algo])
+def test_short_run_writes_a_loadable_agent(tmp_path, algo):
+    total = 8 * ROLLOUT
+    manifest = run_tiny(tmp_path, algo, total, checkpoint_every=3 * ROLLOUT, evaluate_seeds=1, command=None)
+    run = tmp_path / "run"
+    for name in ("config.json", "model.zip", "manifest.json", "checkpoint/model.zip", "checkpoint/state.json"):
+        assert (run / name).is_file(), name
+    assert (run / "checkpoint/replay_buffer.pkl").is_file() == (algo != "ppo")
+    assert (run / "checkpoint/vecnormalize.pkl").is_file() == (algo == "ppo")
+    assert temporary_files(run) == []
+
+    assert json.loads((run / "manifest.json").read_text()) == manifest
+    assert MANIFEST_KEYS <= set(manifest)
+    assert manifest["algo"] == algo and manifest["seed"] == 0 and manifest["timesteps"] == total
+    assert manifest["command"].startswith(f"flexjoint train --algo {algo} --scenario paper-regulation --seed 0")
+    assert manifest["wall_seconds"] > 0
+    rate, wall = manifest["env_steps_per_second"], manifest["wall_seconds"]  # wall rounded to 0.1 s
+    assert rate * (wall - 0.051) <= total <= rate * (wall + 0.051)
+    assert manifest["dt"] == 0.01 and manifest["hyperparams"] == TINY[algo]
+    ev = manifest["evaluation"]
+    assert ev["seeds"] == [10_000] and ev["steady_from"] == 5.0 and ev["terminated"] in (0, 1)
+    assert json.loads((run / "checkpoint/state.json").read_text())["num_timesteps"] == total
+    config = json.loads((run / "config.json").read_text())
+    assert config["timesteps"] == total and config["hyperparams"] == TINY[algo]
+
+    policy = AgentPolicy.load(run)
+    assert isinstance(policy.model, Algo(algo).model_class) and policy.model.num_timesteps == total
+    assert policy.dt == 0.01 and policy.name == algo
+    env = gym.make(tr.ENV_ID, scenario="paper-regulation", episode_seconds=0.3)
+    obs, _ = env.reset(seed=0)
+    action, state = policy.predict(obs)
+    assert action.shape == (1,) and action.dtype == np.float32 and np.all(np.abs(action) <= 1.0)
+    assert state[0].shape == (1,) and state[1].shape == (1,)
+    traj = rollout(env, policy, seed=0)
+    assert traj.n_steps == 30 and np.all(np.isfinite(traj.torque)) and np.all(np.abs(traj.torque) <= 100.0)
+
+    # the saved agent, evaluated by hand, gives the manifest's evaluation figures exactly
+    by_hand = episode_metrics(
+        rollout(gym.make(tr.ENV_ID, scenario="paper-regulation"), policy, 10_000), transient_time=5.0
+    )
+    for key in ("e1_rmse", "e1_rmse_after", "steady_amplitude", "torque_rms", "torque_tv_rate", "saturation_fraction"):
+        value = getattr(by_hand, key)
+        assert ev[key] == (value if np.isfinite(value) else None), key
+    assert ev["terminated"] == int(by_hand.terminated)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_resume_continues_from_the_last_checkpoint(tmp_path, monkeypatch, capsys, algo):
+    total, every, stop_at = 8 * ROLLOUT, 200, 650
+    # PPO checkpoints at rollout starts (every 128 steps): 256 and 512 are the ones >= 200 apart.
+    # SAC and TD3 start a rollout at every step (2 env steps): 200, 400 and 600.
+    expected_checkpoint = 512 if algo == "ppo" else 600
+    instrument(monkeypatch, stop_at=stop_at)
+    with pytest.raises(Interrupted):
+        run_tiny(tmp_path, algo, total, checkpoint_every=every)
+    run = tmp_path / "run"
+    assert (run / "config.json").is_file() and not (run / "manifest.json").exists() and not (run / "model.zip").exists()
+    state = json.loads((run / "checkpoint/state.json").read_text())
+    assert state["num_timesteps"] == expected_checkpoint
+    if algo != "ppo":  # the replay buffer holds every step the checkpoint counts
+        buffer = load_from_pkl(run / "checkpoint/replay_buffer.pkl")
+        assert buffer.size() * N_ENVS == expected_checkpoint
+    assert temporary_files(run) == []
+
+    # an unfinished run is refused without --resume
+    with pytest.raises(tr.RunError, match="unfinished run"):
+        run_tiny(tmp_path, algo, total)
+
+    monkeypatch.undo()
+    seen = instrument(monkeypatch)
+    assert cli.main(["train", "--resume", str(run), "--no-progress", "--eval-seeds", "0"]) == 0
+    assert f"{algo}: {total} steps" in capsys.readouterr().out
+    assert seen["first_num_timesteps"] == expected_checkpoint  # it went on from the checkpoint ...
+    assert seen["steps"] == total - expected_checkpoint  # ... and did only the remaining steps
+    if algo == "ppo":
+        assert seen["return_count"] > expected_checkpoint / 2  # VecNormalize's statistics came back
+    else:
+        assert seen["replay_transitions"] == expected_checkpoint  # and so did the replay buffer
+    manifest = json.loads((run / "manifest.json").read_text())
+    assert manifest["timesteps"] == total and manifest["seed"] == 0
+    assert manifest["wall_seconds"] >= round(state["wall_seconds"], 1)
+    assert AgentPolicy.load(run).model.num_timesteps == total
+    assert json.loads((run / "checkpoint/state.json").read_text())["num_timesteps"] == total
+    assert temporary_files(run) == []
+
+    # An interruption after the last checkpoint (model.zip and manifest.json never written):
+    # the resumed run trains no further and writes them.
+    (run / "manifest.json").unlink()
+    (run / "model.zip").unlink()
+    monkeypatch.undo()
+    seen = instrument(monkeypatch)
+    manifest = tr.train(algo, out=run, resume=True, progress_bar=False, evaluate_seeds=0)
+    assert seen["steps"] == 0 and manifest["timesteps"] == total
+    assert (run / "model.zip").is_file() and (run / "manifest.json").is_file()
+
+
+def test_resume_without_a_checkpoint_starts_afresh(tmp_path, monkeypatch):
+    instrument(monkeypatch, stop_at=ROLLOUT)  # interrupted before the first checkpoint
+    with pytest.raises(Interrupted):
+        run_tiny(tmp_path, "ppo", 2 * ROLLOUT, checkpoint_every=10 * ROLLOUT)
+    assert not (tmp_path / "run/checkpoint").exists()
+    monkeypatch.undo()
+    seen = instrument(monkeypatch)
+    manifest = tr.train("ppo", out=tmp_path / "run", resume=True, progress_bar=False, evaluate_seeds=0)
+    assert seen["steps"] == 2 * ROLLOUT and manifest["timesteps"] == 2 * ROLLOUT
+
+
+def test_resume_counts_the_steps_of_the_model_not_of_a_lagging_state_file(tmp_path, monkeypatch):
+    """Interrupted between replacing checkpoint/model.zip and state.json (state.json lags)."""
+    total = 6 * ROLLOUT
+    instrument(monkeypatch, stop_at=4 * ROLLOUT + 1)
+    with pytest.raises(Interrupted):
+        run_tiny(tmp_path, "ppo", total, checkpoint_every=ROLLOUT)
+    state_file = tmp_path / "run/checkpoint/state.json"
+    state = json.loads(state_file.read_text())
+    assert state["num_timesteps"] == 4 * ROLLOUT
+    state_file.write_text(json.dumps({**state, "num_timesteps": 3 * ROLLOUT}))
+    monkeypatch.undo()
+    seen = instrument(monkeypatch)
+    manifest = tr.train("ppo", out=tmp_path / "run", resume=True, progress_bar=False, evaluate_seeds=0)
+    assert seen["steps"] == 2 * ROLLOUT and manifest["timesteps"] == total
+
+
+def _parameters(run: Path) -> dict:
+    return {k: v.clone() for k, v in AgentPolicy.load(run).model.policy.state_dict().items()}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_same_seed_same_run(tmp_path, algo):
+    steps = 3 * ROLLOUT
+    runs = [run_tiny(tmp_path, algo, steps, name=f"seed{seed}-{i}", seed=seed) for seed, i in ((3, 0), (3, 1), (4, 0))]
+    assert all(m["timesteps"] == steps for m in runs)
+    a, b, c = (_parameters(tmp_path / name) for name in ("seed3-0", "seed3-1", "seed4-0"))
+    assert a.keys() == b.keys()
+    for key in a:
+        assert torch.equal(a[key], b[key]), key
+    assert any(not torch.equal(a[key], c[key]) for key in a)  # and the seed matters
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, message",
+    [
+        ({"algo": "a2c"}, ValueError, "unknown algorithm 'a2c'"),
+        ({"scenario": "moon"}, ValueError, "unknown scenario 'moon'"),
+        ({"timesteps": 0}, tr.RunError, "--timesteps must be a positive integer"),
+        ({"timesteps": -5}, tr.RunError, "--timesteps must be a positive integer"),
+        ({"timesteps": 1.5}, tr.RunError, "--timesteps must be a positive integer"),
+        ({"checkpoint_every": 0}, tr.RunError, "--checkpoint-every must be a positive integer"),
+        ({"seed": -1}, tr.RunError, r"--seed must be an integer in \[0, 2\*\*32\)"),
+        ({"seed": 2**32}, tr.RunError, r"--seed must be an integer"),
+    ],
+)
+def test_bad_requests_raise_before_writing_anything(tmp_path, kwargs, error, message):
+    args = {"algo": "ppo", "scenario": "paper-regulation", "timesteps": 128, "out": tmp_path / "run"}
+    with pytest.raises(error, match=message):
+        tr.train(**{**args, **kwargs}, progress_bar=False, evaluate_seeds=0)
+    assert not (tmp_path / "run").exists()
+
+
+def test_a_finished_run_is_replaced_only_with_force(tmp_path):
+    first = run_tiny(tmp_path, "ppo", ROLLOUT, seed=1)
+    manifest = (tmp_path / "run/manifest.json").read_bytes()
+    with pytest.raises(tr.RunError, match="already holds a finished run; pass --force to replace it"):
+        run_tiny(tmp_path, "ppo", ROLLOUT, seed=2)
+    assert (tmp_path / "run/manifest.json").read_bytes() == manifest
+    (tmp_path / "run/stale.txt").write_text("from the old run")
+    second = run_tiny(tmp_path, "ppo", ROLLOUT, seed=2, force=True)
+    assert (first["seed"], second["seed"]) == (1, 2)
+    assert json.loads((tmp_path / "run/manifest.json").read_text()) == second
+    assert not (tmp_path / "run/stale.txt").exists()
+
+
+def test_resume_refuses_a_missing_or_finished_run(tmp_path):
+    with pytest.raises(tr.RunError, match="holds no run"):
+        tr.train("", out=tmp_path / "nothing", resume=True)
+    (tmp_path / "finished").mkdir()
+    (tmp_path / "finished/config.json").write_text("{}")
+    (tmp_path / "finished/manifest.json").write_text("{}")
+    with pytest.raises(tr.RunError, match="already finished"):
+        tr.train("", out=tmp_path / "finished", resume=True)
+
+
+def test_hyperparams_file_errors(tmp_path):
+    path = tmp_path / "other.yml"
+    path.write_text(yaml.safe_dump({"Pendulum-v1": TINY["ppo"]}))
+    with pytest.raises(tr.RunError, match="no block for FlexibleJoint-v0"):
+        tr.load_hyperparams(Algo.PPO, path)
+    with pytest.raises(tr.RunError, match="activation_fn must be one of"):
+        tr._policy_kwargs({"activation_fn": "__import__('os')"})
+
+
+@pytest.mark.parametrize("algo", [a.value for a in Algo])
+def test_shipped_hyperparams_build_their_model(algo):
+    """Every key of the shipped YAML block is understood: the model and its env build."""
+    hp = tr.load_hyperparams(Algo(algo))
+    assert float(hp["n_timesteps"]) > 0
+    venv = tr.make_vec_env(hp, "tracking", 0)
+    try:
+        kwargs = tr._model_kwargs(Algo(algo), hp, venv.action_space.shape[0])
+        model = Algo(algo).model_class(hp.get("policy", "MlpPolicy"), venv, seed=0, device="cpu", **kwargs)
+        assert model.n_envs == int(hp.get("n_envs", 1))
+        assert model.observation_space.shape == (12,)
+    finally:
+        venv.close()
+
+
+def test_write_atomic_replaces_or_keeps_the_old_file(tmp_path, monkeypatch):
+    path = tmp_path / "sub" / "state.json"
+    tr.write_atomic(path, "old")
+    tr.write_atomic(path, b"new")
+    assert path.read_bytes() == b"new" and os.stat(path).st_mode & 0o777 == 0o644
+
+    def failing_replace(src, dst):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(tr.os, "replace", failing_replace)
+    with pytest.raises(OSError, match="disk full"):
+        tr.write_atomic(path, "newer")
+    assert path.read_bytes() == b"new" and temporary_files(tmp_path) == []
+    monkeypatch.undo()
+
+    def interrupted_save(tmp: Path) -> None:  # an SB3 saver killed half-way through its file
+        Path(tmp).write_bytes(b"half a zip")
+        raise KeyboardInterrupt
+
+    target = tmp_path / "model.zip"
+    target.write_bytes(b"the last good checkpoint")
+    with pytest.raises(KeyboardInterrupt):
+        tr._save_atomic(interrupted_save, target)
+    assert target.read_bytes() == b"the last good checkpoint" and temporary_files(tmp_path) == []
+    tr._save_atomic(lambda tmp: Path(tmp).write_bytes(b"next"), target)
+    assert target.read_bytes() == b"next" and temporary_files(tmp_path) == []
