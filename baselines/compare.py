@@ -5,7 +5,8 @@
 :func:`baselines.metrics.episode_metrics`. Across seeds it reports the interquartile mean
 (IQM, the mean of the middle half, as rliable recommends) with a 95% percentile-bootstrap
 confidence interval. An episode that terminates (the state ran away) is counted as
-*diverged* and left out of the statistics, never averaged in.
+*diverged* and left out of the statistics, never averaged in. An episode whose error never
+settles below 0.01 rad counts with a settling time of its whole duration.
 
 The policies are built for each condition from the *nominal* model: under parameter
 mismatch the controllers keep the nominal parameters while the plant changes. The
@@ -34,7 +35,7 @@ import numpy as np
 
 import flexjoint_gym  # noqa: F401
 from baselines.metrics import episode_metrics, rollout
-from baselines.train import write_atomic
+from baselines.results import json_safe, write_atomic
 from flexjoint_gym.disturbances import RandomDisturbance
 
 ENV_ID = "FlexibleJoint-v0"
@@ -107,7 +108,9 @@ def _shipped(name: str) -> Callable:
     def build(env):
         from baselines.agents import load_shipped
 
-        return load_shipped(name)
+        agent = load_shipped(name)
+        agent.dt = float(env.unwrapped.dt)  # its error integral runs at the condition's period
+        return agent
 
     return build
 
@@ -209,7 +212,10 @@ def summarize(rows: list[dict[str, Any]]) -> dict[str, Any]:
             ok = [r for r in eps if not r["diverged"]]
             entry = {"episodes": len(eps), "diverged": len(eps) - len(ok)}
             for key, _ in METRICS:
-                vals = np.array([r[key] for r in ok if r[key] is not None], dtype=float)
+                if key == "settling_time":  # never settled: counts as the whole episode, not as missing
+                    vals = np.array([r["duration"] if r[key] is None else r[key] for r in ok], dtype=float)
+                else:
+                    vals = np.array([r[key] for r in ok if r[key] is not None], dtype=float)
                 vals = vals[np.isfinite(vals)]
                 entry[key] = {"iqm": iqm(vals), "ci95": bootstrap_ci(vals), "n": int(vals.size)}
             out[cond][pol] = entry
@@ -258,23 +264,13 @@ def write_outputs(out: Path, rows: list[dict[str, Any]], summary: dict[str, Any]
     writer.writeheader()
     writer.writerows(rows)
     write_atomic(out / "episodes.csv", buf.getvalue())
-    write_atomic(out / "summary.json", json.dumps(_json_safe(summary), indent=2))
+    write_atomic(out / "summary.json", json.dumps(json_safe(summary), indent=2, allow_nan=False))
     write_atomic(out / "summary.md", markdown(summary))
     if plots:
         from baselines.plots import bar_charts, trajectory_overlay
 
         bar_charts(summary, METRICS, out)
         trajectory_overlay(overlays, out / "trajectories.png")
-
-
-def _json_safe(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_json_safe(v) for v in obj]
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
 
 
 class _NoBar:

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from baselines.results import save_figure
 
 
 def _pyplot():
@@ -23,9 +24,7 @@ def _pyplot():
 
 
 def _save(fig, path: Path) -> None:
-    tmp = path.with_name(f".{path.stem}.tmp.png")
-    fig.savefig(tmp, dpi=110, bbox_inches="tight")
-    os.replace(tmp, path)
+    save_figure(fig, path)
 
 
 def bar_charts(summary: dict[str, Any], metrics: Sequence[tuple[str, str]], out: Path) -> None:

@@ -20,11 +20,9 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import os
 import shlex
 import shutil
 import sys
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from baselines.agents import Algo, AgentPolicy
+from baselines.results import replace_atomic, write_atomic
 from baselines.features import FeatureVecEnv
 from flexjoint_gym.scenarios import get_scenario
 
@@ -45,32 +44,9 @@ class RunError(RuntimeError):
     """A training request that cannot be carried out (bad input, or a run in the way)."""
 
 
-def write_atomic(path: Path, data: bytes | str) -> None:
-    """Write ``data`` to ``path`` through a temporary file and ``os.replace``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        os.chmod(tmp, 0o644)  # mkstemp makes it private; these are ordinary result files
-        with os.fdopen(fd, "wb") as f:
-            f.write(data.encode() if isinstance(data, str) else data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:  # an interrupted write leaves the old file, and no temporary one
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def _save_atomic(save: Any, path: Path) -> None:
     """Call ``save(tmp_path)`` (an SB3 saver), then move the file into place."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{path.suffix}")
-    try:
-        save(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    replace_atomic(path, save)
 
 
 def load_hyperparams(algo: Algo, path: Path | None = None, env_id: str = ENV_ID) -> dict[str, Any]:

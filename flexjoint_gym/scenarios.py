@@ -2,8 +2,11 @@
 
 A :class:`Scenario` holds the plant parameters, the reference, the disturbance, the
 initial state, the torque scale, the timing, the noise and the reward weights. The
-named scenarios are presets; every keyword of ``gym.make("FlexibleJoint-v0", ...)``
-overrides one field of the chosen preset (:meth:`Scenario.with_overrides`).
+named scenarios are presets; each keyword of ``gym.make("FlexibleJoint-v0", ...)`` other
+than ``scenario`` and ``render_mode`` overrides the field of the same name
+(:meth:`Scenario.with_overrides`). The runaway bounds ``angle_limit`` and
+``velocity_limit`` are not env keywords: set them on a :class:`Scenario`
+(``dataclasses.replace``) and pass that as ``scenario``.
 
 =========================  ====================================================================
 name                       what it is

@@ -10,17 +10,17 @@ Every figure is a median over repeats, and every ratio is measured in the same r
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import statistics
-import tempfile
 import time
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 
 import flexjoint_gym  # noqa: F401
+from baselines.results import write_json
 from flexjoint_gym.vector_env import FlexibleJointVectorEnv
 
 
@@ -142,10 +142,7 @@ def main() -> None:
     for row in results["controllers"]:
         print(f"| {row['controller']} | {row['predict_us']:.2f} µs | {row['predict_4096_us']:.0f} µs |")
     if args.json:
-        folder = os.path.dirname(os.path.abspath(args.json))
-        with tempfile.NamedTemporaryFile("w", dir=folder, delete=False, suffix=".tmp") as f:
-            json.dump(results, f, indent=2)
-        os.replace(f.name, args.json)
+        write_json(Path(args.json), results)
 
 
 if __name__ == "__main__":

@@ -31,12 +31,9 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import os
 import shutil
 import sys
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -50,6 +47,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 import flexjoint_gym  # noqa: E402, F401 - registers FlexibleJoint-v0
+from baselines import results  # noqa: E402
 from baselines.metrics import Trajectory, episode_metrics, rollout, sliding_surface  # noqa: E402
 from baselines.smc import PAPER_GAINS, TUNED_10MS_GAINS, SlidingModeController  # noqa: E402
 from flexjoint_gym.dynamics import derivatives  # noqa: E402
@@ -166,45 +164,9 @@ def run_continuous(case: Case, gains: str = "paper", sample: float = 1e-3) -> Ru
 # ---------------------------------------------------------------------------------------------
 
 
-def _atomic(path: Path, write) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
-    os.close(fd)
-    try:
-        write(tmp)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; give the file the usual mode
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def write_text(path: Path, text: str) -> None:
-    def write(tmp):
-        with open(tmp, "w", encoding="utf-8") as fh:
-            fh.write(text)
-
-    _atomic(path, write)
-
-
 def save_figure(fig, path: Path) -> None:
-    _atomic(path, lambda tmp: fig.savefig(tmp, dpi=DPI, format="png"))
+    results.save_figure(fig, path, dpi=DPI)
     plt.close(fig)
-
-
-def _json_safe(obj):
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_json_safe(v) for v in obj]
-    if isinstance(obj, (np.floating, np.integer, np.bool_)):
-        return _json_safe(obj.item())
-    return obj
 
 
 def run_record(r: Run) -> dict:
@@ -805,8 +767,8 @@ def main(argv: list[str] | None = None) -> int:
         "sampling_sweep": sweep,
         "sampling_5hz": sweep5,
     }
-    write_text(out / "metrics.json", json.dumps(_json_safe(report), indent=1, allow_nan=False) + "\n")
-    write_text(out / "metrics.md", metrics_markdown(runs, sweep, sweep5, command))
+    results.write_json(out / "metrics.json", report, indent=1)
+    results.write_atomic(out / "metrics.md", metrics_markdown(runs, sweep, sweep5, command))
 
     gains_k = {}
     for g in GAINS:
@@ -846,7 +808,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.images is not None:
         for name in ("paper_regulation.png", "paper_tracking_1hz.png", "paper_tracking_5hz.png",
                      "sampling_effect.png", "sat_vs_sign.png"):  # fmt: skip
-            _atomic(args.images / name, lambda tmp, name=name: shutil.copyfile(out / name, tmp))
+            results.replace_atomic(args.images / name, lambda tmp, name=name: shutil.copyfile(out / name, tmp))
     print(f"wrote {len(figures)} figures, metrics.json and metrics.md to {out} in {time.perf_counter() - start:.0f} s")
     return 0
 

@@ -44,12 +44,9 @@ from __future__ import annotations
 
 import argparse
 import itertools
-import json
 import math
-import os
 import platform
 import sys
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -59,6 +56,7 @@ import numpy as np
 from tqdm import tqdm
 
 import flexjoint_gym  # noqa: F401 - registers FlexibleJoint-v0
+from baselines import results as result_files
 from baselines.metrics import episode_metrics, rollout, sliding_surface, time_rms
 from baselines.smc import SlidingModeController
 from flexjoint_gym.scenarios import paper_tracking
@@ -226,33 +224,6 @@ def _fmt(v: float, digits: int = 3) -> str:
     if v is None or (isinstance(v, float) and not math.isfinite(v)):
         return "∞" if v == math.inf else "–"
     return f"{v:.{digits}g}"
-
-
-def write_atomic(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; give the file the usual mode
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
-
-
-def _json_safe(obj):
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_json_safe(v) for v in obj]
-    if isinstance(obj, (np.floating, np.integer, np.bool_)):
-        return _json_safe(obj.item())
-    return obj
 
 
 def _summary(rows: list[dict]) -> dict:
@@ -434,8 +405,8 @@ def main(argv: list[str] | None = None) -> int:
         # every candidate's gains and score; the per-episode rows only for the best 25
         "candidates": [c if i < 25 else {k: v for k, v in c.items() if k != "rows"} for i, c in enumerate(ranked)],
     }
-    write_atomic(args.out / "smc_tuning.json", json.dumps(_json_safe(report), indent=1, allow_nan=False) + "\n")
-    write_atomic(args.out / "smc_tuning.md", markdown(report))
+    result_files.write_json(args.out / "smc_tuning.json", report, indent=1)
+    result_files.write_atomic(args.out / "smc_tuning.md", markdown(report))
     print(f"wrote {args.out / 'smc_tuning.json'} and {args.out / 'smc_tuning.md'} in {seconds:.0f} s")
     print(f"objective {winner['objective']:.4g} (paper gains = 1)")
     print("TUNED_10MS_GAINS = dict(")

@@ -57,7 +57,7 @@ def test_bootstrap_ci_equals_a_direct_loop():
 
 def row(policy: str, condition: str, seed: int, e1_rmse: float, diverged: bool = False, **values) -> dict:
     """An episode row as evaluate() makes it, every metric 1.0 unless given."""
-    out = {"policy": policy, "condition": condition, "seed": seed, **dict.fromkeys(METRIC_KEYS, 1.0)}
+    out = {"policy": policy, "condition": condition, "seed": seed, "duration": 10.0, **dict.fromkeys(METRIC_KEYS, 1.0)}
     out.update(e1_rmse=e1_rmse, diverged=diverged, **values)
     return out
 
@@ -84,7 +84,8 @@ def test_summarize_excludes_diverged_episodes_and_missing_values():
     assert a["episodes"] == 5 and a["diverged"] == 1
     assert a["e1_rmse"]["n"] == 4 and a["e1_rmse"]["iqm"] == pytest.approx(0.25)  # (0.2 + 0.3) / 2, no 1e6
     assert a["e1_rmse"]["ci95"] == compare.bootstrap_ci([0.1, 0.2, 0.3, 0.4])
-    assert a["settling_time"]["n"] == 3 and a["settling_time"]["iqm"] == pytest.approx(4.0)  # of 3, 4, 5
+    # the episode that never settled counts with the whole duration: IQM of 3, 4, 5, 10
+    assert a["settling_time"]["n"] == 4 and a["settling_time"]["iqm"] == pytest.approx(4.5)
     b = summary["c1"]["b"]
     assert b["diverged"] == 0 and b["e1_rmse"]["iqm"] == pytest.approx(0.7)
     assert b["torque_rms"]["n"] == 0 and math.isnan(b["torque_rms"]["iqm"])  # NaN is not a value

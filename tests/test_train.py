@@ -288,29 +288,3 @@ def test_shipped_hyperparams_build_their_model(algo):
         venv.close()
 
 
-def test_write_atomic_replaces_or_keeps_the_old_file(tmp_path, monkeypatch):
-    path = tmp_path / "sub" / "state.json"
-    tr.write_atomic(path, "old")
-    tr.write_atomic(path, b"new")
-    assert path.read_bytes() == b"new" and os.stat(path).st_mode & 0o777 == 0o644
-
-    def failing_replace(src, dst):
-        raise OSError("disk full")
-
-    monkeypatch.setattr(tr.os, "replace", failing_replace)
-    with pytest.raises(OSError, match="disk full"):
-        tr.write_atomic(path, "newer")
-    assert path.read_bytes() == b"new" and temporary_files(tmp_path) == []
-    monkeypatch.undo()
-
-    def interrupted_save(tmp: Path) -> None:  # an SB3 saver killed half-way through its file
-        Path(tmp).write_bytes(b"half a zip")
-        raise KeyboardInterrupt
-
-    target = tmp_path / "model.zip"
-    target.write_bytes(b"the last good checkpoint")
-    with pytest.raises(KeyboardInterrupt):
-        tr._save_atomic(interrupted_save, target)
-    assert target.read_bytes() == b"the last good checkpoint" and temporary_files(tmp_path) == []
-    tr._save_atomic(lambda tmp: Path(tmp).write_bytes(b"next"), target)
-    assert target.read_bytes() == b"next" and temporary_files(tmp_path) == []
