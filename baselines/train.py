@@ -81,6 +81,7 @@ class TrainConfig:
     timesteps: int
     checkpoint_every: int
     hyperparams: dict
+    command: str = ""  # the command that started the run
 
     def to_json(self) -> str:
         return json.dumps(self.__dict__, indent=2)
@@ -200,7 +201,8 @@ def train(
             shutil.rmtree(run)
         hp = load_hyperparams(a, hyperparams)
         steps = int(timesteps if timesteps is not None else float(hp.get("n_timesteps", 100_000)))
-        cfg = TrainConfig(a.value, scenario, int(seed), steps, int(checkpoint_every), hp)
+        default = f"flexjoint train --algo {a.value} --scenario {scenario} --seed {seed} --timesteps {steps} --out {shlex.quote(str(run))}"
+        cfg = TrainConfig(a.value, scenario, int(seed), steps, int(checkpoint_every), hp, command or default)
         write_atomic(run / "config.json", cfg.to_json())
 
     a = Algo.parse(cfg.algo)
@@ -229,6 +231,10 @@ def train(
     wall = wall_before + time.time() - t0
     save_checkpoint(model, run, t0, wall_before)
     _save_atomic(model.save, run / "model.zip")
+    if resume:
+        resumed = json.loads((run / "resumed.json").read_text()) if (run / "resumed.json").is_file() else []
+        resumed.append({"command": command or f"flexjoint train --resume {shlex.quote(str(run))}", "from_step": done_before})
+        write_atomic(run / "resumed.json", json.dumps(resumed, indent=2))
     manifest = {
         "name": a.value,
         "algo": a.value,
@@ -236,7 +242,8 @@ def train(
         "scenario": cfg.scenario,
         "seed": cfg.seed,
         "timesteps": int(model.num_timesteps),
-        "command": command or f"flexjoint train --algo {a.value} --scenario {cfg.scenario} --seed {cfg.seed} --timesteps {cfg.timesteps} --out {shlex.quote(str(run))}",
+        "command": cfg.command or command,
+        "resumed": json.loads((run / "resumed.json").read_text()) if (run / "resumed.json").is_file() else [],
         "wall_seconds": round(wall, 1),
         "env_steps_per_second": round(model.num_timesteps / wall, 1) if wall > 0 else None,
         "dt": float(venv.get_attr("dt")[0]),

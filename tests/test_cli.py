@@ -120,7 +120,9 @@ def test_an_unfinished_run_needs_resume(run_copy, capsys):
     assert cli.main(["train", "--resume", str(run_copy), "--no-progress", "--eval-seeds", "0"]) == 0
     assert f"ppo: {2 * ROLLOUT} steps" in capsys.readouterr().out
     manifest = json.loads((run_copy / "manifest.json").read_text())
-    assert manifest["timesteps"] == 2 * ROLLOUT and manifest["command"].startswith("flexjoint train --resume ")
+    # the manifest keeps the command that started the run, and lists the resumption
+    assert manifest["timesteps"] == 2 * ROLLOUT and manifest["command"].startswith("flexjoint train ")
+    assert manifest["resumed"][-1]["command"].startswith("flexjoint train --resume ")
     assert (run_copy / "model.zip").is_file()
 
 
