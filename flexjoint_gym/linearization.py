@@ -30,8 +30,8 @@ and :func:`to_control_nonlinear` returns the full nonlinear plant as a
 ``control.NonlinearIOSystem`` with inputs ``u`` [N·m] and ``d`` [rad/s²], whose update
 function is :func:`flexjoint_gym.dynamics.state_derivative` (or, with ``dt``, one
 control period of :func:`flexjoint_gym.dynamics.integrate`, as the environment steps).
-python-control is an optional dependency: ``pip install control`` (or the ``control``
-extra, if it lists it).
+python-control is an optional dependency (``pip install control``), imported only when an
+export is called; :func:`equilibrium` and :func:`linearize` need numpy alone.
 
 Example: LQR at a tilted equilibrium, designed on the linear model and checked on the
 nonlinear one (``examples/08_python_control.py`` does this and more)::
@@ -189,9 +189,7 @@ def _import_control():
     try:
         import control
     except ImportError as err:
-        raise ImportError(
-            "flexjoint_gym.linearization's export needs python-control: pip install control"
-        ) from err
+        raise ImportError("flexjoint_gym.linearization's export needs python-control: pip install control") from err
     return control
 
 
@@ -302,7 +300,9 @@ def to_control_nonlinear(
         def updfcn(t, x, u, p):
             coeffs = dynamics.plant_coefficients(plant(p))
             d = float(u[1])
-            nxt = dynamics.integrate(tuple(float(v) for v in x), float(u[0]), [d] * n_stages, dt, substeps, coeffs, math.sin)
+            nxt = dynamics.integrate(
+                tuple(float(v) for v in x), float(u[0]), [d] * n_stages, dt, substeps, coeffs, math.sin
+            )
             return np.array(nxt)
 
         time_base = dt

@@ -1,0 +1,112 @@
+"""05 · Compare a trained agent with the SMC (and LQR, feedback linearization), fairly.
+
+What this teaches
+-----------------
+* A fair comparison runs every policy through the *same* rollout on the *same* seeds and
+  scores it with the *same* metrics: ``baselines.compare.run_episode`` (which calls
+  ``baselines.metrics.rollout`` and ``episode_metrics``), as ``flexjoint compare`` does.
+* Statistics across seeds: the interquartile mean (IQM) and a 95% bootstrap confidence
+  interval (``baselines.compare.summarize``). An episode that runs away is counted as
+  *diverged* and kept out of the averages, never averaged in.
+* What to look at besides the error: the RMS torque, and the total variation of the
+  torque per second (chattering). An agent can win on error and lose on smoothness.
+* A model-based controller needs the right control period: the SMC with the paper's gains
+  loses accuracy at the env's 10 ms at 1 Hz; the gains tuned for 10 ms recover most of it.
+
+The agent is the one example 04 trains (``--agent``, default ``examples/out/04_train_ppo``);
+without it, only the model-based controllers are compared.
+
+Run::
+
+    python examples/04_train_ppo.py && python examples/05_compare_with_smc.py   # 05 alone: ~15 s
+    python examples/05_compare_with_smc.py --fast                               # ~5 s
+
+Outputs in ``--out``: ``summary.md`` (the tables) and ``trajectories.png`` (every policy on
+one tracking episode).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+import numpy as np
+
+import flexjoint_gym  # noqa: F401  (registers FlexibleJoint-v0)
+from baselines.agents import AgentPolicy
+from baselines.compare import CONDITIONS, POLICIES, markdown, run_episode, summarize
+from baselines.plots import trajectory_overlay
+
+EXAMPLES = Path(__file__).resolve().parent
+
+
+def parse_args() -> argparse.Namespace:
+    p = argparse.ArgumentParser(
+        description=__doc__.splitlines()[0], formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    p.add_argument(
+        "--fast",
+        action="store_true",
+        default=os.environ.get("FLEXJOINT_FAST") == "1",
+        help="a few seconds (also FLEXJOINT_FAST=1)",
+    )
+    p.add_argument("--out", type=Path, default=EXAMPLES / "out" / "05_compare_with_smc", help="output folder")
+    p.add_argument(
+        "--agent", type=Path, default=EXAMPLES / "out" / "04_train_ppo", help="folder with model.zip and manifest.json"
+    )
+    p.add_argument("--seeds", type=int, default=None, help="episodes per policy and condition (default 10, fast 1)")
+    return p.parse_args()
+
+
+def main() -> None:
+    args = parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+    n_seeds = args.seeds or (1 if args.fast else 10)
+    conditions = ["tracking"] if args.fast else ["tracking", "paper-regulation", "paper-tracking-1hz"]
+
+    # The policies: builders that read the nominal env once (the controllers never own the env).
+    builders = {name: POLICIES[name] for name in ("smc-paper", "smc-tuned", "lqr", "feedback-lin")}
+    if (args.agent / "manifest.json").is_file():
+        agent = AgentPolicy.load(args.agent)  # a zip of pickles: load only files you trust
+        builders["ppo (example 04)"] = lambda env: agent
+        print(f"agent: {args.agent} ({agent.name})")
+    else:
+        print(f"no agent in {args.agent}: run examples/04_train_ppo.py first to add one")
+
+    rows, overlays = [], {}
+    for cond_name in conditions:
+        cond = CONDITIONS[cond_name]
+        for pol_name, build in builders.items():
+            policy = build(cond.make_env(nominal=True))
+            env = cond.make_env()
+            # The paper's scenarios are deterministic (fixed x0, reference and disturbance): one seed is enough.
+            for seed in range(n_seeds) if cond.scenario == "tracking" else [0]:
+                row, traj = run_episode(policy, env, seed)
+                rows.append({"policy": pol_name, "condition": cond_name, "seed": seed, **row})
+                if cond_name == "tracking" and seed == 0:
+                    overlays[pol_name] = traj
+            env.close()
+        print(f"{cond_name}: {len(builders)} policies done")
+
+    summary = summarize(rows)
+    table = markdown(summary)
+    print(table)
+    (args.out / "summary.md").write_text(table)
+    trajectory_overlay(overlays, args.out / "trajectories.png")
+
+    # What the table says, in words, for the tracking condition.
+    track = summary["tracking"]
+    best = track["_winner"]
+    print(
+        f"lowest RMSE e1 on 'tracking': {best['policy']}"
+        + ("" if best.get("clear") else " (confidence intervals overlap)")
+    )
+    tv = {p: e["torque_tv_rate"]["iqm"] for p, e in track.items() if not p.startswith("_")}
+    smoothest = min(tv, key=lambda p: tv[p] if np.isfinite(tv[p]) else np.inf)
+    print(f"smoothest torque (lowest TV of u): {smoothest} ({tv[smoothest]:.3g} N·m/s)")
+    print(f"wrote {args.out}/summary.md and trajectories.png")
+
+
+if __name__ == "__main__":
+    main()
