@@ -108,9 +108,7 @@ def _shipped(name: str) -> Callable:
     def build(env):
         from baselines.agents import load_shipped
 
-        agent = load_shipped(name)
-        agent.dt = float(env.unwrapped.dt)  # its error integral runs at the condition's period
-        return agent
+        return load_shipped(name).for_env(env)
 
     return build
 

@@ -156,7 +156,8 @@ def test_batched_agent_with_episode_starts_equals_feature_vec_env():
         action, state = policy.predict(raw_obs, state=state, episode_start=starts)
         np.testing.assert_array_equal(agent_model.seen[-1], f_obs)
         f_action, _ = train_model.predict(f_obs)
-        np.testing.assert_array_equal(action, f_action)
+        # the agent returns the action the env applies: clipped to [-1, 1]
+        np.testing.assert_array_equal(action, np.clip(f_action, -1.0, 1.0))
         raw_obs, raw_rew, starts, raw_infos = raw.step(action)
         f_obs, f_rew, f_dones, f_infos = wrapped.step(f_action)
         np.testing.assert_array_equal(starts, f_dones)
