@@ -70,6 +70,17 @@ class AgentPolicy:
         self.dt = float(dt)
         self.max_torque = float(max_torque)
         self.name = name
+        self.env_max_torque = float(max_torque)  # the torque scale of the env it acts in
+
+    def for_env(self, env: Any) -> AgentPolicy:
+        """Adapt to an env, reading it once: its control period (for ∫e1 dt) and torque scale.
+
+        The agent keeps its torques in N·m: in an env with a smaller ``max_torque`` its
+        actions are rescaled and clipped there, as a real actuator limit would clip them.
+        """
+        self.dt = float(env.unwrapped.dt)
+        self.env_max_torque = float(env.unwrapped.max_torque)
+        return self
 
     def predict(
         self,
@@ -91,8 +102,11 @@ class AgentPolicy:
             if episode_start is not None:
                 memory = feat.reset_where(memory, episode_start)
         action, _ = self.model.predict(feat.features(obs2, memory, self.coeffs), deterministic=deterministic)
-        action = np.asarray(action, dtype=np.float32).reshape(n, -1)
-        new_state = (memory.integral, np.clip(action[:, 0].astype(np.float64), -1.0, 1.0))
+        scale = self.max_torque / self.env_max_torque
+        action = np.clip(np.asarray(action, dtype=np.float64).reshape(n, -1) * scale, -1.0, 1.0)
+        # the memory holds the applied action in the agent's own units, as in training
+        new_state = (memory.integral, action[:, 0] / scale)
+        action = action.astype(np.float32)
         return (action[0] if single else action), new_state
 
     @classmethod
