@@ -19,19 +19,19 @@ evaluation figures). :func:`shipped` lists them and :func:`load_shipped` loads o
 from __future__ import annotations
 
 import json
-from enum import Enum
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from baselines import features as feat
+from flexjoint_gym.enums import ChoiceEnum
 from flexjoint_gym.params import FlexibleJointParams
 
 SHIPPED_DIR = Path(__file__).resolve().parent / "agents"
 
 
-class Algo(str, Enum):
+class Algo(ChoiceEnum):
     """The stable-baselines3 algorithms this package trains."""
 
     PPO = "ppo"
@@ -40,10 +40,7 @@ class Algo(str, Enum):
 
     @classmethod
     def parse(cls, value: str | Algo) -> Algo:
-        try:
-            return cls(value)
-        except ValueError:
-            raise ValueError(f"unknown algorithm {value!r}; valid algorithms are {[a.value for a in cls]}") from None
+        return cls.coerce(value)
 
     @property
     def model_class(self) -> type:

@@ -44,12 +44,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from enum import Enum
 from types import MappingProxyType
 
 import numpy as np
 
 from baselines.policy import DEFAULT_MAX_TORQUE, ObservationPolicy
+from flexjoint_gym.enums import ChoiceEnum
 from flexjoint_gym.params import FlexibleJointParams
 
 __all__ = ["PAPER_GAINS", "TUNED_10MS_GAINS", "SlidingModeController", "Switching"]
@@ -76,7 +76,7 @@ TUNED_10MS_GAINS = MappingProxyType(
 )
 
 
-class Switching(Enum):
+class Switching(ChoiceEnum):
     """The switching function of the reaching term, ``switch(σ/ε)``."""
 
     #: sat(s) = s if |s| <= 1 else sign(s): the paper's boundary layer, eq. (18) (ERRATA.md item 11).
@@ -85,17 +85,6 @@ class Switching(Enum):
     SIGN = "sign"
     #: tanh(s): a smooth boundary layer.
     TANH = "tanh"
-
-    @classmethod
-    def coerce(cls, value: Switching | str) -> Switching:
-        """The member for ``value`` (a member or its string value), else ValueError listing the valid ones."""
-        if isinstance(value, cls):
-            return value
-        for member in cls:
-            if value == member.value:
-                return member
-        valid = ", ".join(repr(m.value) for m in cls)
-        raise ValueError(f"switching must be a Switching or one of {valid}, got {value!r}")
 
 
 def _sat_float(s: float) -> float:

@@ -56,12 +56,12 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Sequence
-from enum import Enum
 from typing import Any
 
 import numpy as np
 
 from flexjoint_gym import dynamics
+from flexjoint_gym.enums import ChoiceEnum
 from flexjoint_gym.params import FlexibleJointParams
 
 __all__ = [
@@ -84,24 +84,13 @@ INPUT_NAMES = ("u", "d")
 _EQUILIBRIUM_TOLERANCE = 1e-9
 
 
-class Output(str, Enum):
+class Output(ChoiceEnum):
     """What an exported system outputs."""
 
     #: The link angle x1 [rad] alone: the controlled output (relative degree 4).
     LINK_ANGLE = "x1"
     #: The full state (x1, x2, x3, x4): for state feedback (LQR, pole placement).
     STATE = "state"
-
-    @classmethod
-    def coerce(cls, value: Output | str) -> Output:
-        """The member for ``value`` (a member or its string value), else ValueError listing the valid ones."""
-        if isinstance(value, cls):
-            return value
-        for member in cls:
-            if value == member.value:
-                return member
-        valid = ", ".join(repr(m.value) for m in cls)
-        raise ValueError(f"output must be an Output or one of {valid}, got {value!r}")
 
 
 def _scalar_params(params: FlexibleJointParams) -> FlexibleJointParams:
