@@ -24,11 +24,11 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+
+from _cli import example_parser  # noqa: E402 - examples/_cli.py, beside this script
 
 import flexjoint_gym  # noqa: F401  (registers FlexibleJoint-v0)
 from baselines.metrics import episode_metrics, rollout, sliding_surface
@@ -37,18 +37,7 @@ from flexjoint_gym import FlexibleJointParams
 
 
 def parse_args() -> argparse.Namespace:
-    p = argparse.ArgumentParser(
-        description=__doc__.splitlines()[0], formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    p.add_argument(
-        "--fast",
-        action="store_true",
-        default=os.environ.get("FLEXJOINT_FAST") == "1",
-        help="a few seconds (also FLEXJOINT_FAST=1)",
-    )
-    p.add_argument(
-        "--out", type=Path, default=Path(__file__).resolve().parent / "out" / "02_smc_by_hand", help="output folder"
-    )
+    p = example_parser(__doc__, "02_smc_by_hand")
     return p.parse_args()
 
 

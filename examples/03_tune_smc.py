@@ -28,11 +28,11 @@ layer against K·Ts).
 from __future__ import annotations
 
 import argparse
-import os
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+
+from _cli import example_parser  # noqa: E402 - examples/_cli.py, beside this script
 
 import flexjoint_gym  # noqa: F401  (registers FlexibleJoint-v0)
 from baselines.metrics import episode_metrics, rollout, sliding_surface
@@ -42,18 +42,7 @@ OMEGA_D, D = 3.0, 0.4  # the paper's disturbance d = 0.4 sin 3t [rad/s²]
 
 
 def parse_args() -> argparse.Namespace:
-    p = argparse.ArgumentParser(
-        description=__doc__.splitlines()[0], formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    p.add_argument(
-        "--fast",
-        action="store_true",
-        default=os.environ.get("FLEXJOINT_FAST") == "1",
-        help="a few seconds (also FLEXJOINT_FAST=1)",
-    )
-    p.add_argument(
-        "--out", type=Path, default=Path(__file__).resolve().parent / "out" / "03_tune_smc", help="output folder"
-    )
+    p = example_parser(__doc__, "03_tune_smc")
     return p.parse_args()
 
 

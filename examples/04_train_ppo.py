@@ -30,12 +30,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import time
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+
+from _cli import example_parser  # noqa: E402 - examples/_cli.py, beside this script
 
 import flexjoint_gym  # noqa: F401  (registers FlexibleJoint-v0)
 from baselines.agents import AgentPolicy, Algo
@@ -49,18 +50,7 @@ EVAL_SEEDS_FIRST = 10_000  # held-out seeds, the same ones baselines.train.evalu
 
 
 def parse_args() -> argparse.Namespace:
-    p = argparse.ArgumentParser(
-        description=__doc__.splitlines()[0], formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    p.add_argument(
-        "--fast",
-        action="store_true",
-        default=os.environ.get("FLEXJOINT_FAST") == "1",
-        help="a few seconds (also FLEXJOINT_FAST=1)",
-    )
-    p.add_argument(
-        "--out", type=Path, default=Path(__file__).resolve().parent / "out" / "04_train_ppo", help="output folder"
-    )
+    p = example_parser(__doc__, "04_train_ppo")
     p.add_argument("--timesteps", type=float, default=None, help="environment steps (default 1.5e6, fast 2e4)")
     p.add_argument(
         "--eval-every", type=float, default=None, help="evaluate every this many steps (default 1e5, fast 1e4)"

@@ -28,10 +28,11 @@ one tracking episode).
 from __future__ import annotations
 
 import argparse
-import os
 from pathlib import Path
 
 import numpy as np
+
+from _cli import example_parser  # noqa: E402 - examples/_cli.py, beside this script
 
 import flexjoint_gym  # noqa: F401  (registers FlexibleJoint-v0)
 from baselines.agents import AgentPolicy
@@ -42,16 +43,7 @@ EXAMPLES = Path(__file__).resolve().parent
 
 
 def parse_args() -> argparse.Namespace:
-    p = argparse.ArgumentParser(
-        description=__doc__.splitlines()[0], formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    p.add_argument(
-        "--fast",
-        action="store_true",
-        default=os.environ.get("FLEXJOINT_FAST") == "1",
-        help="a few seconds (also FLEXJOINT_FAST=1)",
-    )
-    p.add_argument("--out", type=Path, default=EXAMPLES / "out" / "05_compare_with_smc", help="output folder")
+    p = example_parser(__doc__, "05_compare_with_smc")
     p.add_argument(
         "--agent", type=Path, default=EXAMPLES / "out" / "04_train_ppo", help="folder with model.zip and manifest.json"
     )

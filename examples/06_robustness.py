@@ -29,11 +29,12 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+
+from _cli import example_parser  # noqa: E402 - examples/_cli.py, beside this script
 
 import flexjoint_gym  # noqa: F401  (registers FlexibleJoint-v0)
 from baselines.agents import AgentPolicy
@@ -46,16 +47,7 @@ NOMINAL = FlexibleJointParams()  # Table 1 of the paper
 
 
 def parse_args() -> argparse.Namespace:
-    p = argparse.ArgumentParser(
-        description=__doc__.splitlines()[0], formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    p.add_argument(
-        "--fast",
-        action="store_true",
-        default=os.environ.get("FLEXJOINT_FAST") == "1",
-        help="a few seconds (also FLEXJOINT_FAST=1)",
-    )
-    p.add_argument("--out", type=Path, default=EXAMPLES / "out" / "06_robustness", help="output folder")
+    p = example_parser(__doc__, "06_robustness")
     p.add_argument(
         "--agent", type=Path, default=EXAMPLES / "out" / "04_train_ppo", help="folder with model.zip and manifest.json"
     )

@@ -25,11 +25,11 @@ at a tilted equilibrium, on the nonlinear model and in the env).
 from __future__ import annotations
 
 import argparse
-import os
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+
+from _cli import example_parser  # noqa: E402 - examples/_cli.py, beside this script
 
 import flexjoint_gym  # noqa: F401  (registers FlexibleJoint-v0)
 from baselines.lqr import LQRController
@@ -45,18 +45,7 @@ STATES = ["x1", "x2", "x3", "x4"]
 
 
 def parse_args() -> argparse.Namespace:
-    p = argparse.ArgumentParser(
-        description=__doc__.splitlines()[0], formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    p.add_argument(
-        "--fast",
-        action="store_true",
-        default=os.environ.get("FLEXJOINT_FAST") == "1",
-        help="a few seconds (also FLEXJOINT_FAST=1)",
-    )
-    p.add_argument(
-        "--out", type=Path, default=Path(__file__).resolve().parent / "out" / "08_python_control", help="output folder"
-    )
+    p = example_parser(__doc__, "08_python_control")
     return p.parse_args()
 
 
