@@ -224,7 +224,7 @@ def test_same_seed_same_run(tmp_path, algo):
 @pytest.mark.parametrize(
     "kwargs, error, message",
     [
-        ({"algo": "a2c"}, ValueError, "unknown algorithm 'a2c'"),
+        ({"algo": "a2c"}, ValueError, "algo must be an Algo or one of 'ppo', 'sac', 'td3', got 'a2c'"),
         ({"scenario": "moon"}, ValueError, "unknown scenario 'moon'"),
         ({"timesteps": 0}, tr.RunError, "--timesteps must be a positive integer"),
         ({"timesteps": -5}, tr.RunError, "--timesteps must be a positive integer"),
