@@ -60,7 +60,9 @@ class AgentPolicy:
         name: a label for tables and plots.
     """
 
-    def __init__(self, model: Any, params: FlexibleJointParams, dt: float, max_torque: float = 100.0, name: str = "agent"):
+    def __init__(
+        self, model: Any, params: FlexibleJointParams, dt: float, max_torque: float = 100.0, name: str = "agent"
+    ):
         self.model = model
         self.params = params
         self.coeffs = params.coefficients()
@@ -114,7 +116,9 @@ class AgentPolicy:
         algo = Algo.parse(manifest["algo"])
         model = algo.model_class.load(folder / "model.zip", device=device)
         params = FlexibleJointParams(**manifest.get("params", {}))
-        return cls(model, params, manifest["dt"], manifest.get("max_torque", 100.0), name=manifest.get("name", algo.value))
+        return cls(
+            model, params, manifest["dt"], manifest.get("max_torque", 100.0), name=manifest.get("name", algo.value)
+        )
 
 
 def shipped() -> dict[str, Path]:

@@ -1,9 +1,9 @@
 """The ``flexjoint`` command: ``train`` an agent, ``compare`` every controller and agent.
 
-    flexjoint compare                      # the main job: SMC vs LQR vs FL vs RL, with tables and plots
-    flexjoint train --algo sac --out runs/sac
-    flexjoint train --resume runs/sac      # continue an interrupted run
-    python -m baselines.cli ...            # the same without the console script
+flexjoint compare                      # the main job: SMC vs LQR vs FL vs RL, with tables and plots
+flexjoint train --algo sac --out runs/sac
+flexjoint train --resume runs/sac      # continue an interrupted run
+python -m baselines.cli ...            # the same without the console script
 """
 
 from __future__ import annotations
@@ -61,7 +61,9 @@ def build_parser() -> argparse.ArgumentParser:
     from baselines.agents import Algo
     from flexjoint_gym.scenarios import ScenarioName
 
-    parser = argparse.ArgumentParser(prog="flexjoint", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="flexjoint", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     sub = parser.add_subparsers(dest="command", required=True)
 
     t = sub.add_parser("train", help="train an RL agent with stable-baselines3")
@@ -72,7 +74,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--out", help="the run folder")
     t.add_argument("--resume", metavar="DIR", help="continue the interrupted run in DIR from its last checkpoint")
     t.add_argument("--force", action="store_true", help="replace a run already in --out")
-    t.add_argument("--checkpoint-every", type=_positive_int, default=50_000, metavar="K", help="steps between checkpoints")
+    t.add_argument(
+        "--checkpoint-every", type=_positive_int, default=50_000, metavar="K", help="steps between checkpoints"
+    )
     t.add_argument("--eval-seeds", type=int, default=5, help="episodes evaluated after training (0: none)")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     t.set_defaults(func=_train)

@@ -241,21 +241,42 @@ def _fmt(entry: dict[str, Any], key: str) -> str:
     return f"{m['iqm']:.3g} [{lo:.3g}, {hi:.3g}]"
 
 
-def markdown(summary: dict[str, Any], keys: Sequence[str] = ("e1_rmse", "e1_rmse_after", "torque_rms", "torque_tv_rate", "saturation_fraction")) -> str:
+def markdown(
+    summary: dict[str, Any],
+    keys: Sequence[str] = ("e1_rmse", "e1_rmse_after", "torque_rms", "torque_tv_rate", "saturation_fraction"),
+) -> str:
     labels = dict(METRICS)
     lines = []
     for cond, per in summary.items():
         win = per["_winner"]
-        note = "" if win["policy"] is None else f" — lowest RMSE e1: **{win['policy']}**" + ("" if win["clear"] else f" (CI overlaps {win['runner_up']})")
-        lines += [f"\n### {cond}{note}\n", "| policy | diverged | " + " | ".join(labels[k] for k in keys) + " |", "|---|---:|" + "---:|" * len(keys)]
+        note = (
+            ""
+            if win["policy"] is None
+            else f" — lowest RMSE e1: **{win['policy']}**"
+            + ("" if win["clear"] else f" (CI overlaps {win['runner_up']})")
+        )
+        lines += [
+            f"\n### {cond}{note}\n",
+            "| policy | diverged | " + " | ".join(labels[k] for k in keys) + " |",
+            "|---|---:|" + "---:|" * len(keys),
+        ]
         for pol, entry in per.items():
             if pol.startswith("_"):
                 continue
-            lines.append(f"| {pol} | {entry['diverged']}/{entry['episodes']} | " + " | ".join(_fmt(entry, k) for k in keys) + " |")
-    return "\n".join(lines) + "\n\nIQM over seeds [95% bootstrap CI]; diverged episodes are excluded from the statistics.\n"
+            lines.append(
+                f"| {pol} | {entry['diverged']}/{entry['episodes']} | "
+                + " | ".join(_fmt(entry, k) for k in keys)
+                + " |"
+            )
+    return (
+        "\n".join(lines)
+        + "\n\nIQM over seeds [95% bootstrap CI]; diverged episodes are excluded from the statistics.\n"
+    )
 
 
-def write_outputs(out: Path, rows: list[dict[str, Any]], summary: dict[str, Any], overlays: dict[str, Any], plots: bool = True) -> None:
+def write_outputs(
+    out: Path, rows: list[dict[str, Any]], summary: dict[str, Any], overlays: dict[str, Any], plots: bool = True
+) -> None:
     out.mkdir(parents=True, exist_ok=True)
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
@@ -309,7 +330,9 @@ def main(args: argparse.Namespace) -> int:
     policies = args.policies or available_policies()
     unknown = [p for p in policies if p not in POLICIES] + [c for c in args.conditions if c not in CONDITIONS]
     if unknown:
-        raise ValueError(f"unknown policies or conditions {unknown}; policies: {list(POLICIES)}; conditions: {list(CONDITIONS)}")
+        raise ValueError(
+            f"unknown policies or conditions {unknown}; policies: {list(POLICIES)}; conditions: {list(CONDITIONS)}"
+        )
     if args.seeds < 1:
         raise ValueError(f"--seeds must be >= 1, got {args.seeds}")
     seeds = list(range(args.seeds))

@@ -30,9 +30,9 @@ from typing import Any
 
 import numpy as np
 
-from baselines.agents import Algo, AgentPolicy
-from baselines.results import replace_atomic, write_atomic
+from baselines.agents import AgentPolicy, Algo
 from baselines.features import FeatureVecEnv
+from baselines.results import replace_atomic, write_atomic
 from flexjoint_gym.scenarios import get_scenario
 
 ENV_ID = "FlexibleJoint-v0"
@@ -102,7 +102,11 @@ def make_vec_env(hp: dict[str, Any], scenario: str, seed: int):
 
 
 def _model_kwargs(algo: Algo, hp: dict[str, Any], n_actions: int) -> dict[str, Any]:
-    kwargs = {k: v for k, v in hp.items() if k not in {"n_envs", "env_kwargs", "normalize_reward", "policy", "noise_std", "n_timesteps"}}
+    kwargs = {
+        k: v
+        for k, v in hp.items()
+        if k not in {"n_envs", "env_kwargs", "normalize_reward", "policy", "noise_std", "n_timesteps"}
+    }
     kwargs["policy_kwargs"] = _policy_kwargs(kwargs.get("policy_kwargs"))
     if "noise_std" in hp:
         from stable_baselines3.common.noise import NormalActionNoise
@@ -201,7 +205,10 @@ def train(
             shutil.rmtree(run)
         hp = load_hyperparams(a, hyperparams)
         steps = int(timesteps if timesteps is not None else float(hp.get("n_timesteps", 100_000)))
-        default = f"flexjoint train --algo {a.value} --scenario {scenario} --seed {seed} --timesteps {steps} --out {shlex.quote(str(run))}"
+        default = (
+            f"flexjoint train --algo {a.value} --scenario {scenario} --seed {seed} --timesteps {steps} "
+            f"--out {shlex.quote(str(run))}"
+        )
         cfg = TrainConfig(a.value, scenario, int(seed), steps, int(checkpoint_every), hp, command or default)
         write_atomic(run / "config.json", cfg.to_json())
 
@@ -221,19 +228,29 @@ def train(
         done_before, wall_before = int(model.num_timesteps), float(state["wall_seconds"])
     else:
         kwargs = _model_kwargs(a, hp, venv.action_space.shape[0])
-        model = a.model_class(hp.get("policy", "MlpPolicy"), venv, seed=cfg.seed, device="cpu", tensorboard_log=tb, verbose=0, **kwargs)
+        model = a.model_class(
+            hp.get("policy", "MlpPolicy"), venv, seed=cfg.seed, device="cpu", tensorboard_log=tb, verbose=0, **kwargs
+        )
         done_before, wall_before = 0, 0.0
     t0 = time.time()
     callback, save_checkpoint = _checkpoint_callback(run, cfg.checkpoint_every, t0, wall_before)
     remaining = cfg.timesteps - done_before
     if remaining > 0:
-        model.learn(remaining, callback=callback, progress_bar=progress_bar and _has_progress_bar(), reset_num_timesteps=not resume, tb_log_name=a.value)
+        model.learn(
+            remaining,
+            callback=callback,
+            progress_bar=progress_bar and _has_progress_bar(),
+            reset_num_timesteps=not resume,
+            tb_log_name=a.value,
+        )
     wall = wall_before + time.time() - t0
     save_checkpoint(model, run, t0, wall_before)
     _save_atomic(model.save, run / "model.zip")
     if resume:
         resumed = json.loads((run / "resumed.json").read_text()) if (run / "resumed.json").is_file() else []
-        resumed.append({"command": command or f"flexjoint train --resume {shlex.quote(str(run))}", "from_step": done_before})
+        resumed.append(
+            {"command": command or f"flexjoint train --resume {shlex.quote(str(run))}", "from_step": done_before}
+        )
         write_atomic(run / "resumed.json", json.dumps(resumed, indent=2))
     manifest = {
         "name": a.value,

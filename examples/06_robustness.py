@@ -33,7 +33,6 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
-
 from _cli import example_parser  # noqa: E402 - examples/_cli.py, beside this script
 
 import flexjoint_gym  # noqa: F401  (registers FlexibleJoint-v0)

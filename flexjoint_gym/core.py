@@ -85,7 +85,9 @@ def half_stage_step(dt: float, substeps: int) -> float:
 
 def within_limits(x1, x2, x3, x4, angle_limit: float, velocity_limit: float):
     """True where the state is finite and inside the runaway bounds (floats or arrays)."""
-    return (abs(x1) <= angle_limit) & (abs(x3) <= angle_limit) & (abs(x2) <= velocity_limit) & (abs(x4) <= velocity_limit)
+    return (
+        (abs(x1) <= angle_limit) & (abs(x3) <= angle_limit) & (abs(x2) <= velocity_limit) & (abs(x4) <= velocity_limit)
+    )
 
 
 def termination_reason(state: np.ndarray) -> TerminationReason:

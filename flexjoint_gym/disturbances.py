@@ -5,7 +5,7 @@ class                       signal                                        ``thet
 ==========================  ============================================  ====================================
 :class:`ZeroDisturbance`    d = 0                                         ``()``
 :class:`SineDisturbance`    d = A sin(ω t + φ); the paper's 0.4 sin(3 t)  ``(A, ω, φ)``
-:class:`RandomDisturbance`  random-phase multi-sine, fixed frequencies    ``(a_1..a_n, b_1..b_n)``          
+:class:`RandomDisturbance`  random-phase multi-sine, fixed frequencies    ``(a_1..a_n, b_1..b_n)``
 :class:`StepDisturbance`    d = magnitude for t >= time, else 0           ``(magnitude, time)``
 :class:`SumDisturbance`     the sum of its components (also ``a + b``)    the components' thetas, concatenated
 ==========================  ============================================  ====================================

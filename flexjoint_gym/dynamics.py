@@ -152,7 +152,9 @@ def energy(x: np.ndarray, params: FlexibleJointParams) -> np.ndarray:
     return 0.5 * p.I * x2**2 + 0.5 * p.J * x4**2 + 0.5 * p.k * (x1 - x3) ** 2 + p.m * p.g * p.l * (1.0 - np.cos(x1))
 
 
-def linearize(params: FlexibleJointParams, x_op: Sequence[float] = (0.0, 0.0, 0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+def linearize(
+    params: FlexibleJointParams, x_op: Sequence[float] = (0.0, 0.0, 0.0, 0.0)
+) -> tuple[np.ndarray, np.ndarray]:
     """Jacobians ``(A, B)`` of the state equations at the operating point ``x_op`` (u = d = 0).
 
     ``x' ≈ A (x − x_op) + B (u − u_op)``; ``A`` is 4×4 and ``B`` is 4×1. At an

@@ -9,12 +9,11 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Union
 
 import numpy as np
 
 #: A scalar, or one value per environment of a batch (shape ``(N,)``).
-Scalar = Union[float, np.ndarray]
+Scalar = float | np.ndarray
 
 _POSITIVE_FIELDS = ("m", "k", "l", "g", "I", "J")
 _NONNEGATIVE_FIELDS = ("link_damping", "motor_damping")
@@ -67,7 +66,9 @@ class FlexibleJointParams:
             _check(name, getattr(self, name), strictly_positive=False)
         sizes = {np.size(getattr(self, f.name)) for f in dataclasses.fields(self)} - {1}
         if len(sizes) > 1:
-            raise ValueError(f"FlexibleJointParams fields given as arrays must share one length, got lengths {sorted(sizes)}")
+            raise ValueError(
+                f"FlexibleJointParams fields given as arrays must share one length, got lengths {sorted(sizes)}"
+            )
 
     # -- derived coefficients of the state equations -------------------------------------
     @property

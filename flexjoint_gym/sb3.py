@@ -98,7 +98,7 @@ class SB3VecEnv(VecEnv):
 
     def seed(self, seed: int | None = None) -> Sequence[None | int]:
         if seed is None:
-            seed = int(np.random.randint(0, np.iinfo(np.uint32).max, dtype=np.uint32))
+            seed = int(np.random.default_rng().integers(0, np.iinfo(np.uint32).max))
         self._seeds = [seed + i for i in range(self.num_envs)]
         return self._seeds
 

@@ -65,11 +65,15 @@ class InitialState:
     def __post_init__(self) -> None:
         low, high = np.asarray(self.low, dtype=float), np.asarray(self.high, dtype=float)
         if low.shape != (4,) or high.shape != (4,):
-            raise ValueError(f"initial_state: low and high must have 4 entries, got shapes {low.shape} and {high.shape}")
+            raise ValueError(
+                f"initial_state: low and high must have 4 entries, got shapes {low.shape} and {high.shape}"
+            )
         if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
             raise ValueError(f"initial_state must be finite, got low={low.tolist()} high={high.tolist()}")
         if np.any(low > high):
-            raise ValueError(f"initial_state: low must be <= high element-wise, got low={low.tolist()} high={high.tolist()}")
+            raise ValueError(
+                f"initial_state: low must be <= high element-wise, got low={low.tolist()} high={high.tolist()}"
+            )
         object.__setattr__(self, "low", tuple(float(v) for v in low))
         object.__setattr__(self, "high", tuple(float(v) for v in high))
 

@@ -140,7 +140,9 @@ class FlexibleJointVectorEnv(VectorEnv):
         if act.shape != (n, 1):
             raise ValueError(f"actions must have shape ({n}, 1), got shape {act.shape}")
         if not np.all(np.isfinite(act)):
-            raise ValueError(f"actions must be finite; got non-finite values in envs {np.flatnonzero(~np.isfinite(act[:, 0]))}")
+            raise ValueError(
+                f"actions must be finite; got non-finite values in envs {np.flatnonzero(~np.isfinite(act[:, 0]))}"
+            )
         a = np.clip(act[:, 0], -1.0, 1.0)
         u = self.max_torque * a
         sc = self.scenario
@@ -208,7 +210,9 @@ class FlexibleJointVectorEnv(VectorEnv):
 
             self._renderer = Renderer(self.render_mode, fps=self.metadata["render_fps"])
         ref = self._reference()
-        return [self._renderer.render(self._x[:, i], ref[i, 0], self._u[i], self.max_torque) for i in range(self.num_envs)]
+        return [
+            self._renderer.render(self._x[:, i], ref[i, 0], self._u[i], self.max_torque) for i in range(self.num_envs)
+        ]
 
     def close_extras(self, **kwargs: Any) -> None:
         if self._renderer is not None:
@@ -224,7 +228,7 @@ class FlexibleJointVectorEnv(VectorEnv):
             self._ref_theta[i] = ep.reference_theta
             self._dist_theta[i] = ep.disturbance_theta
             if self._randomized:
-                for c, value in zip(self._coeffs, ep.params.coefficients()):
+                for c, value in zip(self._coeffs, ep.params.coefficients(), strict=False):
                     if c is not None:
                         c[i] = value
             if self._noise is not None:

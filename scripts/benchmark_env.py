@@ -109,7 +109,13 @@ def controllers(repeats: int) -> list[dict]:
             for _ in range(20):
                 ctrl.predict(batch)
             batched.append((time.perf_counter() - t0) / 20 * 1e6)
-        rows.append({"controller": cls.__name__, "predict_us": statistics.median(single), "predict_4096_us": statistics.median(batched)})
+        rows.append(
+            {
+                "controller": cls.__name__,
+                "predict_us": statistics.median(single),
+                "predict_4096_us": statistics.median(batched),
+            }
+        )
     return rows
 
 
@@ -123,7 +129,9 @@ def main() -> None:
     if args.repeats < 1 or args.seconds <= 0 or any(n < 1 for n in args.sizes):
         parser.error("--repeats and --sizes must be >= 1 and --seconds > 0")
 
-    results = {"machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, numpy {np.__version__}"}
+    results = {
+        "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, numpy {np.__version__}"
+    }
     results["single"] = single_env(args.repeats)
     results["episode_ms"] = episode_ms(args.repeats)
     results["vector"] = vector_env(args.sizes, args.seconds)
@@ -134,7 +142,10 @@ def main() -> None:
     print(f"| `env.step` through `gym.make`, default settings | {s['flexjoint_step_us']:.2f} µs |")
     print(f"| Pendulum-v1 `env.step`, same run | {s['pendulum_step_us']:.2f} µs |")
     print(f"| ratio FlexibleJoint / Pendulum | {s['ratio']:.2f} |")
-    print(f"| 10 s `paper-regulation` episode, zero action (1000 steps, reset included) | {results['episode_ms']:.1f} ms |")
+    print(
+        f"| 10 s `paper-regulation` episode, zero action (1000 steps, reset included) "
+        f"| {results['episode_ms']:.1f} ms |"
+    )
     print("\n| num_envs | step | env-steps/s |\n|---:|---:|---:|")
     for row in results["vector"]:
         print(f"| {row['num_envs']} | {row['step_us']:.0f} µs | {row['env_steps_per_s'] / 1e6:.2f} M |")

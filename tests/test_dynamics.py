@@ -70,7 +70,7 @@ def test_energy_is_conserved_to_fourth_order_when_unforced_and_undamped():
     # Halving h divides the drift by at least 2^4 = 16: RK4 is fourth order (on an
     # oscillator its energy error even falls as h^5, a factor 32, since the amplitude
     # factor per step is 1 − (ωh)^6/144).
-    for coarse, fine in zip(drifts, drifts[1:]):
+    for coarse, fine in zip(drifts, drifts[1:], strict=False):
         assert 14.0 < coarse / fine < 40.0
 
 
@@ -93,7 +93,9 @@ def test_misprinted_f2_would_gain_energy():
     xdot = state_derivative(x, 0.0, 0.0, P)
     wrong = xdot.copy()
     wrong[3] = P.k / P.J * (x[2] - x[0])
-    grad = np.array([P.m * P.g * P.l * math.sin(x[0]) + P.k * (x[0] - x[2]), P.I * x[1], -P.k * (x[0] - x[2]), P.J * x[3]])
+    grad = np.array(
+        [P.m * P.g * P.l * math.sin(x[0]) + P.k * (x[0] - x[2]), P.I * x[1], -P.k * (x[0] - x[2]), P.J * x[3]]
+    )
     assert abs(grad @ xdot) < 1e-12
     assert abs(grad @ wrong - 2 * P.k * x[3] * (x[2] - x[0])) < 1e-12
 
@@ -160,7 +162,9 @@ def test_derivatives_match_the_written_out_model():
     p = FlexibleJointParams(m=0.7, k=80.0, l=0.5, g=9.81, I=0.9, J=1.3, link_damping=0.1, motor_damping=0.2)
     for _ in range(20):
         x, u, d = rng.normal(size=4), rng.normal(), rng.normal()
-        np.testing.assert_allclose(derivatives(*x, u, d, p.coefficients()), _rhs(p, u, lambda t: d)(0.0, x), rtol=1e-13)
+        np.testing.assert_allclose(
+            derivatives(*x, u, d, p.coefficients()), _rhs(p, u, lambda t, d=d: d)(0.0, x), rtol=1e-13
+        )
 
 
 def test_stage_times_shapes():

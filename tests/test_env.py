@@ -116,7 +116,16 @@ def test_info_is_taken_at_the_end_of_the_step():
         t = info["time"]
         w = 2 * math.pi * 0.5
         np.testing.assert_allclose(
-            info["reference"], [math.sin(w * t), w * math.cos(w * t), -(w**2) * math.sin(w * t), -(w**3) * math.cos(w * t), w**4 * math.sin(w * t)], rtol=1e-12, atol=1e-12
+            info["reference"],
+            [
+                math.sin(w * t),
+                w * math.cos(w * t),
+                -(w**2) * math.sin(w * t),
+                -(w**3) * math.cos(w * t),
+                w**4 * math.sin(w * t),
+            ],
+            rtol=1e-12,
+            atol=1e-12,
         )
         np.testing.assert_allclose(obs[4:], info["reference"].astype(np.float32))
         assert info["disturbance"] == pytest.approx(0.4 * math.sin(3 * t), abs=1e-15)
@@ -151,7 +160,13 @@ def test_runaway_terminates_with_a_reason_and_a_finite_observation():
 
 @pytest.mark.parametrize(
     "action, match",
-    [(np.array([np.nan], np.float32), "finite"), (np.array([np.inf]), "finite"), (np.zeros(2), "shape"), (np.zeros((1, 1)), "shape"), (0.5, "shape")],
+    [
+        (np.array([np.nan], np.float32), "finite"),
+        (np.array([np.inf]), "finite"),
+        (np.zeros(2), "shape"),
+        (np.zeros((1, 1)), "shape"),
+        (0.5, "shape"),
+    ],
 )
 def test_bad_actions_raise_value_error(action, match):
     env = FlexibleJointEnv()
@@ -220,7 +235,9 @@ def test_rewards_within_documented_bounds():
 
 
 def test_reward_formula():
-    env = FlexibleJointEnv("paper-regulation", reward_weights={"error": 2.0, "velocity_error": 0.5, "effort": 0.3, "action_change": 0.1})
+    env = FlexibleJointEnv(
+        "paper-regulation", reward_weights={"error": 2.0, "velocity_error": 0.5, "effort": 0.3, "action_change": 0.1}
+    )
     env.reset(seed=0)
     _, r1, _, _, info = env.step(np.array([0.5], np.float32))
     x, ref = info["state"], info["reference"]

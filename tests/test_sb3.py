@@ -30,12 +30,12 @@ def test_adapter_equals_dummy_vec_env():
         np.testing.assert_array_equal(obs_a, obs_b)
         np.testing.assert_array_equal(rew_a, rew_b)
         np.testing.assert_array_equal(done_a, done_b)
-        for ia, ib in zip(infos_a, infos_b):
+        for ia, ib in zip(infos_a, infos_b, strict=False):
             assert set(ia) == set(ib)
             for key in ib:
                 np.testing.assert_array_equal(ia[key], ib[key], err_msg=key)
             terminal_seen += "terminal_observation" in ib
-        for ra, rb in zip(ours.reset_infos, ref.reset_infos):
+        for ra, rb in zip(ours.reset_infos, ref.reset_infos, strict=False):
             assert ra.get("params") == rb.get("params")
     assert terminal_seen >= n
 

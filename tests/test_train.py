@@ -8,7 +8,6 @@ the shipped YAML blocks are only checked to build their models.
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import numpy as np
@@ -286,5 +285,3 @@ def test_shipped_hyperparams_build_their_model(algo):
         assert model.observation_space.shape == (12,)
     finally:
         venv.close()
-
-

@@ -68,7 +68,7 @@ def test_vector_env_equals_sync_vector_env_of_single_envs(name, mode):
     n_done = 0
     for actions in _actions(n, 120):
         out_v, out_r = vec.step(actions), ref.step(actions)
-        for a, b in zip(out_v[:4], out_r[:4]):
+        for a, b in zip(out_v[:4], out_r[:4], strict=False):
             _assert_equal(a, b, exact)
         _assert_info_equal(out_v[4], out_r[4], STEP_KEYS, exact)
         if mode is AutoresetMode.SAME_STEP and "final_obs" in out_r[4]:
