@@ -2,7 +2,8 @@
 # Starting point: the zoo's Pendulum-v1 block (n_timesteps 2e4, learning_rate 1e-3, defaults
 # otherwise). Changed for this plant: gamma 0.99 (100 steps of 10 ms per second of horizon),
 # a longer run, [128, 128] networks (twice the gradient steps per second of [256, 256] on
-# one CPU thread), and the reward of baselines/hyperparams/ppo.yml.
+# one CPU thread), and the reward of baselines/hyperparams/ppo.yml with a 10x heavier
+# action-change weight (100), which brought its torque and chattering to the SMC's level.
 FlexibleJoint-v0:
   n_envs: 1
   n_timesteps: 3.0e5
@@ -18,4 +19,4 @@ FlexibleJoint-v0:
   policy_kwargs:
     net_arch: [128, 128]
   env_kwargs:
-    reward_weights: {error: 100.0, abs_error: 10.0, velocity_error: 0.1, effort: 1.0, action_change: 10.0, error_clip: 1.0}
+    reward_weights: {error: 100.0, abs_error: 10.0, velocity_error: 0.1, effort: 1.0, action_change: 100.0, error_clip: 1.0}
