@@ -34,7 +34,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from baselines.policy import DEFAULT_MAX_TORQUE, ObservationPolicy
+from baselines.policy import DEFAULT_MAX_TORQUE, ObservationPolicy, check_params
 from baselines.smc import _error_coordinates, _input_gain, _state_and_reference
 from flexjoint_gym.params import FlexibleJointParams
 
@@ -90,9 +90,7 @@ class FeedbackLinearizationController(ObservationPolicy):
         max_torque: float = DEFAULT_MAX_TORQUE,
     ) -> None:
         super().__init__(max_torque)
-        if not isinstance(params, FlexibleJointParams):
-            raise TypeError(f"params must be a FlexibleJointParams, got {type(params).__name__}")
-        self._params = params
+        self._params = check_params(params)
         self._poles = _check_poles(poles)
         # np.poly gives [1, c3, c2, c1, c0]; conjugate pairs make it real up to rounding.
         c = np.real(np.poly(self._poles))

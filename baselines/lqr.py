@@ -43,7 +43,7 @@ import math
 import numpy as np
 import scipy.linalg
 
-from baselines.policy import DEFAULT_MAX_TORQUE, ObservationPolicy
+from baselines.policy import DEFAULT_MAX_TORQUE, ObservationPolicy, check_params
 from baselines.smc import _state_and_reference
 from flexjoint_gym.dynamics import linearize
 from flexjoint_gym.params import FlexibleJointParams
@@ -130,8 +130,7 @@ class LQRController(ObservationPolicy):
         max_torque: float = DEFAULT_MAX_TORQUE,
     ) -> None:
         super().__init__(max_torque)
-        if not isinstance(params, FlexibleJointParams):
-            raise TypeError(f"params must be a FlexibleJointParams, got {type(params).__name__}")
+        check_params(params)
         if params.batch_size is not None:
             raise ValueError("LQRController needs a scalar nominal model (one gain); params has array fields")
         Q, R = _check_weights(Q, R)

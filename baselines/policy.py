@@ -29,8 +29,9 @@ from typing import Any, TypeVar
 import numpy as np
 
 from flexjoint_gym import observation as layout
+from flexjoint_gym.params import FlexibleJointParams
 
-__all__ = ["DEFAULT_MAX_TORQUE", "ObservationPolicy"]
+__all__ = ["DEFAULT_MAX_TORQUE", "ObservationPolicy", "check_params"]
 
 #: Torque [N·m] that the action ±1 stands for when no ``max_torque`` is given. It must match
 #: the environment's own scale; :meth:`ObservationPolicy.for_env` takes it from the env.
@@ -47,6 +48,13 @@ def check_max_torque(max_torque: float) -> float:
             f"max_torque must be finite and > 0 (it scales the normalized action [-1, 1] to N·m), got {max_torque!r}"
         )
     return value
+
+
+def check_params(params: Any) -> FlexibleJointParams:
+    """``params`` if it is a :class:`FlexibleJointParams` (the controller's nominal model), else TypeError."""
+    if not isinstance(params, FlexibleJointParams):
+        raise TypeError(f"params must be a FlexibleJointParams, got {type(params).__name__}")
+    return params
 
 
 class ObservationPolicy(abc.ABC):

@@ -48,7 +48,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from baselines.policy import DEFAULT_MAX_TORQUE, ObservationPolicy
+from baselines.policy import DEFAULT_MAX_TORQUE, ObservationPolicy, check_params
 from flexjoint_gym.enums import ChoiceEnum
 from flexjoint_gym.params import FlexibleJointParams
 
@@ -238,9 +238,7 @@ class SlidingModeController(ObservationPolicy):
         max_torque: float = DEFAULT_MAX_TORQUE,
     ) -> None:
         super().__init__(max_torque)
-        if not isinstance(params, FlexibleJointParams):
-            raise TypeError(f"params must be a FlexibleJointParams, got {type(params).__name__}")
-        self._params = params
+        self._params = check_params(params)
         self._coeffs = params.coefficients()
         self._inv_B = 1.0 / _input_gain(params)
         self._alpha = _check_alpha(alpha)

@@ -11,10 +11,29 @@ import copy
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
+import numpy as np
 import yaml
 
 from baselines.agents import AgentPolicy, Algo
+from baselines.metrics import episode_metrics, rollout
 from baselines.train import ENV_ID, load_hyperparams, train
+
+
+def held_out(policy: Any, seeds: range, **env_kwargs: Any) -> tuple[list, int, Any]:
+    """Episodes of ``tracking`` (with ``env_kwargs``) on held-out seeds 10000 + s.
+
+    Returns the episodes that did not diverge, the number that did, and ``med(key)``, the
+    median of a metric over the former (diverged episodes are counted, never averaged in).
+    """
+    env = gym.make(ENV_ID, scenario="tracking", **env_kwargs)
+    rows = [episode_metrics(rollout(env, policy, 10_000 + s), transient_time=5.0) for s in seeds]
+    ok = [r for r in rows if not r.terminated]
+
+    def med(key: str) -> float:
+        return float(np.median([getattr(r, key) for r in ok])) if ok else float("nan")
+
+    return ok, len(rows) - len(ok), med
 
 
 def train_ppo(

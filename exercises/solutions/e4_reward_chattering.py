@@ -26,13 +26,10 @@ import argparse
 import os
 from pathlib import Path
 
-import gymnasium as gym
-import numpy as np
-from _training import train_ppo, train_ppo_low_pass
+from _training import held_out, train_ppo, train_ppo_low_pass
 
 import flexjoint_gym  # noqa: F401
 from baselines.agents import Algo
-from baselines.metrics import episode_metrics, rollout
 from baselines.smc import SlidingModeController
 from baselines.train import load_hyperparams
 
@@ -59,19 +56,14 @@ def candidates() -> dict[str, dict]:
 
 def evaluate(policy, seeds: range) -> dict[str, float]:
     """Medians over held-out seeds; diverged episodes are counted and left out of the medians."""
-    env = gym.make("FlexibleJoint-v0", scenario="tracking")
-    rows = [episode_metrics(rollout(env, policy, 10_000 + s), transient_time=5.0) for s in seeds]
-    ok = [r for r in rows if not r.terminated]
-
-    def med(key: str) -> float:
-        return float(np.median([getattr(r, key) for r in ok])) if ok else float("nan")
+    ok, diverged, med = held_out(policy, seeds)
 
     return {
         "steady RMSE e1 [rad]": med("e1_rmse_after"),
         "RMSE e1 [rad]": med("e1_rmse"),
         "RMS u [N·m]": med("torque_rms"),
         "TV of u [N·m/s]": med("torque_tv_rate"),
-        "diverged": len(rows) - len(ok),
+        "diverged": diverged,
     }
 
 

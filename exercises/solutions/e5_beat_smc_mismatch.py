@@ -19,13 +19,11 @@ import os
 from pathlib import Path
 
 import gymnasium as gym
-import numpy as np
-from _training import train_ppo
+from _training import held_out, train_ppo
 
 import flexjoint_gym  # noqa: F401
 from baselines.agents import AgentPolicy
 from baselines.compare import POLICIES
-from baselines.metrics import episode_metrics, rollout
 
 HERE = Path(__file__).resolve().parent
 MISMATCH = {"k": 0.4}
@@ -33,19 +31,14 @@ MISMATCH = {"k": 0.4}
 
 def evaluate(policy, seeds: range) -> dict[str, float]:
     """Medians over held-out seeds on the mismatched plant (diverged episodes counted, not averaged)."""
-    env = gym.make("FlexibleJoint-v0", scenario="tracking", param_randomization=MISMATCH)
-    rows = [episode_metrics(rollout(env, policy, 10_000 + s), transient_time=5.0) for s in seeds]
-    ok = [r for r in rows if not r.terminated]
-
-    def med(key: str) -> float:
-        return float(np.median([getattr(r, key) for r in ok])) if ok else float("nan")
+    ok, diverged, med = held_out(policy, seeds, param_randomization=MISMATCH)
 
     return {
         "steady RMSE e1 [rad]": med("e1_rmse_after"),
         "RMSE e1 [rad]": med("e1_rmse"),
         "worst steady RMSE [rad]": max((r.e1_rmse_after for r in ok), default=float("nan")),
         "TV of u [N·m/s]": med("torque_tv_rate"),
-        "diverged": len(rows) - len(ok),
+        "diverged": diverged,
     }
 
 
