@@ -58,12 +58,21 @@ class AgentPolicy:
         dt: the control period [s] the agent was trained at (for ∫e1 dt).
         max_torque: the torque scale [N·m] it was trained with (informational).
         name: a label for tables and plots.
+        action_map: how its actions become torque (:class:`baselines.features.ActionMap`;
+            direct if omitted).
     """
 
     def __init__(
-        self, model: Any, params: FlexibleJointParams, dt: float, max_torque: float = 100.0, name: str = "agent"
+        self,
+        model: Any,
+        params: FlexibleJointParams,
+        dt: float,
+        max_torque: float = 100.0,
+        name: str = "agent",
+        action_map: feat.ActionMap | None = None,
     ):
         self.model = model
+        self.action_map = action_map or feat.ActionMap()
         self.params = params
         self.coeffs = params.coefficients()
         self.dt = float(dt)
@@ -101,6 +110,12 @@ class AgentPolicy:
             if episode_start is not None:
                 memory = feat.reset_where(memory, episode_start)
         action, _ = self.model.predict(feat.features(obs2, memory, self.coeffs), deterministic=deterministic)
+        if self.action_map.design is not feat.ActionDesign.DIRECT:
+            u = self.action_map.torque(action, obs2, self.coeffs, self.max_torque)
+            u = np.clip(u, -self.env_max_torque, self.env_max_torque)
+            applied = self.action_map.applied(u, obs2, self.coeffs, self.max_torque)
+            env_action = (u / self.env_max_torque).astype(np.float32).reshape(n, 1)
+            return (env_action[0] if single else env_action), (memory.integral, applied)
         scale = self.max_torque / self.env_max_torque
         action = np.clip(np.asarray(action, dtype=np.float64).reshape(n, -1) * scale, -1.0, 1.0)
         # the memory holds the applied action in the agent's own units, as in training
@@ -117,7 +132,12 @@ class AgentPolicy:
         model = algo.model_class.load(folder / "model.zip", device=device)
         params = FlexibleJointParams(**manifest.get("params", {}))
         return cls(
-            model, params, manifest["dt"], manifest.get("max_torque", 100.0), name=manifest.get("name", algo.value)
+            model,
+            params,
+            manifest["dt"],
+            manifest.get("max_torque", 100.0),
+            name=manifest.get("name", algo.value),
+            action_map=feat.ActionMap.from_config(manifest.get("action")),
         )
 
 

@@ -12,6 +12,7 @@ import argparse
 import shlex
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 
 def _positive_int(text: str) -> int:
@@ -40,6 +41,7 @@ def _train(args: argparse.Namespace, argv: Sequence[str]) -> int:
         checkpoint_every=args.checkpoint_every,
         progress_bar=not args.no_progress,
         evaluate_seeds=args.eval_seeds,
+        hyperparams=args.hyperparams,
         command="flexjoint " + " ".join(shlex.quote(a) for a in argv),
     )
     ev = manifest.get("evaluation", {})
@@ -76,6 +78,12 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--force", action="store_true", help="replace a run already in --out")
     t.add_argument(
         "--checkpoint-every", type=_positive_int, default=50_000, metavar="K", help="steps between checkpoints"
+    )
+    t.add_argument(
+        "--hyperparams",
+        type=Path,
+        metavar="FILE",
+        help="a YAML file in the style of baselines/hyperparams/<algo>.yml (default: that file)",
     )
     t.add_argument("--eval-seeds", type=int, default=5, help="episodes evaluated after training (0: none)")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -22,6 +22,14 @@ Every entry is clipped to ±:data:`CLIP`. e3 and e4 are the error coordinates of
 mode controller (:mod:`baselines.smc`), computed with the *nominal* model, as the SMC
 computes them; under parameter mismatch the features are as wrong as the SMC's model.
 
+How an action becomes torque is the :class:`ActionMap`. With ``direct`` (the default) the
+agent commands the torque itself, ``u = max_torque · a``. With ``feedforward`` it commands
+a correction to the nominal model's flatness feedforward, ``u = u_ff + residual_torque · a``,
+where u_ff is the torque that holds the model on the reference
+(:func:`flexjoint_gym.dynamics.flat_inverse`, the feedforward of the LQR baseline): the
+model supplies what the reference needs, and the agent learns the feedback. Either way the
+env clips u at its torque limit.
+
 The integral and the previous action are the policy's memory. They are carried as the
 ``state`` of stable-baselines3's ``predict(obs, state, episode_start)`` by
 :class:`~baselines.agents.AgentPolicy`, and kept per copy by :class:`FeatureVecEnv`
@@ -31,6 +39,7 @@ during training, with one update rule, :func:`advance`.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -38,6 +47,8 @@ from gymnasium import spaces
 
 from baselines.smc import _error_coordinates
 from flexjoint_gym import observation as obs_layout
+from flexjoint_gym.dynamics import flat_inverse
+from flexjoint_gym.enums import ChoiceEnum
 from flexjoint_gym.params import FlexibleJointParams
 
 N_FEATURES = 12
@@ -57,6 +68,77 @@ class Memory(NamedTuple):
     @classmethod
     def zeros(cls, n: int) -> Memory:
         return cls(np.zeros(n), np.zeros(n))
+
+
+class ActionDesign(ChoiceEnum):
+    """What the agent's action ``a ∈ [-1, 1]`` commands."""
+
+    DIRECT = "direct"  # u = max_torque · a
+    FEEDFORWARD = "feedforward"  # u = u_ff(reference) + residual_torque · a
+
+
+@dataclass(frozen=True)
+class ActionMap:
+    """How an agent's action becomes the env's torque.
+
+    Args:
+        design: :class:`ActionDesign` (or its value).
+        residual_torque: the torque [N·m] of a full action under ``feedforward``; ignored
+            under ``direct``, where a full action is the torque scale the agent was trained at.
+        change_weight: training only: :class:`FeatureVecEnv` subtracts
+            ``change_weight · (a − a⁻)²`` from each reward, a penalty on the change of what the
+            agent commands. (The env's own ``action_change`` term sees the whole torque, whose
+            feedforward part the agent cannot and should not smooth.)
+    """
+
+    design: ActionDesign = ActionDesign.DIRECT
+    residual_torque: float = 20.0
+    change_weight: float = 0.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "design", ActionDesign.coerce(self.design))
+        r = self.residual_torque
+        if isinstance(r, bool) or not isinstance(r, (int, float)) or not (math.isfinite(r) and r > 0):
+            raise ValueError(f"ActionMap.residual_torque must be a finite number > 0 [N·m], got {r!r}")
+        object.__setattr__(self, "residual_torque", float(r))
+        w = self.change_weight
+        if isinstance(w, bool) or not isinstance(w, (int, float)) or not (math.isfinite(w) and w >= 0):
+            raise ValueError(f"ActionMap.change_weight must be a finite number >= 0, got {w!r}")
+        object.__setattr__(self, "change_weight", float(w))
+
+    @classmethod
+    def from_config(cls, raw: dict[str, Any] | None) -> ActionMap:
+        """From the ``action`` block of a hyperparameter file or manifest (absent: direct)."""
+        return cls(**(raw or {}))
+
+    def to_config(self) -> dict[str, Any]:
+        return {
+            "design": self.design.value,
+            "residual_torque": self.residual_torque,
+            "change_weight": self.change_weight,
+        }
+
+    def torque(self, action: np.ndarray, obs: np.ndarray, coeffs: tuple, max_torque: float) -> np.ndarray:
+        """The ``(N,)`` torque [N·m] that actions ``(N, 1)`` command in raw observations ``(N, 9)``.
+
+        ``max_torque`` is the torque scale the agent was trained with.
+        """
+        a = np.clip(np.asarray(action, dtype=np.float64).reshape(-1), -1.0, 1.0)
+        if self.design is ActionDesign.DIRECT:
+            return max_torque * a
+        return self.feedforward(obs, coeffs) + self.residual_torque * a
+
+    def applied(self, torque: np.ndarray, obs: np.ndarray, coeffs: tuple, max_torque: float) -> np.ndarray:
+        """The action that commands ``torque``: the inverse of :meth:`torque`, clipped to [-1, 1]."""
+        if self.design is ActionDesign.DIRECT:
+            return np.clip(torque / max_torque, -1.0, 1.0)
+        return np.clip((torque - self.feedforward(obs, coeffs)) / self.residual_torque, -1.0, 1.0)
+
+    @staticmethod
+    def feedforward(obs: np.ndarray, coeffs: tuple) -> np.ndarray:
+        """The nominal model's flatness torque u_ff [N·m] along the reference in ``obs``."""
+        _, ref = obs_layout.split(np.asarray(obs, dtype=np.float64).reshape(-1, obs_layout.SIZE))
+        return flat_inverse(*(ref[:, i] for i in range(5)), coeffs, np.sin, np.cos)[2]
 
 
 def space() -> spaces.Box:
@@ -111,23 +193,41 @@ class FeatureVecEnv(VecEnvWrapper):
         venv: an SB3 VecEnv of ``FlexibleJoint-v0`` (e.g. :class:`flexjoint_gym.sb3.SB3VecEnv`).
         params: the nominal model (``venv.get_attr("params")[0]`` if omitted).
         dt: the control period [s] (``venv.get_attr("dt")[0]`` if omitted).
+        action_map: how the agent's actions become the env's torque (:class:`ActionMap`;
+            direct if omitted).
     """
 
-    def __init__(self, venv: Any, params: FlexibleJointParams | None = None, dt: float | None = None):
+    def __init__(
+        self,
+        venv: Any,
+        params: FlexibleJointParams | None = None,
+        dt: float | None = None,
+        action_map: ActionMap | None = None,
+    ):
         super().__init__(venv, observation_space=space())
         self.coeffs = (params or venv.get_attr("params")[0]).coefficients()
         self.dt = float(dt if dt is not None else venv.get_attr("dt")[0])
+        self.action_map = action_map or ActionMap()
+        self.max_torque = float(venv.get_attr("max_torque")[0])
         self.memory = Memory.zeros(self.num_envs)
         self._actions = np.zeros(self.num_envs)
+        self._obs = np.zeros((self.num_envs, obs_layout.SIZE))
 
     def reset(self) -> np.ndarray:
         obs = self.venv.reset()
+        self._obs = obs
         self.memory = Memory.zeros(self.num_envs)
         return features(obs, self.memory, self.coeffs)
 
     def step_async(self, actions: np.ndarray) -> None:
         self._actions = np.asarray(actions)
-        self.venv.step_async(actions)
+        if self.action_map.design is ActionDesign.DIRECT:
+            self.venv.step_async(actions)
+            return
+        u = self.action_map.torque(actions, self._obs, self.coeffs, self.max_torque)
+        u = np.clip(u, -self.max_torque, self.max_torque)
+        self._actions = self.action_map.applied(u, self._obs, self.coeffs, self.max_torque)
+        self.venv.step_async((u / self.max_torque).astype(np.float32).reshape(-1, 1))
 
     def step_wait(self):
         obs, rewards, dones, infos = self.venv.step_wait()
@@ -135,8 +235,12 @@ class FeatureVecEnv(VecEnvWrapper):
         for i in np.flatnonzero(dones):
             after[i] = infos[i]["terminal_observation"]
         finished = advance(self.memory, after, self._actions, self.dt)
+        if self.action_map.change_weight:
+            change = finished.prev_action - self.memory.prev_action
+            rewards = rewards - (self.action_map.change_weight * change * change).astype(rewards.dtype)
         for i in np.flatnonzero(dones):
             one = Memory(finished.integral[i : i + 1], finished.prev_action[i : i + 1])
             infos[i]["terminal_observation"] = features(after[i], one, self.coeffs)[0]
         self.memory = reset_where(finished, dones)
+        self._obs = obs
         return features(obs, self.memory, self.coeffs), rewards, dones, infos

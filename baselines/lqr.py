@@ -45,7 +45,7 @@ import scipy.linalg
 
 from baselines.policy import DEFAULT_MAX_TORQUE, ObservationPolicy, check_params
 from baselines.smc import _state_and_reference
-from flexjoint_gym.dynamics import linearize
+from flexjoint_gym.dynamics import flat_inverse, linearize
 from flexjoint_gym.params import FlexibleJointParams
 
 __all__ = ["DEFAULT_Q", "DEFAULT_R", "LQRController"]
@@ -191,13 +191,7 @@ class LQRController(ObservationPolicy):
     # -- feedforward -----------------------------------------------------------------------
     def _flat(self, xd, xd1, xd2, xd3, xd4, sin, cos) -> tuple:
         """(x3_d, x4_d, u_ff) from the reference derivatives (floats or arrays)."""
-        a, k_i, k_j, b, c_l, c_m = self._coeffs
-        s, c = sin(xd), cos(xd)
-        x3d = xd + (xd2 + a * s + c_l * xd1) / k_i
-        x4d = xd1 + (xd3 + a * c * xd1 + c_l * xd2) / k_i
-        x4d_dot = xd2 + (xd4 - a * s * xd1 * xd1 + a * c * xd2 + c_l * xd3) / k_i
-        u_ff = (x4d_dot - k_j * (xd - x3d) + c_m * x4d) / b
-        return x3d, x4d, u_ff
+        return flat_inverse(xd, xd1, xd2, xd3, xd4, self._coeffs, sin, cos)
 
     def desired_state(self, reference: np.ndarray) -> np.ndarray:
         """x_d = (xd, xd', x3_d, x4_d), shape (4,) or (N, 4), for reference (5,) or (N, 5)."""

@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from baselines.agents import AgentPolicy, Algo
-from baselines.features import FeatureVecEnv
+from baselines.features import ActionMap, FeatureVecEnv
 from baselines.results import replace_atomic, write_atomic
 from flexjoint_gym.scenarios import get_scenario
 
@@ -53,8 +53,12 @@ def load_hyperparams(algo: Algo, path: Path | None = None, env_id: str = ENV_ID)
     """The hyperparameter block of ``env_id`` in ``<algo>.yml`` (a copy)."""
     import yaml
 
-    path = path or HYPERPARAMS_DIR / f"{algo.value}.yml"
+    path = Path(path or HYPERPARAMS_DIR / f"{algo.value}.yml")
+    if not path.is_file():
+        raise RunError(f"--hyperparams: no such file {path}")
     blocks = yaml.safe_load(path.read_text())
+    if not isinstance(blocks, dict):
+        raise RunError(f"{path} must map env ids to hyperparameter blocks, got {type(blocks).__name__}")
     if env_id not in blocks:
         raise RunError(f"{path} has no block for {env_id}; blocks: {sorted(blocks)}")
     return json.loads(json.dumps(blocks[env_id]))
@@ -95,7 +99,7 @@ def make_vec_env(hp: dict[str, Any], scenario: str, seed: int):
 
     venv = SB3VecEnv(int(hp.get("n_envs", 1)), scenario=scenario, **hp.get("env_kwargs", {}))
     venv.seed(seed)
-    venv = VecMonitor(FeatureVecEnv(venv))
+    venv = VecMonitor(FeatureVecEnv(venv, action_map=ActionMap.from_config(hp.get("action"))))
     if hp.get("normalize_reward", False):
         venv = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=hp.get("gamma", 0.99))
     return venv
@@ -105,7 +109,7 @@ def _model_kwargs(algo: Algo, hp: dict[str, Any], n_actions: int) -> dict[str, A
     kwargs = {
         k: v
         for k, v in hp.items()
-        if k not in {"n_envs", "env_kwargs", "normalize_reward", "policy", "noise_std", "n_timesteps"}
+        if k not in {"n_envs", "env_kwargs", "normalize_reward", "policy", "noise_std", "n_timesteps", "action"}
     }
     kwargs["policy_kwargs"] = _policy_kwargs(kwargs.get("policy_kwargs"))
     if "noise_std" in hp:
@@ -265,6 +269,7 @@ def train(
         "env_steps_per_second": round(model.num_timesteps / wall, 1) if wall > 0 else None,
         "dt": float(venv.get_attr("dt")[0]),
         "max_torque": float(venv.get_attr("max_torque")[0]),
+        "action": ActionMap.from_config(hp.get("action")).to_config(),
         "params": {k: float(v) for k, v in dataclasses.asdict(venv.get_attr("params")[0]).items()},
         "hyperparams": hp,
         "torch_threads": torch.get_num_threads(),
@@ -272,7 +277,14 @@ def train(
     }
     venv.close()
     if evaluate_seeds > 0:
-        policy = AgentPolicy(model, _nominal(manifest), manifest["dt"], manifest["max_torque"], a.value)
+        policy = AgentPolicy(
+            model,
+            _nominal(manifest),
+            manifest["dt"],
+            manifest["max_torque"],
+            a.value,
+            action_map=ActionMap.from_config(manifest["action"]),
+        )
         manifest["evaluation"] = evaluate_agent(policy, cfg.scenario, evaluate_seeds)
     write_atomic(run / "manifest.json", json.dumps(manifest, indent=2))
     return manifest

@@ -21,6 +21,7 @@ scalars or per-environment arrays.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -122,6 +123,77 @@ def integrate(
         x2 = x2 + h6 * (a2 + 2.0 * (b2 + c2) + e2)
         x4 = x4 + h6 * (a4 + 2.0 * (b4 + c4) + e4)
     return x1, x2, x3, x4
+
+
+def integrate_floats(
+    state: tuple, u: float, d_stages: Sequence, dt: float, substeps: int, coeffs: tuple, first: int = 0
+) -> tuple:
+    """:func:`integrate` for one state of Python floats: the single environment's fast path.
+
+    With both dampings zero (``plant_coefficients`` gives them as ``None``, the default
+    plant) this runs the same RK4 as :func:`integrate` with :func:`accelerations` written
+    out in line, operation for operation in the same order, so the result is bit-identical
+    (``tests/test_dynamics.py`` checks it) at two thirds of the cost: in CPython the
+    function calls are a third of a step's arithmetic. A damped plant goes through
+    :func:`integrate` itself. ``d_stages[first:]`` are the disturbance values of
+    :func:`integrate` (an offset, so that the env passes its per-episode table unsliced).
+    """
+    a, k_i, k_j, b, c_l, c_m = coeffs
+    if c_l is not None or c_m is not None:
+        return integrate(state, u, d_stages[first : first + 2 * substeps + 1], dt, substeps, coeffs, math.sin)
+    x1, x2, x3, x4 = state
+    h = dt / substeps
+    hh = 0.5 * h
+    h6 = h / 6.0
+    bu = b * u
+    na = -a
+    sin = math.sin
+    for i in range(first, first + 2 * substeps, 2):
+        d0, dm, d1 = d_stages[i], d_stages[i + 1], d_stages[i + 2]
+        tw = x1 - x3
+        a2 = sin(x1) * na - k_i * tw
+        a4 = k_j * tw + bu + d0
+        b1, b3 = x2 + hh * a2, x4 + hh * a4
+        p1, p3 = x1 + hh * x2, x3 + hh * x4
+        tw = p1 - p3
+        b2 = sin(p1) * na - k_i * tw
+        b4 = k_j * tw + bu + dm
+        c1, c3 = x2 + hh * b2, x4 + hh * b4
+        p1, p3 = x1 + hh * b1, x3 + hh * b3
+        tw = p1 - p3
+        c2 = sin(p1) * na - k_i * tw
+        c4 = k_j * tw + bu + dm
+        e1, e3 = x2 + h * c2, x4 + h * c4
+        p1, p3 = x1 + h * c1, x3 + h * c3
+        tw = p1 - p3
+        e2 = sin(p1) * na - k_i * tw
+        e4 = k_j * tw + bu + d1
+        x1 = x1 + h6 * (x2 + 2.0 * (b1 + c1) + e1)
+        x3 = x3 + h6 * (x4 + 2.0 * (b3 + c3) + e3)
+        x2 = x2 + h6 * (a2 + 2.0 * (b2 + c2) + e2)
+        x4 = x4 + h6 * (a4 + 2.0 * (b4 + c4) + e4)
+    return x1, x2, x3, x4
+
+
+def flat_inverse(xd, xd1, xd2, xd3, xd4, coeffs: tuple, sin: Sin = np.sin, cos: Sin = np.cos) -> tuple:
+    """The motor state and torque that keep the model's link on a reference: ``(x3, x4, u)``.
+
+    The link angle is a flat output: from ``x1 = xd`` and its first four derivatives,
+    f1 gives ``x3 = xd + (xd'' + a sin xd + (c_l/I) xd') / (k/I)``, its derivative gives
+    ``x4``, and the motor equation gives ``u = (x4' − f2) / (1/J)`` with ``d = 0``.
+
+    Args:
+        xd, xd1, xd2, xd3, xd4: the reference and its derivatives (floats or arrays).
+        coeffs: :meth:`FlexibleJointParams.coefficients` (dampings as numbers, not None).
+        sin, cos: ``math`` functions for floats, ``numpy`` ones for arrays.
+    """
+    a, k_i, k_j, b, c_l, c_m = coeffs
+    s, c = sin(xd), cos(xd)
+    x3d = xd + (xd2 + a * s + c_l * xd1) / k_i
+    x4d = xd1 + (xd3 + a * c * xd1 + c_l * xd2) / k_i
+    x4d_dot = xd2 + (xd4 - a * s * xd1 * xd1 + a * c * xd2 + c_l * xd3) / k_i
+    u = (x4d_dot - k_j * (xd - x3d) + c_m * x4d) / b
+    return x3d, x4d, u
 
 
 def stage_times(t: float | np.ndarray, dt: float, substeps: int) -> np.ndarray:

@@ -10,7 +10,7 @@ import numpy as np
 from gymnasium import spaces
 
 from flexjoint_gym import core
-from flexjoint_gym.dynamics import integrate, plant_coefficients
+from flexjoint_gym.dynamics import integrate_floats, plant_coefficients
 from flexjoint_gym.params import FlexibleJointParams
 from flexjoint_gym.reward import reward
 from flexjoint_gym.scenarios import Scenario, ScenarioName, resolve_scenario
@@ -235,17 +235,17 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
     def step(self, action):
         if self._x is None:
             raise gym.error.ResetNeeded("call reset() before step()")
-        if type(action) is np.ndarray and action.shape == (1,) and -1.0 <= action[0] <= 1.0:
-            a = float(action[0])  # the common case: a valid action needs no clipping
+        if type(action) is np.ndarray and action.shape == (1,):
+            a = action.item()  # a Python float (or int, for an integer array)
+            if not -1.0 <= a <= 1.0:  # out of range, or NaN: clip, or raise
+                a = action_to_unit(action)
         else:
             a = action_to_unit(action)
         u = self.max_torque * a
         k = self._k
         if k >= self._n_steps:
             self._tabulate(2 * k + 1)
-        stride = self._stride
-        i = stride * k
-        x = integrate(self._x, u, self._d[i : i + stride + 1], self.dt, self._substeps, self._coeffs, math.sin)
+        x = integrate_floats(self._x, u, self._d, self.dt, self._substeps, self._coeffs, self._stride * k)
         self._x = x
         self._k = k = k + 1
         self._u = u
@@ -253,15 +253,28 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
         x1, x2, x3, x4 = x
         r = reward(x1 - ref[0], x2 - ref[1], a, self._a_prev, self._weights)
         self._a_prev = a
-        terminated = not core.within_limits(x1, x2, x3, x4, self._angle_limit, self._velocity_limit)
-        obs, info = self._observe_with_info()
-        info["torque"] = u
+        lim, vlim = self._angle_limit, self._velocity_limit  # core.within_limits, written out
+        terminated = not (abs(x1) <= lim and abs(x3) <= lim and abs(x2) <= vlim and abs(x4) <= vlim)
+        # _observe_with_info, written out: this is the hot path
+        d = self._d
+        stride = self._stride
+        info = {
+            "time": stride * k * self._h2,
+            "reference": self._ref_rows[k],
+            "disturbance": d[stride * k],
+            "state": np.array(x),
+            "torque": u,
+        }
+        obs = self._obs_rows[k]
+        obs[0], obs[1], obs[2], obs[3] = x
+        if self._episode.noise is not None:
+            obs = self._add_noise(obs, k)
         if terminated:
             info["termination"] = core.termination_reason(info["state"])
             obs = core.clip_observation(obs, self.observation_space)
             if not math.isfinite(r):
                 r = self.scenario.reward_weights.lower_bound
-        if self.render_mode == "human":
+        if self.render_mode is not None and self.render_mode == "human":
             self.render()
         return obs, r, terminated, k >= self._n_steps, info
 
@@ -289,7 +302,13 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
         times = np.arange(self._stride * n_steps + 1) * self._h2
         self._d = np.broadcast_to(sc.disturbance.evaluate(ep.disturbance_theta, times), times.shape).tolist()
         ref = np.broadcast_to(sc.reference.evaluate(ep.reference_theta, times[:: self._stride]), (n_steps + 1, 5))
-        self._ref = [tuple(row) for row in np.asarray(ref, dtype=np.float64).tolist()]
+        self._ref_rows = np.array(ref, dtype=np.float64)  # info["reference"]: read-only rows of it
+        self._ref_rows.flags.writeable = False
+        self._ref = [tuple(row) for row in self._ref_rows.tolist()]
+        # the observations: row k is returned at step k, its state entries filled in then (a
+        # fresh row each step, so no observation is ever reused or overwritten)
+        self._obs_rows = np.zeros((n_steps + 1, 9), np.float32)
+        self._obs_rows[:, 4:] = self._ref_rows
         if ep.noise is not None and len(ep.noise) < n_steps + 1:  # stepping past the time limit
             extra = self._gens.noise.standard_normal((n_steps + 1 - len(ep.noise), 4)) * sc.observation_noise
             self._episode = ep._replace(noise=np.concatenate([ep.noise, extra.astype(np.float32)]))
@@ -297,18 +316,22 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
     def _observe_with_info(self) -> tuple[np.ndarray, dict[str, Any]]:
         """The observation and the info at the current instant, from one float64 vector."""
         k = self._k
-        full = np.array(self._x + self._ref[k])
+        x = self._x
         info = {
             "time": self._stride * k * self._h2,
-            "reference": full[4:],
+            "reference": self._ref_rows[k],
             "disturbance": self._d[self._stride * k],
-            "state": full[:4],
+            "state": np.array(x),
         }
-        if self._episode.noise is None:
-            return full.astype(np.float32), info
-        obs = full.astype(np.float32)
+        obs = self._obs_rows[k]
+        obs[0], obs[1], obs[2], obs[3] = x
+        if self._episode.noise is not None:
+            obs = self._add_noise(obs, k)
+        return obs, info
+
+    def _add_noise(self, obs: np.ndarray, k: int) -> np.ndarray:
         obs[:4] += self._episode.noise[k]
-        return np.clip(obs, self.observation_space.low, self.observation_space.high), info
+        return np.clip(obs, self.observation_space.low, self.observation_space.high)
 
     def __getstate__(self):
         state = self.__dict__.copy()

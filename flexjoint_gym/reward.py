@@ -67,7 +67,7 @@ class RewardWeights:
         )
 
     def as_tuple(self) -> tuple[float, ...]:
-        """``(w_e, w_a, w_v, w_u, w_Δ, c_e, c_v²)`` as floats, the form :func:`reward` takes."""
+        """``(w_e, w_a, w_v, w_u, w_Δ, c_e, c_e², c_v²)`` as floats, the form :func:`reward` takes."""
         return (
             float(self.error),
             float(self.abs_error),
@@ -75,6 +75,7 @@ class RewardWeights:
             float(self.effort),
             float(self.action_change),
             float(self.error_clip),
+            float(self.error_clip) * float(self.error_clip),
             float(self.velocity_error_clip) ** 2,
         )
 
@@ -90,8 +91,8 @@ def reward(e1, e2, a, a_prev, weights: tuple, minimum=min):
         weights: :meth:`RewardWeights.as_tuple`.
         minimum: ``min`` for floats, ``numpy.minimum`` for arrays.
     """
-    w_e, w_a, w_v, w_u, w_d, c_e, c_v2 = weights
-    cost = w_e * minimum(e1 * e1, c_e * c_e)
+    w_e, w_a, w_v, w_u, w_d, c_e, c_e2, c_v2 = weights
+    cost = w_e * minimum(e1 * e1, c_e2)
     if w_a:  # terms whose weight is zero are skipped, not computed and multiplied by 0
         cost += w_a * minimum(abs(e1), c_e)
     if w_v:
