@@ -41,7 +41,12 @@ def accelerations(x1, x2, x3, x4, u, d, coeffs: tuple, sin: Sin = np.sin) -> tup
         coeffs: :func:`plant_coefficients` (or :meth:`FlexibleJointParams.coefficients`).
         sin: ``math.sin`` for floats, ``numpy.sin`` for arrays.
     """
-    a, k_i, k_j, b, c_l, c_m = coeffs
+    return _accelerations(x1, x2, x3, x4, coeffs[3] * u, d, coeffs, sin)
+
+
+def _accelerations(x1, x2, x3, x4, bu, d, coeffs: tuple, sin: Sin) -> tuple:
+    """:func:`accelerations` given ``bu = u / J`` (computed once per control period by :func:`integrate`)."""
+    a, k_i, k_j, _, c_l, c_m = coeffs
     twist = x1 - x3
     # Augmented assignments update the fresh temporaries in place when they are arrays
     # (fewer allocations in the vector env) and rebind when they are floats.
@@ -51,7 +56,7 @@ def accelerations(x1, x2, x3, x4, u, d, coeffs: tuple, sin: Sin = np.sin) -> tup
     if c_l is not None:
         f1 -= c_l * x2
     f2 = k_j * twist
-    f2 += b * u
+    f2 += bu
     if c_m is not None:
         f2 -= c_m * x4
     f2 += d
@@ -109,20 +114,43 @@ def integrate(
     h = dt / substeps
     hh = 0.5 * h
     h6 = h / 6.0
+    # Each stage value is formed in a fresh temporary and updated in place (for arrays, one
+    # allocation instead of two); the caller's state arrays are never written to.
+    bu = coeffs[3] * u
     for i in range(substeps):
         d0, dm, d1 = d_stages[2 * i], d_stages[2 * i + 1], d_stages[2 * i + 2]
-        a2, a4 = accelerations(x1, x2, x3, x4, u, d0, coeffs, sin)
-        b1, b3 = x2 + hh * a2, x4 + hh * a4
-        b2, b4 = accelerations(x1 + hh * x2, b1, x3 + hh * x4, b3, u, dm, coeffs, sin)
-        c1, c3 = x2 + hh * b2, x4 + hh * b4
-        c2, c4 = accelerations(x1 + hh * b1, c1, x3 + hh * b3, c3, u, dm, coeffs, sin)
-        e1, e3 = x2 + h * c2, x4 + h * c4
-        e2, e4 = accelerations(x1 + h * c1, e1, x3 + h * c3, e3, u, d1, coeffs, sin)
-        x1 = x1 + h6 * (x2 + 2.0 * (b1 + c1) + e1)
-        x3 = x3 + h6 * (x4 + 2.0 * (b3 + c3) + e3)
-        x2 = x2 + h6 * (a2 + 2.0 * (b2 + c2) + e2)
-        x4 = x4 + h6 * (a4 + 2.0 * (b4 + c4) + e4)
+        a2, a4 = _accelerations(x1, x2, x3, x4, bu, d0, coeffs, sin)
+        b1, b3 = _axpy(hh, a2, x2), _axpy(hh, a4, x4)
+        b2, b4 = _accelerations(_axpy(hh, x2, x1), b1, _axpy(hh, x4, x3), b3, bu, dm, coeffs, sin)
+        c1, c3 = _axpy(hh, b2, x2), _axpy(hh, b4, x4)
+        c2, c4 = _accelerations(_axpy(hh, b1, x1), c1, _axpy(hh, b3, x3), c3, bu, dm, coeffs, sin)
+        e1, e3 = _axpy(h, c2, x2), _axpy(h, c4, x4)
+        e2, e4 = _accelerations(_axpy(h, c1, x1), e1, _axpy(h, c3, x3), e3, bu, d1, coeffs, sin)
+        x1, x2, x3, x4 = (
+            _rk4_sum(x1, h6, x2, b1, c1, e1),
+            _rk4_sum(x2, h6, a2, b2, c2, e2),
+            _rk4_sum(x3, h6, x4, b3, c3, e3),
+            _rk4_sum(x4, h6, a4, b4, c4, e4),
+        )
     return x1, x2, x3, x4
+
+
+def _axpy(alpha: float, x, y):
+    """``y + alpha · x``, in one fresh temporary."""
+    out = alpha * x
+    out += y
+    return out
+
+
+def _rk4_sum(x, h6: float, k1, k2, k3, k4):
+    """``x + h6 · (k1 + 2 (k2 + k3) + k4)``, the RK4 update, in one fresh temporary."""
+    out = k2 + k3
+    out *= 2.0
+    out += k1
+    out += k4
+    out *= h6
+    out += x
+    return out
 
 
 def integrate_floats(

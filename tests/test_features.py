@@ -49,8 +49,13 @@ class RecordingModel:
         return np.clip(x.astype(np.float64) @ self.weights, -1.5, 1.5).astype(np.float32), None
 
 
-def _policy(model: RecordingModel, dt: float = 0.01) -> AgentPolicy:
-    return AgentPolicy(model, FlexibleJointParams(), dt)
+def _policy(model: RecordingModel, dt: float = 0.01, action_map: feat.ActionMap | None = None) -> AgentPolicy:
+    return AgentPolicy(model, FlexibleJointParams(), dt, max_torque=SCENARIO.max_torque, action_map=action_map)
+
+
+DIRECT = feat.ActionMap()
+# a residual above the torque limit (50 N·m), so that feedforward plus residual reaches it
+RESIDUAL = feat.ActionMap("feedforward", residual_torque=60.0)
 
 
 def test_features_against_hand_computation():
@@ -137,29 +142,38 @@ def test_agent_rollout_sees_the_training_features():
     assert venv.memory.integral[0] == 0.0 and venv.memory.prev_action[0] == 0.0  # reset for the next episode
 
 
-def test_batched_agent_with_episode_starts_equals_feature_vec_env():
+@pytest.mark.parametrize("action_map", [DIRECT, RESIDUAL], ids=["direct", "feedforward"])
+def test_batched_agent_with_episode_starts_equals_feature_vec_env(action_map):
     """Three copies, several episodes each, ending at different steps (runaway terminations):
     predict(obs, state, episode_start=dones) equals FeatureVecEnv step for step, and every
     terminal_observation equals the features of the raw terminal observation under the
-    memory the episode ended with."""
+    memory the episode ended with. Under both action designs: the agent returns the env
+    action that FeatureVecEnv sends for the learner's action."""
     n = 3
     raw = SB3VecEnv(n, scenario=SCENARIO, observation_noise=NOISE)
-    wrapped = feat.FeatureVecEnv(SB3VecEnv(n, scenario=SCENARIO, observation_noise=NOISE))
+    wrapped = feat.FeatureVecEnv(SB3VecEnv(n, scenario=SCENARIO, observation_noise=NOISE), action_map=action_map)
     raw.seed(11)
     wrapped.seed(11)
     raw_obs, f_obs = raw.reset(), wrapped.reset()
     agent_model, train_model, terminal_model = RecordingModel(), RecordingModel(), RecordingModel()
-    policy, terminal_policy = _policy(agent_model), _policy(terminal_model)
+    policy, terminal_policy = (
+        _policy(agent_model, action_map=action_map),
+        _policy(terminal_model, action_map=action_map),
+    )
     state, starts = None, np.ones(n, dtype=bool)
-    n_terminal, staggered = 0, False
+    n_terminal, staggered, saturated = 0, False, 0
     for _ in range(120):
         action, state = policy.predict(raw_obs, state=state, episode_start=starts)
         np.testing.assert_array_equal(agent_model.seen[-1], f_obs)
         f_action, _ = train_model.predict(f_obs)
-        # the agent returns the action the env applies: clipped to [-1, 1]
-        np.testing.assert_array_equal(action, np.clip(f_action, -1.0, 1.0))
+        if action_map is DIRECT:  # the agent returns the action the env applies: clipped to [-1, 1]
+            np.testing.assert_array_equal(action, np.clip(f_action, -1.0, 1.0))
+        wrapped.step_async(f_action)
+        # what FeatureVecEnv sent, as the env applies it
+        np.testing.assert_array_equal(np.clip(wrapped.venv._actions, -1.0, 1.0), action)
+        saturated += int(np.sum(np.abs(action) == 1.0))
         raw_obs, raw_rew, starts, raw_infos = raw.step(action)
-        f_obs, f_rew, f_dones, f_infos = wrapped.step(f_action)
+        f_obs, f_rew, f_dones, f_infos = wrapped.step_wait()
         np.testing.assert_array_equal(starts, f_dones)
         np.testing.assert_array_equal(raw_rew, f_rew)
         staggered |= bool(starts.any() and not starts.all())
@@ -173,6 +187,52 @@ def test_batched_agent_with_episode_starts_equals_feature_vec_env():
         for i in np.flatnonzero(~starts):
             assert "terminal_observation" not in f_infos[i]
     assert staggered and n_terminal >= 2 * n
+    assert saturated > 0  # the torque limit was reached, so the memory's "applied" action was exercised
+
+
+def test_feedforward_action_map_against_hand_computation():
+    """u = u_ff + R a with u_ff the LQR baseline's feedforward (flat_inverse, tested in test_dynamics);
+    applied() inverts torque() where the limit does not bind; bad fields name themselves."""
+    from baselines.lqr import LQRController
+
+    params = FlexibleJointParams()
+    coeffs = params.coefficients()
+    rng = np.random.default_rng(5)
+    obs = rng.normal(0.0, 1.0, (6, 9)) * np.array([1, 1, 1, 1, 1, 6, 40, 250, 1500])
+    a = rng.uniform(-1.2, 1.2, (6, 1))
+    am = feat.ActionMap("feedforward", residual_torque=12.0)
+    u_ff = LQRController(params).feedforward(obs[:, 4:])
+    np.testing.assert_allclose(am.torque(a, obs, coeffs, 100.0), u_ff + 12.0 * np.clip(a[:, 0], -1, 1), rtol=1e-12)
+    u = am.torque(a, obs, coeffs, 100.0)
+    np.testing.assert_allclose(am.applied(u, obs, coeffs, 100.0), np.clip(a[:, 0], -1, 1), atol=1e-12)
+    np.testing.assert_array_equal(feat.ActionMap().torque(a, obs, coeffs, 50.0), 50.0 * np.clip(a[:, 0], -1, 1))
+    assert feat.ActionMap.from_config(None) == feat.ActionMap()
+    assert feat.ActionMap.from_config(am.to_config()) == am
+    with pytest.raises(ValueError, match="actiondesign must be an ActionDesign or one of 'direct', 'feedforward'"):
+        feat.ActionMap("residual")
+    with pytest.raises(ValueError, match=r"ActionMap.residual_torque must be a finite number > 0 \[N·m\], got 0"):
+        feat.ActionMap("feedforward", residual_torque=0)
+    with pytest.raises(ValueError, match="ActionMap.change_weight must be a finite number >= 0, got nan"):
+        feat.ActionMap(change_weight=float("nan"))
+
+
+def test_change_weight_penalizes_the_change_of_the_agents_action():
+    """FeatureVecEnv's reward = the env's reward − w (a − a⁻)², a⁻ = 0 at an episode's start."""
+    plain = feat.FeatureVecEnv(SB3VecEnv(2, scenario=SCENARIO), action_map=RESIDUAL)
+    penalized = feat.FeatureVecEnv(
+        SB3VecEnv(2, scenario=SCENARIO), action_map=dataclasses.replace(RESIDUAL, change_weight=3.0)
+    )
+    plain.seed(4)
+    penalized.seed(4)
+    plain.reset(), penalized.reset()
+    prev = np.zeros(2)
+    for action in (np.array([[0.5], [-0.2]]), np.array([[0.1], [0.4]])):
+        _, r0, _, _ = plain.step(action.astype(np.float32))
+        _, r1, _, _ = penalized.step(action.astype(np.float32))
+        applied = penalized.memory.prev_action
+        np.testing.assert_allclose(r1, r0 - 3.0 * (applied - prev) ** 2, rtol=1e-6)
+        assert np.all(applied != prev)
+        prev = applied.copy()
 
 
 def test_episode_start_resets_the_memory():
