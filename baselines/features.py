@@ -24,11 +24,13 @@ computes them; under parameter mismatch the features are as wrong as the SMC's m
 
 How an action becomes torque is the :class:`ActionMap`. With ``direct`` (the default) the
 agent commands the torque itself, ``u = max_torque · a``. With ``feedforward`` it commands
-a correction to the nominal model's flatness feedforward, ``u = u_ff + residual_torque · a``,
+a correction to the nominal model's flatness feedforward, ``u = u_ff + residual_torque · c(a)``,
 where u_ff is the torque that holds the model on the reference
 (:func:`flexjoint_gym.dynamics.flat_inverse`, the feedforward of the LQR baseline): the
-model supplies what the reference needs, and the agent learns the feedback. Either way the
-env clips u at its torque limit.
+model supplies what the reference needs, and the agent learns the feedback. The curve
+``c(a) = (1 − expo) a + expo a³`` (``expo`` as on a radio-control transmitter) gives fine
+resolution near zero correction, where the steady state lives, and the full range for the
+transient. Either way the env clips u at its torque limit.
 
 The integral and the previous action are the policy's memory. They are carried as the
 ``state`` of stable-baselines3's ``predict(obs, state, episode_start)`` by
@@ -74,7 +76,7 @@ class ActionDesign(ChoiceEnum):
     """What the agent's action ``a ∈ [-1, 1]`` commands."""
 
     DIRECT = "direct"  # u = max_torque · a
-    FEEDFORWARD = "feedforward"  # u = u_ff(reference) + residual_torque · a
+    FEEDFORWARD = "feedforward"  # u = u_ff(reference) + residual_torque · c(a)
 
 
 @dataclass(frozen=True)
@@ -85,6 +87,8 @@ class ActionMap:
         design: :class:`ActionDesign` (or its value).
         residual_torque: the torque [N·m] of a full action under ``feedforward``; ignored
             under ``direct``, where a full action is the torque scale the agent was trained at.
+        expo: the cubic share of the correction curve ``c(a) = (1 − expo) a + expo a³``,
+            in [0, 1): 0 is linear; near 1, small actions command very small torques.
         change_weight: training only: :class:`FeatureVecEnv` subtracts
             ``change_weight · (a − a⁻)²`` from each reward, a penalty on the change of what the
             agent commands. (The env's own ``action_change`` term sees the whole torque, whose
@@ -93,6 +97,7 @@ class ActionMap:
 
     design: ActionDesign = ActionDesign.DIRECT
     residual_torque: float = 20.0
+    expo: float = 0.0
     change_weight: float = 0.0
 
     def __post_init__(self):
@@ -101,6 +106,10 @@ class ActionMap:
         if isinstance(r, bool) or not isinstance(r, (int, float)) or not (math.isfinite(r) and r > 0):
             raise ValueError(f"ActionMap.residual_torque must be a finite number > 0 [N·m], got {r!r}")
         object.__setattr__(self, "residual_torque", float(r))
+        e = self.expo
+        if isinstance(e, bool) or not isinstance(e, (int, float)) or not 0.0 <= e < 1.0:
+            raise ValueError(f"ActionMap.expo must be a number in [0, 1), got {e!r}")
+        object.__setattr__(self, "expo", float(e))
         w = self.change_weight
         if isinstance(w, bool) or not isinstance(w, (int, float)) or not (math.isfinite(w) and w >= 0):
             raise ValueError(f"ActionMap.change_weight must be a finite number >= 0, got {w!r}")
@@ -115,6 +124,7 @@ class ActionMap:
         return {
             "design": self.design.value,
             "residual_torque": self.residual_torque,
+            "expo": self.expo,
             "change_weight": self.change_weight,
         }
 
@@ -126,13 +136,21 @@ class ActionMap:
         a = np.clip(np.asarray(action, dtype=np.float64).reshape(-1), -1.0, 1.0)
         if self.design is ActionDesign.DIRECT:
             return max_torque * a
+        if self.expo:
+            a = (1.0 - self.expo) * a + self.expo * a**3
         return self.feedforward(obs, coeffs) + self.residual_torque * a
 
     def applied(self, torque: np.ndarray, obs: np.ndarray, coeffs: tuple, max_torque: float) -> np.ndarray:
         """The action that commands ``torque``: the inverse of :meth:`torque`, clipped to [-1, 1]."""
         if self.design is ActionDesign.DIRECT:
             return np.clip(torque / max_torque, -1.0, 1.0)
-        return np.clip((torque - self.feedforward(obs, coeffs)) / self.residual_torque, -1.0, 1.0)
+        c = np.clip((torque - self.feedforward(obs, coeffs)) / self.residual_torque, -1.0, 1.0)
+        if not self.expo:
+            return c
+        # the one real root of expo a³ + (1 − expo) a − c = 0 (Cardano; the cubic is increasing)
+        p, q = (1.0 - self.expo) / self.expo, -c / self.expo
+        root = np.sqrt(q * q / 4.0 + p**3 / 27.0)
+        return np.clip(np.cbrt(-q / 2.0 + root) + np.cbrt(-q / 2.0 - root), -1.0, 1.0)
 
     @staticmethod
     def feedforward(obs: np.ndarray, coeffs: tuple) -> np.ndarray:

@@ -142,7 +142,9 @@ def test_agent_rollout_sees_the_training_features():
     assert venv.memory.integral[0] == 0.0 and venv.memory.prev_action[0] == 0.0  # reset for the next episode
 
 
-@pytest.mark.parametrize("action_map", [DIRECT, RESIDUAL], ids=["direct", "feedforward"])
+@pytest.mark.parametrize(
+    "action_map", [DIRECT, RESIDUAL, dataclasses.replace(RESIDUAL, expo=0.5)], ids=["direct", "feedforward", "expo"]
+)
 def test_batched_agent_with_episode_starts_equals_feature_vec_env(action_map):
     """Three copies, several episodes each, ending at different steps (runaway terminations):
     predict(obs, state, episode_start=dones) equals FeatureVecEnv step for step, and every
@@ -206,12 +208,22 @@ def test_feedforward_action_map_against_hand_computation():
     u = am.torque(a, obs, coeffs, 100.0)
     np.testing.assert_allclose(am.applied(u, obs, coeffs, 100.0), np.clip(a[:, 0], -1, 1), atol=1e-12)
     np.testing.assert_array_equal(feat.ActionMap().torque(a, obs, coeffs, 50.0), 50.0 * np.clip(a[:, 0], -1, 1))
+    # the expo curve c(a) = (1 − e) a + e a³, and its inverse
+    curved = feat.ActionMap("feedforward", residual_torque=12.0, expo=0.8)
+    c = np.clip(a[:, 0], -1, 1)
+    u = curved.torque(a, obs, coeffs, 100.0)
+    np.testing.assert_allclose(u, u_ff + 12.0 * (0.2 * c + 0.8 * c**3), rtol=1e-12)
+    np.testing.assert_allclose(curved.applied(u, obs, coeffs, 100.0), c, atol=1e-12)
+    tiny = np.array([1e-9, -3e-7])  # the inverse near zero, where Cardano's two roots nearly cancel
+    np.testing.assert_allclose(curved.applied(u_ff[:2] + 12.0 * 0.2 * tiny, obs[:2], coeffs, 100.0), tiny, atol=1e-14)
     assert feat.ActionMap.from_config(None) == feat.ActionMap()
     assert feat.ActionMap.from_config(am.to_config()) == am
     with pytest.raises(ValueError, match="actiondesign must be an ActionDesign or one of 'direct', 'feedforward'"):
         feat.ActionMap("residual")
     with pytest.raises(ValueError, match=r"ActionMap.residual_torque must be a finite number > 0 \[N·m\], got 0"):
         feat.ActionMap("feedforward", residual_torque=0)
+    with pytest.raises(ValueError, match=r"ActionMap.expo must be a number in \[0, 1\), got 1.0"):
+        feat.ActionMap("feedforward", expo=1.0)
     with pytest.raises(ValueError, match="ActionMap.change_weight must be a finite number >= 0, got nan"):
         feat.ActionMap(change_weight=float("nan"))
 
