@@ -240,13 +240,22 @@ def train(
     callback, save_checkpoint = _checkpoint_callback(run, cfg.checkpoint_every, t0, wall_before)
     remaining = cfg.timesteps - done_before
     if remaining > 0:
-        model.learn(
-            remaining,
-            callback=callback,
-            progress_bar=progress_bar and _has_progress_bar(),
-            reset_num_timesteps=not resume,
-            tb_log_name=a.value,
-        )
+        try:
+            model.learn(
+                remaining,
+                callback=callback,
+                progress_bar=progress_bar and _has_progress_bar(),
+                reset_num_timesteps=not resume,
+                tb_log_name=a.value,
+            )
+        except ValueError as err:  # torch.distributions rejects NaN parameters: the update diverged
+            if "nan" not in str(err).lower():
+                raise
+            raise RunError(
+                f"training diverged at step {model.num_timesteps}: the policy's parameters became NaN. "
+                f"The last checkpoint ({run / 'checkpoint'}) holds the run before it; try a lower "
+                "learning_rate, or continue from it with --resume"
+            ) from None
     wall = wall_before + time.time() - t0
     save_checkpoint(model, run, t0, wall_before)
     _save_atomic(model.save, run / "model.zip")

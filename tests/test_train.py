@@ -285,3 +285,31 @@ def test_shipped_hyperparams_build_their_model(algo):
         assert model.observation_space.shape == (12,)
     finally:
         venv.close()
+
+
+def test_hyperparams_file_must_exist_and_hold_blocks(tmp_path):
+    with pytest.raises(tr.RunError, match="--hyperparams: no such file"):
+        tr.load_hyperparams(Algo.PPO, tmp_path / "missing.yml")
+    (tmp_path / "list.yml").write_text("- 1\n- 2\n")
+    with pytest.raises(tr.RunError, match="must map env ids to hyperparameter blocks, got list"):
+        tr.load_hyperparams(Algo.PPO, tmp_path / "list.yml")
+
+
+def test_a_diverged_update_names_the_checkpoint_to_resume_from(tmp_path, monkeypatch):
+    """torch.distributions' NaN error becomes a RunError pointing at the last checkpoint,
+    and that checkpoint still loads and resumes."""
+    from stable_baselines3 import PPO
+
+    real_learn = PPO.learn
+
+    def diverging(self, total_timesteps, **kwargs):
+        real_learn(self, ROLLOUT * 2, **kwargs)  # two rollouts, checkpointed after the first
+        raise ValueError("Expected parameter loc ... but found invalid values: tensor([[nan]])")
+
+    monkeypatch.setattr(PPO, "learn", diverging)
+    with pytest.raises(tr.RunError, match=r"training diverged at step 256: .*checkpoint.*--resume"):
+        run_tiny(tmp_path, "ppo", 10 * ROLLOUT, checkpoint_every=ROLLOUT)
+    assert not (tmp_path / "run" / "manifest.json").exists()
+    monkeypatch.setattr(PPO, "learn", real_learn)
+    manifest = tr.train("", out=tmp_path / "run", resume=True, progress_bar=False, evaluate_seeds=0)
+    assert manifest["timesteps"] == 10 * ROLLOUT
