@@ -111,7 +111,7 @@ class AgentPolicy:
                 memory = feat.reset_where(memory, episode_start)
         action, _ = self.model.predict(feat.features(obs2, memory, self.coeffs), deterministic=deterministic)
         if self.action_map.design is not feat.ActionDesign.DIRECT:
-            u = self.action_map.torque(action, obs2, self.coeffs, self.max_torque)
+            u = self.action_map.torque(action, obs2, self.coeffs, self.max_torque, prev=memory.prev_action)
             u = np.clip(u, -self.env_max_torque, self.env_max_torque)
             applied = self.action_map.applied(u, obs2, self.coeffs, self.max_torque)
             env_action = (u / self.env_max_torque).astype(np.float32).reshape(n, 1)

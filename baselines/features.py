@@ -89,6 +89,9 @@ class ActionMap:
             under ``direct``, where a full action is the torque scale the agent was trained at.
         expo: the cubic share of the correction curve ``c(a) = (1 − expo) a + expo a³``,
             in [0, 1): 0 is linear; near 1, small actions command very small torques.
+        smoothing: a first-order low-pass on the correction under ``feedforward``, in [0, 1):
+            the commanded correction is ``smoothing · c(a⁻) + (1 − smoothing) · c(a)``, a⁻ the
+            previous applied action (0 at an episode's start). 0 is no filter.
         change_weight: training only: :class:`FeatureVecEnv` subtracts
             ``change_weight · (a − a⁻)²`` from each reward, a penalty on the change of what the
             agent commands. (The env's own ``action_change`` term sees the whole torque, whose
@@ -98,6 +101,7 @@ class ActionMap:
     design: ActionDesign = ActionDesign.DIRECT
     residual_torque: float = 20.0
     expo: float = 0.0
+    smoothing: float = 0.0
     change_weight: float = 0.0
 
     def __post_init__(self):
@@ -106,10 +110,11 @@ class ActionMap:
         if isinstance(r, bool) or not isinstance(r, (int, float)) or not (math.isfinite(r) and r > 0):
             raise ValueError(f"ActionMap.residual_torque must be a finite number > 0 [N·m], got {r!r}")
         object.__setattr__(self, "residual_torque", float(r))
-        e = self.expo
-        if isinstance(e, bool) or not isinstance(e, (int, float)) or not 0.0 <= e < 1.0:
-            raise ValueError(f"ActionMap.expo must be a number in [0, 1), got {e!r}")
-        object.__setattr__(self, "expo", float(e))
+        for name in ("expo", "smoothing"):
+            e = getattr(self, name)
+            if isinstance(e, bool) or not isinstance(e, (int, float)) or not 0.0 <= e < 1.0:
+                raise ValueError(f"ActionMap.{name} must be a number in [0, 1), got {e!r}")
+            object.__setattr__(self, name, float(e))
         w = self.change_weight
         if isinstance(w, bool) or not isinstance(w, (int, float)) or not (math.isfinite(w) and w >= 0):
             raise ValueError(f"ActionMap.change_weight must be a finite number >= 0, got {w!r}")
@@ -125,20 +130,29 @@ class ActionMap:
             "design": self.design.value,
             "residual_torque": self.residual_torque,
             "expo": self.expo,
+            "smoothing": self.smoothing,
             "change_weight": self.change_weight,
         }
 
-    def torque(self, action: np.ndarray, obs: np.ndarray, coeffs: tuple, max_torque: float) -> np.ndarray:
+    def torque(
+        self, action: np.ndarray, obs: np.ndarray, coeffs: tuple, max_torque: float, prev: np.ndarray | None = None
+    ) -> np.ndarray:
         """The ``(N,)`` torque [N·m] that actions ``(N, 1)`` command in raw observations ``(N, 9)``.
 
-        ``max_torque`` is the torque scale the agent was trained with.
+        ``max_torque`` is the torque scale the agent was trained with; ``prev`` the previous
+        applied actions (the memory's ``prev_action``), which ``smoothing`` needs.
         """
         a = np.clip(np.asarray(action, dtype=np.float64).reshape(-1), -1.0, 1.0)
         if self.design is ActionDesign.DIRECT:
             return max_torque * a
-        if self.expo:
-            a = (1.0 - self.expo) * a + self.expo * a**3
-        return self.feedforward(obs, coeffs) + self.residual_torque * a
+        c = self._curve(a)
+        if self.smoothing:
+            before = self._curve(np.zeros_like(c) if prev is None else np.asarray(prev, dtype=np.float64).reshape(-1))
+            c = self.smoothing * before + (1.0 - self.smoothing) * c
+        return self.feedforward(obs, coeffs) + self.residual_torque * c
+
+    def _curve(self, a: np.ndarray) -> np.ndarray:
+        return (1.0 - self.expo) * a + self.expo * a**3 if self.expo else a
 
     def applied(self, torque: np.ndarray, obs: np.ndarray, coeffs: tuple, max_torque: float) -> np.ndarray:
         """The action that commands ``torque``: the inverse of :meth:`torque`, clipped to [-1, 1]."""
@@ -242,7 +256,7 @@ class FeatureVecEnv(VecEnvWrapper):
         if self.action_map.design is ActionDesign.DIRECT:
             self.venv.step_async(actions)
             return
-        u = self.action_map.torque(actions, self._obs, self.coeffs, self.max_torque)
+        u = self.action_map.torque(actions, self._obs, self.coeffs, self.max_torque, prev=self.memory.prev_action)
         u = np.clip(u, -self.max_torque, self.max_torque)
         self._actions = self.action_map.applied(u, self._obs, self.coeffs, self.max_torque)
         self.venv.step_async((u / self.max_torque).astype(np.float32).reshape(-1, 1))

@@ -143,7 +143,9 @@ def test_agent_rollout_sees_the_training_features():
 
 
 @pytest.mark.parametrize(
-    "action_map", [DIRECT, RESIDUAL, dataclasses.replace(RESIDUAL, expo=0.5)], ids=["direct", "feedforward", "expo"]
+    "action_map",
+    [DIRECT, RESIDUAL, dataclasses.replace(RESIDUAL, expo=0.5, smoothing=0.6)],
+    ids=["direct", "feedforward", "expo-smoothed"],
 )
 def test_batched_agent_with_episode_starts_equals_feature_vec_env(action_map):
     """Three copies, several episodes each, ending at different steps (runaway terminations):
@@ -214,6 +216,12 @@ def test_feedforward_action_map_against_hand_computation():
     u = curved.torque(a, obs, coeffs, 100.0)
     np.testing.assert_allclose(u, u_ff + 12.0 * (0.2 * c + 0.8 * c**3), rtol=1e-12)
     np.testing.assert_allclose(curved.applied(u, obs, coeffs, 100.0), c, atol=1e-12)
+    # smoothing: the correction is 0.6 c(a⁻) + 0.4 c(a), with a⁻ the previous applied action
+    smooth = dataclasses.replace(curved, smoothing=0.6)
+    prev = np.linspace(-0.9, 0.9, 6)
+    want = u_ff + 12.0 * (0.6 * (0.2 * prev + 0.8 * prev**3) + 0.4 * (0.2 * c + 0.8 * c**3))
+    np.testing.assert_allclose(smooth.torque(a, obs, coeffs, 100.0, prev=prev), want, rtol=1e-12)
+    np.testing.assert_allclose(smooth.torque(a, obs, coeffs, 100.0), u_ff + 12.0 * 0.4 * (0.2 * c + 0.8 * c**3))
     tiny = np.array([1e-9, -3e-7])  # the inverse near zero, where Cardano's two roots nearly cancel
     np.testing.assert_allclose(curved.applied(u_ff[:2] + 12.0 * 0.2 * tiny, obs[:2], coeffs, 100.0), tiny, atol=1e-14)
     assert feat.ActionMap.from_config(None) == feat.ActionMap()
@@ -224,6 +232,8 @@ def test_feedforward_action_map_against_hand_computation():
         feat.ActionMap("feedforward", residual_torque=0)
     with pytest.raises(ValueError, match=r"ActionMap.expo must be a number in \[0, 1\), got 1.0"):
         feat.ActionMap("feedforward", expo=1.0)
+    with pytest.raises(ValueError, match=r"ActionMap.smoothing must be a number in \[0, 1\), got -0.1"):
+        feat.ActionMap("feedforward", smoothing=-0.1)
     with pytest.raises(ValueError, match="ActionMap.change_weight must be a finite number >= 0, got nan"):
         feat.ActionMap(change_weight=float("nan"))
 
