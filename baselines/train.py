@@ -118,7 +118,31 @@ def _model_kwargs(algo: Algo, hp: dict[str, Any], n_actions: int) -> dict[str, A
         kwargs["action_noise"] = NormalActionNoise(np.zeros(n_actions), hp["noise_std"] * np.ones(n_actions))
     if "train_freq" in kwargs and isinstance(kwargs["train_freq"], list):
         kwargs["train_freq"] = tuple(kwargs["train_freq"])
+    for key in ("learning_rate", "clip_range"):
+        if isinstance(kwargs.get(key), str):
+            kwargs[key] = _schedule(key, kwargs[key])
     return kwargs
+
+
+def _schedule(key: str, text: str):
+    """The zoo's ``lin_<value>``: linear from value at the start of training to 0 at its end.
+
+    A number written as text (YAML reads ``3e-4``, without a dot, as a string) is that number.
+    """
+    from stable_baselines3.common.utils import LinearSchedule
+
+    try:
+        return float(text)
+    except ValueError:
+        pass
+    prefix, _, value = text.partition("_")
+    try:
+        start = float(value)
+    except ValueError:
+        start = math.nan
+    if prefix != "lin" or not (math.isfinite(start) and start > 0):
+        raise RunError(f"{key} must be a positive number or 'lin_<positive number>', got {text!r}")
+    return LinearSchedule(start, 0.0, 1.0)
 
 
 def _checkpoint_callback(run: Path, every: int, started: float, done_before: float):

@@ -313,3 +313,15 @@ def test_a_diverged_update_names_the_checkpoint_to_resume_from(tmp_path, monkeyp
     monkeypatch.setattr(PPO, "learn", real_learn)
     manifest = tr.train("", out=tmp_path / "run", resume=True, progress_bar=False, evaluate_seeds=0)
     assert manifest["timesteps"] == 10 * ROLLOUT
+
+
+def test_linear_schedules_in_the_zoo_style():
+    kwargs = tr._model_kwargs(Algo.PPO, {"learning_rate": "lin_3e-4", "clip_range": "lin_0.2"}, 1)
+    assert kwargs["learning_rate"](1.0) == pytest.approx(3e-4) and kwargs["learning_rate"](0.0) == 0.0
+    assert kwargs["clip_range"](0.5) == pytest.approx(0.1)
+    assert tr._model_kwargs(Algo.PPO, {"learning_rate": "3e-4"}, 1)["learning_rate"] == 3e-4  # YAML's string
+    for bad in ("lin_", "lin_-1", "exp_3e-4"):
+        with pytest.raises(
+            tr.RunError, match=f"learning_rate must be a positive number or 'lin_<positive number>', got '{bad}'"
+        ):
+            tr._model_kwargs(Algo.PPO, {"learning_rate": bad}, 1)
