@@ -121,7 +121,7 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Information
 
     ``reset`` and ``step`` return ``info`` with ``time`` [s], ``reference``
-    (xd and 4 derivatives), ``disturbance`` (d [rad/s²]) and ``state`` (the true state),
+    (xd and 4 derivatives, a read-only float64 array), ``disturbance`` (d [rad/s²]) and ``state`` (the true state),
     all at the instant of the returned observation; ``step`` adds ``torque``, the u
     [N·m] applied over the step just taken (after clipping). ``reset`` adds ``params``,
     the randomized parameters drawn for the episode.

@@ -267,3 +267,20 @@ def test_rgb_array_render():
 def test_step_before_reset_raises():
     with pytest.raises(gym.error.ResetNeeded):
         FlexibleJointEnv().step(np.zeros(1, np.float32))
+
+
+def test_observations_are_fresh_and_info_reference_is_read_only():
+    """No observation is reused or aliased: writing into one leaves the env, the next
+    observations and the info untouched; info["reference"] cannot be written to."""
+    env = gym.make("FlexibleJoint-v0")
+    first, info0 = env.reset(seed=2)
+    kept = first.copy()
+    first[:] = 99.0  # a user scribbling on an observation
+    obs1, _, _, _, info1 = env.step(np.zeros(1, np.float32))
+    assert not np.shares_memory(first, obs1)
+    with pytest.raises(ValueError, match="read-only"):
+        info1["reference"][0] = 1.0
+    np.testing.assert_array_equal(obs1[4:], info1["reference"].astype(np.float32))
+    again = gym.make("FlexibleJoint-v0")
+    np.testing.assert_array_equal(again.reset(seed=2)[0], kept)
+    np.testing.assert_array_equal(again.step(np.zeros(1, np.float32))[0], obs1)
