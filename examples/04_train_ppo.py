@@ -13,8 +13,10 @@ What this teaches
   so you can compare the two curves.
 * How to save an agent so that ``AgentPolicy.load`` (and example 05) can load it.
 
-The hyperparameters start from ``baselines/hyperparams/ppo.yml`` (the reward weights and the
-PPO settings), with a smaller network so that a few minutes of CPU go further.
+The hyperparameters start from ``baselines/hyperparams/ppo_direct.yml`` (the reward weights and
+the PPO settings of an agent that commands the torque itself), with a smaller network so that a
+few minutes of CPU go further. The shipped PPO (``ppo.yml``) commands a correction to the
+model's feedforward instead: ``docs/rl_on_this_plant.md``.
 
 Run::
 
@@ -42,7 +44,7 @@ from baselines.agents import AgentPolicy, Algo
 from baselines.features import FeatureVecEnv
 from baselines.metrics import episode_metrics, rollout
 from baselines.smc import TUNED_10MS_GAINS, SlidingModeController
-from baselines.train import load_hyperparams
+from baselines.train import HYPERPARAMS_DIR, load_hyperparams
 
 SCENARIO = "tracking"  # random sine references, random band-limited disturbance (see flexjoint_gym/scenarios.py)
 EVAL_SEEDS_FIRST = 10_000  # held-out seeds, the same ones baselines.train.evaluate_agent uses
@@ -88,7 +90,7 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
 
     # 1. Hyperparameters: the repository's PPO block, with a smaller network for a short budget.
-    hp = load_hyperparams(Algo.PPO)
+    hp = load_hyperparams(Algo.PPO, HYPERPARAMS_DIR / "ppo_direct.yml")
     env_kwargs = hp["env_kwargs"]  # the reward weights the agent is trained with
     print(f"reward weights: {env_kwargs.get('reward_weights')}")
 

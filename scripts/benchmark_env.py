@@ -67,24 +67,45 @@ def episode_ms(repeats: int) -> float:
     return statistics.median(samples)
 
 
-def vector_env(sizes: list[int], seconds: float) -> list[dict]:
+def _vector_pass(n: int, seconds: float) -> float:
+    """The median step time [s] of a fresh N-copy vector env over ``seconds`` of stepping."""
+    env = FlexibleJointVectorEnv(n)
+    env.reset(seed=0)
+    a = np.zeros((n, 1), np.float32)
+    # Warm up for a fifth of the measuring time: the first steps of a new size pay for
+    # the allocator growing its heap (glibc adapts its mmap threshold after a few frees).
+    t_end = time.perf_counter() + 0.2 * seconds
+    while time.perf_counter() < t_end:
+        env.step(a)
+    samples, spent = [], 0.0
+    while spent < seconds or len(samples) < 5:
+        t0 = time.perf_counter()
+        env.step(a)
+        dt = time.perf_counter() - t0
+        samples.append(dt)
+        spent += dt
+    env.close()
+    return statistics.median(samples)
+
+
+def vector_env(sizes: list[int], seconds: float, passes: int = 3) -> list[dict]:
+    """Per size, the median over ``passes`` fresh envs of their median step time.
+
+    One env's figure varies by about ±5% from one instance to the next (the allocator's
+    state), more than within its own run; the median of a few instances is stable.
+    """
     rows = []
     for n in sizes:
-        env = FlexibleJointVectorEnv(n)
-        env.reset(seed=0)
-        a = np.zeros((n, 1), np.float32)
-        for _ in range(3):
-            env.step(a)
-        samples, spent = [], 0.0
-        while spent < seconds or len(samples) < 5:
-            t0 = time.perf_counter()
-            env.step(a)
-            dt = time.perf_counter() - t0
-            samples.append(dt)
-            spent += dt
-        step_s = statistics.median(samples)
-        rows.append({"num_envs": n, "step_us": step_s * 1e6, "env_steps_per_s": n / step_s})
-        env.close()
+        times = [_vector_pass(n, seconds) for _ in range(passes)]
+        step_s = statistics.median(times)
+        rows.append(
+            {
+                "num_envs": n,
+                "step_us": step_s * 1e6,
+                "env_steps_per_s": n / step_s,
+                "env_steps_per_s_range": [n / max(times), n / min(times)],
+            }
+        )
     return rows
 
 
@@ -123,7 +144,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--repeats", type=int, default=15, help="repeats per figure (default 15)")
     parser.add_argument("--sizes", type=int, nargs="+", default=[1, 16, 256, 1024, 4096, 16384, 65536])
-    parser.add_argument("--seconds", type=float, default=1.0, help="time spent per vector size (default 1 s)")
+    parser.add_argument("--seconds", type=float, default=1.0, help="time per vector env and size (default 1 s, 3 envs)")
     parser.add_argument("--json", help="also write the figures to this JSON file")
     args = parser.parse_args()
     if args.repeats < 1 or args.seconds <= 0 or any(n < 1 for n in args.sizes):
@@ -146,9 +167,11 @@ def main() -> None:
         f"| 10 s `paper-regulation` episode, zero action (1000 steps, reset included) "
         f"| {results['episode_ms']:.1f} ms |"
     )
-    print("\n| num_envs | step | env-steps/s |\n|---:|---:|---:|")
+    print("\n| num_envs | step | env-steps/s | range over 3 envs |\n|---:|---:|---:|---:|")
     for row in results["vector"]:
-        print(f"| {row['num_envs']} | {row['step_us']:.0f} µs | {row['env_steps_per_s'] / 1e6:.2f} M |")
+        lo, hi = (v / 1e6 for v in row["env_steps_per_s_range"])
+        rate = row["env_steps_per_s"] / 1e6
+        print(f"| {row['num_envs']} | {row['step_us']:.0f} µs | {rate:.2f} M | {lo:.2f}–{hi:.2f} M |")
     print("\n| controller | `predict`, one observation | `predict`, 4096 observations |\n|---|---:|---:|")
     for row in results["controllers"]:
         print(f"| {row['controller']} | {row['predict_us']:.2f} µs | {row['predict_4096_us']:.0f} µs |")

@@ -272,10 +272,10 @@ def test_hyperparams_file_errors(tmp_path):
         tr._policy_kwargs({"activation_fn": "__import__('os')"})
 
 
-@pytest.mark.parametrize("algo", [a.value for a in Algo])
-def test_shipped_hyperparams_build_their_model(algo):
-    """Every key of the shipped YAML block is understood: the model and its env build."""
-    hp = tr.load_hyperparams(Algo(algo))
+@pytest.mark.parametrize("algo, file", [(a.value, f"{a.value}.yml") for a in Algo] + [("ppo", "ppo_direct.yml")])
+def test_shipped_hyperparams_build_their_model(algo, file):
+    """Every key of the shipped YAML blocks is understood: the model and its env build."""
+    hp = tr.load_hyperparams(Algo(algo), tr.HYPERPARAMS_DIR / file)
     assert float(hp["n_timesteps"]) > 0
     venv = tr.make_vec_env(hp, "tracking", 0)
     try:

@@ -17,7 +17,7 @@ import yaml
 
 from baselines.agents import AgentPolicy, Algo
 from baselines.metrics import episode_metrics, rollout
-from baselines.train import ENV_ID, load_hyperparams, train
+from baselines.train import ENV_ID, HYPERPARAMS_DIR, load_hyperparams, train
 
 
 def held_out(policy: Any, seeds: range, **env_kwargs: Any) -> tuple[list, int, Any]:
@@ -52,7 +52,7 @@ def train_ppo(
     hyperparameters (e.g. ``{"sde_sample_freq": -1}``). The network is
     [64, 64], as in examples/04_train_ppo.py, so that a few minutes of CPU go further.
     """
-    hp = copy.deepcopy(load_hyperparams(Algo.PPO))
+    hp = copy.deepcopy(load_hyperparams(Algo.PPO, HYPERPARAMS_DIR / "ppo_direct.yml"))
     hp.setdefault("policy_kwargs", {})["net_arch"] = [64, 64]
     kwargs = hp.setdefault("env_kwargs", {})
     if reward_weights:
@@ -146,7 +146,7 @@ def train_ppo_low_pass(out: Path, timesteps: int, beta: float, *, seed: int = 0)
     from flexjoint_gym.sb3 import SB3VecEnv
 
     torch.set_num_threads(1)
-    hp = copy.deepcopy(load_hyperparams(Algo.PPO))
+    hp = copy.deepcopy(load_hyperparams(Algo.PPO, HYPERPARAMS_DIR / "ppo_direct.yml"))
     venv = SB3VecEnv(int(hp["n_envs"]), scenario="tracking", **hp["env_kwargs"])
     venv.seed(seed)
     venv = VecNormalize(
