@@ -59,6 +59,16 @@ def _arguments(theta: np.ndarray, t, n: int) -> tuple[np.ndarray, np.ndarray, np
     return amp, omega, arg
 
 
+def uniform_between(rng: np.random.Generator, low: np.ndarray, span: np.ndarray) -> np.ndarray:
+    """``rng.uniform(low, low + span)``, bit for bit, without its per-call argument conversion.
+
+    numpy's ``Generator.uniform`` draws ``low + (high − low) · U`` with U from ``random()``; with
+    ``low`` and ``span = high − low`` converted once, this is the same draw at a tenth of the cost
+    (it matters in the vector env, which resets thousands of copies one by one).
+    """
+    return low + span * rng.random(low.shape)
+
+
 def _weighted_sum(weights: np.ndarray, terms: np.ndarray) -> np.ndarray:
     """``sum_i weights[..., i] * terms[..., i]`` with broadcasting (einsum: no temporary, fast on a short axis)."""
     return np.einsum("...i,...i->...", weights, terms)

@@ -21,6 +21,7 @@ rad, rad/s, rad/s², rad/s³, rad/s⁴ on a last axis of length :data:`N_DERIVAT
 from __future__ import annotations
 
 import abc
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -144,9 +145,13 @@ class RandomSine(Reference):
     def n_params(self) -> int:
         return 3
 
-    def sample(self, rng: np.random.Generator) -> np.ndarray:
+    @functools.cached_property
+    def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
         low, high = np.array([self.amplitude, self.frequency, self.phase]).T
-        return rng.uniform(low, high)
+        return low, high - low
+
+    def sample(self, rng: np.random.Generator) -> np.ndarray:
+        return ms.uniform_between(rng, *self._bounds)
 
     def evaluate(self, theta: np.ndarray, t: float | np.ndarray) -> np.ndarray:
         return ms.sine_derivatives(ms.as_theta(theta, 3, "RandomSine"), t)

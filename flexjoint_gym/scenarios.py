@@ -26,6 +26,7 @@ name                       what it is
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -34,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from flexjoint_gym import _multisine as ms
 from flexjoint_gym.disturbances import RandomDisturbance, SineDisturbance
 from flexjoint_gym.params import FlexibleJointParams
 from flexjoint_gym.references import Constant, RandomSine, Sine
@@ -89,9 +91,14 @@ class InitialState:
         c = np.asarray(center, dtype=float)
         return cls(tuple(c - half_width), tuple(c + half_width))
 
+    @functools.cached_property
+    def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        low = np.array(self.low)
+        return low, np.array(self.high) - low
+
     def sample(self, rng: np.random.Generator) -> np.ndarray:
-        """One initial state, ``(4,)`` float64."""
-        return rng.uniform(self.low, self.high)
+        """One initial state, ``(4,)`` float64 (``rng.uniform(low, high)``, bit for bit)."""
+        return ms.uniform_between(rng, *self._bounds)
 
 
 _PARAM_FIELDS = tuple(f.name for f in dataclasses.fields(FlexibleJointParams))

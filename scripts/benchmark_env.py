@@ -88,6 +88,25 @@ def _vector_pass(n: int, seconds: float) -> float:
     return statistics.median(samples)
 
 
+def vector_episodes(n: int = 4096, passes: int = 3) -> dict:
+    """Mean env-steps per second over one whole episode and its autoreset (1001 steps of the
+    default 10 s episode), median over ``passes`` fresh envs: what a training run sees."""
+    rates = []
+    for _ in range(passes):
+        env = FlexibleJointVectorEnv(n)
+        env.reset(seed=0)
+        a = np.zeros((n, 1), np.float32)
+        for _ in range(200):
+            env.step(a)
+        steps = env.scenario.n_steps + 1
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            env.step(a)
+        rates.append(n * steps / (time.perf_counter() - t0))
+        env.close()
+    return {"num_envs": n, "env_steps_per_s": statistics.median(rates), "range": [min(rates), max(rates)]}
+
+
 def vector_env(sizes: list[int], seconds: float, passes: int = 3) -> list[dict]:
     """Per size, the median over ``passes`` fresh envs of their median step time.
 
@@ -156,6 +175,7 @@ def main() -> None:
     results["single"] = single_env(args.repeats)
     results["episode_ms"] = episode_ms(args.repeats)
     results["vector"] = vector_env(args.sizes, args.seconds)
+    results["vector_episodes"] = vector_episodes()
     results["controllers"] = controllers(max(3, args.repeats // 3))
 
     s = results["single"]
@@ -167,7 +187,13 @@ def main() -> None:
         f"| 10 s `paper-regulation` episode, zero action (1000 steps, reset included) "
         f"| {results['episode_ms']:.1f} ms |"
     )
-    print("\n| num_envs | step | env-steps/s | range over 3 envs |\n|---:|---:|---:|---:|")
+    ve = results["vector_episodes"]
+    lo, hi = (v / 1e6 for v in ve["range"])
+    print(
+        f"| vector env, N = {ve['num_envs']}, whole episodes with their autoreset "
+        f"| {ve['env_steps_per_s'] / 1e6:.2f} M env-steps/s ({lo:.2f}–{hi:.2f} M over 3 envs) |"
+    )
+    print("\n| num_envs | step (median; between resets) | env-steps/s | range over 3 envs |\n|---:|---:|---:|---:|")
     for row in results["vector"]:
         lo, hi = (v / 1e6 for v in row["env_steps_per_s_range"])
         rate = row["env_steps_per_s"] / 1e6

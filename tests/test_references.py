@@ -229,3 +229,18 @@ def test_specs_are_frozen_and_picklable():
             setattr(ref, dataclasses.fields(ref)[0].name, 0.0)
         assert pickle.loads(pickle.dumps(ref)) == ref
     assert Sine(amplitude=1).amplitude == 1.0 and isinstance(Sine(amplitude=1).amplitude, float)
+
+
+def test_uniform_between_is_numpys_uniform_bit_for_bit():
+    """The samplers' fast draw equals Generator.uniform(low, high) exactly, stream position included."""
+    from flexjoint_gym._multisine import uniform_between
+
+    low, high = np.array([0.1, -2.0, 0.0, 3.0]), np.array([1.0, 5.0, 0.0, 3.5])
+    for seed in range(200):
+        a, b = np.random.default_rng(seed), np.random.default_rng(seed)
+        np.testing.assert_array_equal(uniform_between(a, low, high - low), b.uniform(low, high))
+        assert a.random() == b.random()  # both consumed the same number of draws
+    ref = RandomSine(amplitude=(0.2, 0.9), frequency=(0.1, 2.0), phase=(0.0, 1.0))
+    np.testing.assert_array_equal(
+        ref.sample(np.random.default_rng(7)), np.random.default_rng(7).uniform([0.2, 0.1, 0.0], [0.9, 2.0, 1.0])
+    )
