@@ -166,10 +166,19 @@ class RandomDisturbance(Disturbance):
         return self.bandwidth * ms.LOW_EDGE ** (1.0 - np.arange(n) / (n - 1))
 
     def sample(self, rng: np.random.Generator) -> np.ndarray:
-        weights = rng.uniform(*ms.WEIGHT_RANGE, size=self.n_components)
+        # rng.uniform(low, high, n) is low + (high - low) · random(n), written out (bit for bit,
+        # without uniform's argument handling: the vector env resets thousands of copies)
+        n = self.n_components
+        low, high = ms.WEIGHT_RANGE
+        weights = low + (high - low) * rng.random(n)
         weights *= self.bound / weights.sum()
-        phases = rng.uniform(0.0, ms.TWO_PI, size=self.n_components)
-        return np.concatenate([weights * np.cos(phases), weights * np.sin(phases)])
+        phases = ms.TWO_PI * rng.random(n)  # uniform(0, 2π)
+        theta = np.empty(2 * n)
+        np.cos(phases, out=theta[:n])
+        np.sin(phases, out=theta[n:])
+        theta[:n] *= weights
+        theta[n:] *= weights
+        return theta
 
     def evaluate(self, theta: np.ndarray, t: float | np.ndarray) -> np.ndarray:
         theta = ms.as_theta(theta, self.n_params, "RandomDisturbance")

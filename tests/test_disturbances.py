@@ -224,3 +224,17 @@ def test_specs_are_frozen_and_picklable():
             with pytest.raises(dataclasses.FrozenInstanceError):
                 setattr(dist, dataclasses.fields(dist)[0].name, 0.0)
         assert pickle.loads(pickle.dumps(dist)) == dist
+
+
+def test_random_disturbance_draws_as_numpys_uniform_would():
+    """The written-out sampler equals the one with Generator.uniform, bit for bit."""
+    from flexjoint_gym import _multisine as ms
+
+    d = RandomDisturbance(bound=0.7, n_components=5)
+    for seed in range(100):
+        rng = np.random.default_rng(seed)
+        weights = rng.uniform(*ms.WEIGHT_RANGE, size=5)
+        weights *= 0.7 / weights.sum()
+        phases = rng.uniform(0.0, ms.TWO_PI, size=5)
+        want = np.concatenate([weights * np.cos(phases), weights * np.sin(phases)])
+        np.testing.assert_array_equal(d.sample(np.random.default_rng(seed)), want)
