@@ -111,10 +111,9 @@ class AgentPolicy:
                 memory = feat.reset_where(memory, episode_start)
         action, _ = self.model.predict(feat.features(obs2, memory, self.coeffs), deterministic=deterministic)
         if self.action_map.design is not feat.ActionDesign.DIRECT:
-            u = self.action_map.torque(action, obs2, self.coeffs, self.max_torque, prev=memory.prev_action)
-            u = np.clip(u, -self.env_max_torque, self.env_max_torque)
-            applied = self.action_map.applied(u, obs2, self.coeffs, self.max_torque)
-            env_action = (u / self.env_max_torque).astype(np.float32).reshape(n, 1)
+            env_action, applied = self.action_map.env_action(
+                action, obs2, self.coeffs, self.max_torque, self.env_max_torque, prev=memory.prev_action
+            )
             return (env_action[0] if single else env_action), (memory.integral, applied)
         scale = self.max_torque / self.env_max_torque
         action = np.clip(np.asarray(action, dtype=np.float64).reshape(n, -1) * scale, -1.0, 1.0)

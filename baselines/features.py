@@ -40,6 +40,7 @@ during training, with one update rule, :func:`advance`.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any, NamedTuple
@@ -49,6 +50,7 @@ from gymnasium import spaces
 
 from baselines.smc import _error_coordinates
 from flexjoint_gym import observation as obs_layout
+from flexjoint_gym._multisine import check_real
 from flexjoint_gym.dynamics import flat_inverse
 from flexjoint_gym.enums import ChoiceEnum
 from flexjoint_gym.params import FlexibleJointParams
@@ -106,19 +108,14 @@ class ActionMap:
 
     def __post_init__(self):
         object.__setattr__(self, "design", ActionDesign.coerce(self.design))
-        r = self.residual_torque
-        if isinstance(r, bool) or not isinstance(r, (int, float)) or not (math.isfinite(r) and r > 0):
-            raise ValueError(f"ActionMap.residual_torque must be a finite number > 0 [N·m], got {r!r}")
-        object.__setattr__(self, "residual_torque", float(r))
-        for name in ("expo", "smoothing"):
-            e = getattr(self, name)
-            if isinstance(e, bool) or not isinstance(e, (int, float)) or not 0.0 <= e < 1.0:
-                raise ValueError(f"ActionMap.{name} must be a number in [0, 1), got {e!r}")
-            object.__setattr__(self, name, float(e))
-        w = self.change_weight
-        if isinstance(w, bool) or not isinstance(w, (int, float)) or not (math.isfinite(w) and w >= 0):
-            raise ValueError(f"ActionMap.change_weight must be a finite number >= 0, got {w!r}")
-        object.__setattr__(self, "change_weight", float(w))
+        bounds = {
+            "residual_torque": {"low": 0.0, "strict": True},
+            "expo": {"low": 0.0, "high": 1.0},
+            "smoothing": {"low": 0.0, "high": 1.0},
+            "change_weight": {"low": 0.0},
+        }
+        for name, kwargs in bounds.items():
+            object.__setattr__(self, name, check_real("ActionMap", name, getattr(self, name), **kwargs))
 
     @classmethod
     def from_config(cls, raw: dict[str, Any] | None) -> ActionMap:
@@ -126,13 +123,7 @@ class ActionMap:
         return cls(**(raw or {}))
 
     def to_config(self) -> dict[str, Any]:
-        return {
-            "design": self.design.value,
-            "residual_torque": self.residual_torque,
-            "expo": self.expo,
-            "smoothing": self.smoothing,
-            "change_weight": self.change_weight,
-        }
+        return {**dataclasses.asdict(self), "design": self.design.value}
 
     def torque(
         self, action: np.ndarray, obs: np.ndarray, coeffs: tuple, max_torque: float, prev: np.ndarray | None = None
@@ -153,6 +144,20 @@ class ActionMap:
 
     def _curve(self, a: np.ndarray) -> np.ndarray:
         return (1.0 - self.expo) * a + self.expo * a**3 if self.expo else a
+
+    def env_action(
+        self,
+        action: np.ndarray,
+        obs: np.ndarray,
+        coeffs: tuple,
+        max_torque: float,
+        env_max_torque: float,
+        prev: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The env's normalized ``(N, 1)`` float32 action for actions in raw observations, and the
+        applied action (:meth:`applied`, for the memory) once the env's limit ``env_max_torque`` clips u."""
+        u = np.clip(self.torque(action, obs, coeffs, max_torque, prev), -env_max_torque, env_max_torque)
+        return (u / env_max_torque).astype(np.float32).reshape(-1, 1), self.applied(u, obs, coeffs, max_torque)
 
     def applied(self, torque: np.ndarray, obs: np.ndarray, coeffs: tuple, max_torque: float) -> np.ndarray:
         """The action that commands ``torque``: the inverse of :meth:`torque`, clipped to [-1, 1]."""
@@ -256,10 +261,10 @@ class FeatureVecEnv(VecEnvWrapper):
         if self.action_map.design is ActionDesign.DIRECT:
             self.venv.step_async(actions)
             return
-        u = self.action_map.torque(actions, self._obs, self.coeffs, self.max_torque, prev=self.memory.prev_action)
-        u = np.clip(u, -self.max_torque, self.max_torque)
-        self._actions = self.action_map.applied(u, self._obs, self.coeffs, self.max_torque)
-        self.venv.step_async((u / self.max_torque).astype(np.float32).reshape(-1, 1))
+        env_actions, self._actions = self.action_map.env_action(
+            actions, self._obs, self.coeffs, self.max_torque, self.max_torque, prev=self.memory.prev_action
+        )
+        self.venv.step_async(env_actions)
 
     def step_wait(self):
         obs, rewards, dones, infos = self.venv.step_wait()

@@ -189,24 +189,20 @@ class LQRController(ObservationPolicy):
         return f"{type(self).__name__}(K={self._K.round(4).tolist()}, dt={self._dt}, max_torque={self.max_torque})"
 
     # -- feedforward -----------------------------------------------------------------------
-    def _flat(self, xd, xd1, xd2, xd3, xd4, sin, cos) -> tuple:
-        """(x3_d, x4_d, u_ff) from the reference derivatives (floats or arrays)."""
-        return flat_inverse(xd, xd1, xd2, xd3, xd4, self._coeffs, sin, cos)
-
     def desired_state(self, reference: np.ndarray) -> np.ndarray:
         """x_d = (xd, xd', x3_d, x4_d), shape (4,) or (N, 4), for reference (5,) or (N, 5)."""
         _, _, _, _, xd, xd1, xd2, xd3, xd4 = _state_and_reference(np.zeros(4), reference)
-        x3d, x4d, _ = self._flat(xd, xd1, xd2, xd3, xd4, np.sin, np.cos)
+        x3d, x4d, _ = flat_inverse(xd, xd1, xd2, xd3, xd4, self._coeffs, np.sin, np.cos)
         return np.stack(np.broadcast_arrays(xd, xd1, x3d, x4d), axis=-1)
 
     def feedforward(self, reference: np.ndarray) -> np.ndarray:
         """u_ff [N·m], scalar or (N,): the torque that keeps the model on x_d."""
         _, _, _, _, xd, xd1, xd2, xd3, xd4 = _state_and_reference(np.zeros(4), reference)
-        return self._flat(xd, xd1, xd2, xd3, xd4, np.sin, np.cos)[2]
+        return flat_inverse(xd, xd1, xd2, xd3, xd4, self._coeffs, np.sin, np.cos)[2]
 
     # -- the law ---------------------------------------------------------------------------
     def _law(self, x1, x2, x3, x4, xd, xd1, xd2, xd3, xd4, sin, cos):
-        x3d, x4d, u_ff = self._flat(xd, xd1, xd2, xd3, xd4, sin, cos)
+        x3d, x4d, u_ff = flat_inverse(xd, xd1, xd2, xd3, xd4, self._coeffs, sin, cos)
         k1, k2, k3, k4 = self._k
         return u_ff - (k1 * (x1 - xd) + k2 * (x2 - xd1) + k3 * (x3 - x3d) + k4 * (x4 - x4d))
 

@@ -129,17 +129,24 @@ def derivative_bounds(total: float, max_frequency: float, order: int = 4) -> np.
 
 
 # -- validation of spec fields ---------------------------------------------------------------
-def check_real(owner: str, name: str, value, *, low: float | None = None, strict: bool = False) -> float:
+def check_real(
+    owner: str, name: str, value, *, low: float | None = None, strict: bool = False, high: float | None = None
+) -> float:
     """``value`` as a float, or ValueError naming ``owner.name``, the value and the valid range.
 
-    The value must be finite, and ``> low`` (``strict``) or ``>= low`` when ``low`` is given.
+    The value must be finite, ``> low`` (``strict``) or ``>= low`` when ``low`` is given, and
+    ``< high`` when ``high`` is given.
     """
-    valid = "finite" if low is None else f"{'>' if strict else '>='} {low} and finite"
+    bounds = ([f"{'>' if strict else '>='} {low}"] if low is not None else []) + (
+        [f"< {high}"] if high is not None else []
+    )
+    valid = " and ".join(bounds + ["finite"])
     try:
         x = float(value)
     except (TypeError, ValueError):
         raise ValueError(f"{owner}.{name} must be a real number ({valid}), got {value!r}") from None
-    if isinstance(value, bool) or not math.isfinite(x) or (low is not None and (x <= low if strict else x < low)):
+    below = low is not None and (x <= low if strict else x < low)
+    if isinstance(value, bool) or not math.isfinite(x) or below or (high is not None and x >= high):
         raise ValueError(f"{owner}.{name} must be {valid}, got {value!r}")
     return x
 

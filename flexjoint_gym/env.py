@@ -253,22 +253,10 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
         x1, x2, x3, x4 = x
         r = reward(x1 - ref[0], x2 - ref[1], a, self._a_prev, self._weights)
         self._a_prev = a
-        lim, vlim = self._angle_limit, self._velocity_limit  # core.within_limits, written out
+        lim, vlim = self._angle_limit, self._velocity_limit  # core.within_limits, written out (hot path)
         terminated = not (abs(x1) <= lim and abs(x3) <= lim and abs(x2) <= vlim and abs(x4) <= vlim)
-        # _observe_with_info, written out: this is the hot path
-        d = self._d
-        stride = self._stride
-        info = {
-            "time": stride * k * self._h2,
-            "reference": self._ref_rows[k],
-            "disturbance": d[stride * k],
-            "state": np.array(x),
-            "torque": u,
-        }
-        obs = self._obs_rows[k]
-        obs[0], obs[1], obs[2], obs[3] = x
-        if self._episode.noise is not None:
-            obs = self._add_noise(obs, k)
+        obs, info = self._observe_with_info()
+        info["torque"] = u
         if terminated:
             info["termination"] = core.termination_reason(info["state"])
             obs = core.clip_observation(obs, self.observation_space)
@@ -325,13 +313,10 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
         }
         obs = self._obs_rows[k]
         obs[0], obs[1], obs[2], obs[3] = x
-        if self._episode.noise is not None:
-            obs = self._add_noise(obs, k)
-        return obs, info
-
-    def _add_noise(self, obs: np.ndarray, k: int) -> np.ndarray:
+        if self._episode.noise is None:
+            return obs, info
         obs[:4] += self._episode.noise[k]
-        return np.clip(obs, self.observation_space.low, self.observation_space.high)
+        return np.clip(obs, self.observation_space.low, self.observation_space.high), info
 
     def __getstate__(self):
         state = self.__dict__.copy()

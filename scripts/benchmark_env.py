@@ -67,16 +67,24 @@ def episode_ms(repeats: int) -> float:
     return statistics.median(samples)
 
 
-def _vector_pass(n: int, seconds: float) -> float:
-    """The median step time [s] of a fresh N-copy vector env over ``seconds`` of stepping."""
+def _warmed_vector_env(n: int, seconds: float) -> tuple[FlexibleJointVectorEnv, np.ndarray]:
+    """A fresh N-copy vector env stepped for ``seconds``, and its zero action.
+
+    The first steps of a new size pay for the allocator growing its heap (glibc adapts its
+    mmap threshold after a few frees); a warm-up keeps that out of the figures.
+    """
     env = FlexibleJointVectorEnv(n)
     env.reset(seed=0)
     a = np.zeros((n, 1), np.float32)
-    # Warm up for a fifth of the measuring time: the first steps of a new size pay for
-    # the allocator growing its heap (glibc adapts its mmap threshold after a few frees).
-    t_end = time.perf_counter() + 0.2 * seconds
+    t_end = time.perf_counter() + seconds
     while time.perf_counter() < t_end:
         env.step(a)
+    return env, a
+
+
+def _vector_pass(n: int, seconds: float) -> float:
+    """The median step time [s] of a fresh N-copy vector env over ``seconds`` of stepping."""
+    env, a = _warmed_vector_env(n, 0.2 * seconds)
     samples, spent = [], 0.0
     while spent < seconds or len(samples) < 5:
         t0 = time.perf_counter()
@@ -93,11 +101,7 @@ def vector_episodes(n: int = 4096, passes: int = 3) -> dict:
     default 10 s episode), median over ``passes`` fresh envs: what a training run sees."""
     rates = []
     for _ in range(passes):
-        env = FlexibleJointVectorEnv(n)
-        env.reset(seed=0)
-        a = np.zeros((n, 1), np.float32)
-        for _ in range(200):
-            env.step(a)
+        env, a = _warmed_vector_env(n, 0.2)
         steps = env.scenario.n_steps + 1
         t0 = time.perf_counter()
         for _ in range(steps):

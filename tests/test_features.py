@@ -228,14 +228,18 @@ def test_feedforward_action_map_against_hand_computation():
     assert feat.ActionMap.from_config(am.to_config()) == am
     with pytest.raises(ValueError, match="actiondesign must be an ActionDesign or one of 'direct', 'feedforward'"):
         feat.ActionMap("residual")
-    with pytest.raises(ValueError, match=r"ActionMap.residual_torque must be a finite number > 0 \[N·m\], got 0"):
+    with pytest.raises(ValueError, match=r"ActionMap.residual_torque must be > 0.0 and finite, got 0"):
         feat.ActionMap("feedforward", residual_torque=0)
-    with pytest.raises(ValueError, match=r"ActionMap.expo must be a number in \[0, 1\), got 1.0"):
+    with pytest.raises(ValueError, match=r"ActionMap.expo must be >= 0.0 and < 1.0 and finite, got 1.0"):
         feat.ActionMap("feedforward", expo=1.0)
-    with pytest.raises(ValueError, match=r"ActionMap.smoothing must be a number in \[0, 1\), got -0.1"):
+    with pytest.raises(ValueError, match=r"ActionMap.smoothing must be >= 0.0 and < 1.0 and finite, got -0.1"):
         feat.ActionMap("feedforward", smoothing=-0.1)
-    with pytest.raises(ValueError, match="ActionMap.change_weight must be a finite number >= 0, got nan"):
+    with pytest.raises(ValueError, match="ActionMap.change_weight must be >= 0.0 and finite, got nan"):
         feat.ActionMap(change_weight=float("nan"))
+    with pytest.raises(
+        ValueError, match=r"ActionMap.residual_torque must be a real number \(> 0.0 and finite\), got 'x'"
+    ):
+        feat.ActionMap("feedforward", residual_torque="x")
 
 
 def test_change_weight_penalizes_the_change_of_the_agents_action():

@@ -244,3 +244,13 @@ def test_uniform_between_is_numpys_uniform_bit_for_bit():
     np.testing.assert_array_equal(
         ref.sample(np.random.default_rng(7)), np.random.default_rng(7).uniform([0.2, 0.1, 0.0], [0.9, 2.0, 1.0])
     )
+
+
+def test_check_real_upper_bound():
+    from flexjoint_gym._multisine import check_real
+
+    assert check_real("A", "b", 0.5, low=0.0, high=1.0) == 0.5
+    with pytest.raises(ValueError, match=r"A.b must be >= 0.0 and < 1.0 and finite, got 1.0"):
+        check_real("A", "b", 1.0, low=0.0, high=1.0)
+    with pytest.raises(ValueError, match=r"A.b must be < 2 and finite, got 3"):
+        check_real("A", "b", 3, high=2)
