@@ -59,14 +59,35 @@ def _arguments(theta: np.ndarray, t, n: int) -> tuple[np.ndarray, np.ndarray, np
     return amp, omega, arg
 
 
-def uniform_between(rng: np.random.Generator, low: np.ndarray, span: np.ndarray) -> np.ndarray:
+def uniforms(rngs, n: int) -> np.ndarray:
+    """``g.random(n)`` for each generator ``g`` of ``rngs``, as the rows of one ``(len(rngs), n)`` array.
+
+    The raw draws of a batch of episodes, one generator per copy. A sampler that is a pure
+    function of standard uniforms then transforms them all in one vectorized pass, with the
+    same elementwise arithmetic as for one row (the vector env resets thousands of copies).
+    """
+    out = np.empty((len(rngs), n))
+    for row, g in zip(out, rngs, strict=True):
+        g.random(out=row)
+    return out
+
+
+def sample_each(sampler, rngs) -> np.ndarray:
+    """``sampler.sample(g)`` for each generator, stacked ``(len(rngs), n)``: the generic ``sample_many``."""
+    return np.stack([np.asarray(sampler.sample(g), dtype=float) for g in rngs])
+
+
+def uniform_between(rng, low: np.ndarray, span: np.ndarray) -> np.ndarray:
     """``rng.uniform(low, low + span)``, bit for bit, without its per-call argument conversion.
 
     numpy's ``Generator.uniform`` draws ``low + (high − low) · U`` with U from ``random()``; with
-    ``low`` and ``span = high − low`` converted once, this is the same draw at a tenth of the cost
-    (it matters in the vector env, which resets thousands of copies one by one).
+    ``low`` and ``span = high − low`` converted once, this is the same draw at a tenth of the cost.
+    ``rng`` may also be a sequence of generators: the result then has one row per generator,
+    ``(len(rng), low.size)``, each row the draw of its generator.
     """
-    return low + span * rng.random(low.shape)
+    if isinstance(rng, np.random.Generator):
+        return low + span * rng.random(low.shape)
+    return low + span * uniforms(rng, low.size)
 
 
 def _weighted_sum(weights: np.ndarray, terms: np.ndarray) -> np.ndarray:
@@ -99,21 +120,39 @@ def derivatives(theta: np.ndarray, t, n: int, order: int = 4) -> np.ndarray:
 
 
 def sine_derivatives(theta: np.ndarray, t) -> np.ndarray:
-    """:func:`derivatives` for a single sine (``n = 1``, ``theta = (A, f, φ)``), order 4, written out for speed.
+    """:func:`derivatives` for a single sine (``n = 1``, ``theta = (A, f, φ)``), order 4, written out for speed."""
+    return sine_rows(sine_prepared(theta), t)
 
-    Built derivative-major (contiguous rows) and returned as a ``batch + (5,)`` view.
+
+def sine_prepared(theta: np.ndarray) -> np.ndarray:
+    """A single sine's ``theta = (A, f, φ)`` in the form :func:`sine_rows` evaluates: ``batch + (7,)``.
+
+    ``(ω, φ, s_0 .. s_4)``, with ω = 2π f [rad/s] and the signed scales s_k = ±A ω^k of
+    d^k/dt^k A sin(ω t + φ) = s_k · (sin or cos)(ω t + φ). Evaluating one theta at many
+    times (the vector env, every step) then costs one product per derivative.
     """
-    amp, omega = theta[..., 0], TWO_PI * theta[..., 1]
-    arg = omega * np.asarray(t, dtype=float) + theta[..., 2]
+    out = np.empty(theta.shape[:-1] + (7,))
+    omega = TWO_PI * theta[..., 1]
+    out[..., 0] = omega
+    out[..., 1] = theta[..., 2]
+    scale = theta[..., 0] * 1.0
+    for k in range(5):
+        out[..., 2 + k] = -scale if k % 4 in (2, 3) else scale
+        scale = scale * omega
+    return out
+
+
+def sine_rows(prepared: np.ndarray, t) -> np.ndarray:
+    """The 5 derivatives of a single sine from :func:`sine_prepared`, as a ``batch + (5,)`` view.
+
+    Built derivative-major (contiguous rows). A negated scale times sin rounds exactly as the
+    negated product, so this is the sine differentiated term by term, bit for bit.
+    """
+    arg = prepared[..., 0] * np.asarray(t, dtype=float) + prepared[..., 1]
     sin, cos = np.sin(arg), np.cos(arg)
     out = np.empty((5,) + arg.shape)
-    scale = amp * 1.0
     for k in range(5):
-        row = out[k, ...]  # a view, also when the batch is 0-d
-        np.multiply(scale, cos if k % 2 else sin, out=row)
-        if k % 4 in (2, 3):
-            np.negative(row, out=row)
-        scale = scale * omega
+        np.multiply(prepared[..., 2 + k], cos if k % 2 else sin, out=out[k, ...])
     return np.moveaxis(out, 0, -1)
 
 

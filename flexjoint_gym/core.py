@@ -7,6 +7,7 @@ environment of N copies computes exactly what N single environments compute.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from enum import Enum
 from typing import NamedTuple
 
@@ -56,21 +57,55 @@ class EpisodeDraw(NamedTuple):
     noise: np.ndarray | None  # (n_steps + 1, 4) observation noise, float32, or None
 
 
-def draw_episode(scenario: Scenario, gens: Generators) -> EpisodeDraw:
-    """Draw an episode's initial state, reference, disturbance, plant and noise."""
-    drawn = scenario.param_randomization.sample(scenario.params, gens.params)
-    params = scenario.params.replace(**drawn) if drawn else scenario.params
+class EpisodeDraws(NamedTuple):
+    """The random choices that fix a batch of episodes, one row per copy."""
+
+    x0: np.ndarray  # (M, 4) initial states
+    reference_theta: np.ndarray  # (M, reference.n_params)
+    disturbance_theta: np.ndarray  # (M, disturbance.n_params)
+    params: tuple[FlexibleJointParams, ...]  # the plant of each episode
+    drawn_params: tuple[dict[str, float], ...]  # the randomized fields and their values
+    noise: np.ndarray | None  # (M, n_steps + 1, 4) observation noise, float32, or None
+
+
+def draw_episodes(scenario: Scenario, gens: Sequence[Generators]) -> EpisodeDraws:
+    """Draw the episodes of a batch of copies, each from its own :class:`Generators`.
+
+    Row i is what :func:`draw_episode` draws from ``gens[i]``, bit for bit: the samplers draw
+    each copy's raw uniforms from its own streams and transform the batch at once
+    (``sample_many``), so that resetting thousands of copies costs little more than their
+    draws.
+    """
+    m = len(gens)
+    if scenario.param_randomization:
+        drawn = tuple(scenario.param_randomization.sample(scenario.params, g.params) for g in gens)
+        params = tuple(scenario.params.replace(**d) for d in drawn)
+    else:
+        drawn, params = ({},) * m, (scenario.params,) * m
     noise = None
     if scenario.has_noise:
         std = np.asarray(scenario.observation_noise)
-        noise = (gens.noise.standard_normal((scenario.n_steps + 1, 4)) * std).astype(np.float32)
-    return EpisodeDraw(
-        x0=scenario.initial_state.sample(gens.initial_state),
-        reference_theta=np.asarray(scenario.reference.sample(gens.reference), dtype=float),
-        disturbance_theta=np.asarray(scenario.disturbance.sample(gens.disturbance), dtype=float),
+        noise = np.stack([(g.noise.standard_normal((scenario.n_steps + 1, 4)) * std).astype(np.float32) for g in gens])
+    return EpisodeDraws(
+        x0=scenario.initial_state.sample_many([g.initial_state for g in gens]),
+        reference_theta=scenario.reference.sample_many([g.reference for g in gens]),
+        disturbance_theta=scenario.disturbance.sample_many([g.disturbance for g in gens]),
         params=params,
         drawn_params=drawn,
         noise=noise,
+    )
+
+
+def draw_episode(scenario: Scenario, gens: Generators) -> EpisodeDraw:
+    """Draw an episode's initial state, reference, disturbance, plant and noise."""
+    batch = draw_episodes(scenario, [gens])
+    return EpisodeDraw(
+        x0=batch.x0[0],
+        reference_theta=batch.reference_theta[0],
+        disturbance_theta=batch.disturbance_theta[0],
+        params=batch.params[0],
+        drawn_params=batch.drawn_params[0],
+        noise=None if batch.noise is None else batch.noise[0],
     )
 
 

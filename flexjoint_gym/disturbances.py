@@ -48,6 +48,10 @@ class Disturbance(abc.ABC):
     def evaluate(self, theta: np.ndarray, t: float | np.ndarray) -> np.ndarray:
         """d [rad/s²] at ``t`` [s], of shape ``np.broadcast_shapes(np.shape(t), theta.shape[:-1])``."""
 
+    def sample_many(self, rngs) -> np.ndarray:
+        """``sample(g)`` for each generator of ``rngs``, stacked: ``(len(rngs), n_params)``."""
+        return ms.sample_each(self, rngs)
+
     def __add__(self, other: Disturbance) -> SumDisturbance:
         if not isinstance(other, Disturbance):
             return NotImplemented
@@ -166,18 +170,28 @@ class RandomDisturbance(Disturbance):
         return self.bandwidth * ms.LOW_EDGE ** (1.0 - np.arange(n) / (n - 1))
 
     def sample(self, rng: np.random.Generator) -> np.ndarray:
-        # rng.uniform(low, high, n) is low + (high - low) · random(n), written out (bit for bit,
-        # without uniform's argument handling: the vector env resets thousands of copies)
+        return self._from_uniforms(rng.random(2 * self.n_components))
+
+    def sample_many(self, rngs) -> np.ndarray:
+        return self._from_uniforms(ms.uniforms(rngs, 2 * self.n_components))
+
+    def _from_uniforms(self, draws: np.ndarray) -> np.ndarray:
+        """``theta`` from ``2n`` standard uniforms on the last axis: n weights, then n phases.
+
+        The weights are ``rng.uniform(*WEIGHT_RANGE, n)`` and the phases ``rng.uniform(0, 2π, n)``
+        written out (bit for bit: uniform is ``low + (high − low) · U``), then rescaled so that
+        they sum to ``bound``.
+        """
         n = self.n_components
         low, high = ms.WEIGHT_RANGE
-        weights = low + (high - low) * rng.random(n)
-        weights *= self.bound / weights.sum()
-        phases = ms.TWO_PI * rng.random(n)  # uniform(0, 2π)
-        theta = np.empty(2 * n)
-        np.cos(phases, out=theta[:n])
-        np.sin(phases, out=theta[n:])
-        theta[:n] *= weights
-        theta[n:] *= weights
+        weights = low + (high - low) * draws[..., :n]
+        weights *= self.bound / weights.sum(axis=-1, keepdims=True)
+        phases = ms.TWO_PI * draws[..., n:]
+        theta = np.empty(draws.shape)
+        np.cos(phases, out=theta[..., :n])
+        np.sin(phases, out=theta[..., n:])
+        theta[..., :n] *= weights
+        theta[..., n:] *= weights
         return theta
 
     def evaluate(self, theta: np.ndarray, t: float | np.ndarray) -> np.ndarray:
@@ -253,6 +267,10 @@ class SumDisturbance(Disturbance):
 
     def sample(self, rng: np.random.Generator) -> np.ndarray:
         return np.concatenate([np.asarray(c.sample(rng), dtype=float) for c in self.components])
+
+    def sample_many(self, rngs) -> np.ndarray:
+        # each copy's generator serves the components in order, as in sample
+        return np.concatenate([c.sample_many(rngs) for c in self.components], axis=1)
 
     def evaluate(self, theta: np.ndarray, t: float | np.ndarray) -> np.ndarray:
         theta = ms.as_theta(theta, self.n_params, "SumDisturbance")

@@ -55,6 +55,21 @@ class Reference(abc.ABC):
     def bounds(self) -> np.ndarray:
         """Shape ``(5,)``: an upper bound of ``|xd^(k)|`` over every realization and every ``t``."""
 
+    def sample_many(self, rngs) -> np.ndarray:
+        """``sample(g)`` for each generator of ``rngs``, stacked: ``(len(rngs), n_params)``."""
+        return ms.sample_each(self, rngs)
+
+    def prepare(self, theta: np.ndarray) -> np.ndarray:
+        """``theta`` (``(..., n_params)``) in the form :meth:`evaluate_prepared` takes: by default itself.
+
+        For evaluating the same episodes at many times (the vector env, at every step).
+        """
+        return ms.as_theta(theta, self.n_params, type(self).__name__)
+
+    def evaluate_prepared(self, prepared: np.ndarray, t: float | np.ndarray) -> np.ndarray:
+        """:meth:`evaluate` of the ``theta`` that :meth:`prepare` turned into ``prepared``, bit for bit."""
+        return self.evaluate(prepared, t)
+
 
 @dataclass(frozen=True)
 class Constant(Reference):
@@ -116,6 +131,12 @@ class Sine(Reference):
     def evaluate(self, theta: np.ndarray, t: float | np.ndarray) -> np.ndarray:
         return ms.sine_derivatives(ms.as_theta(theta, 3, "Sine"), t)
 
+    def prepare(self, theta: np.ndarray) -> np.ndarray:
+        return ms.sine_prepared(ms.as_theta(theta, 3, "Sine"))
+
+    def evaluate_prepared(self, prepared: np.ndarray, t: float | np.ndarray) -> np.ndarray:
+        return ms.sine_rows(prepared, t)
+
     def bounds(self) -> np.ndarray:
         return ms.derivative_bounds(self.amplitude, self.frequency)
 
@@ -153,8 +174,17 @@ class RandomSine(Reference):
     def sample(self, rng: np.random.Generator) -> np.ndarray:
         return ms.uniform_between(rng, *self._bounds)
 
+    def sample_many(self, rngs) -> np.ndarray:
+        return ms.uniform_between(rngs, *self._bounds)
+
     def evaluate(self, theta: np.ndarray, t: float | np.ndarray) -> np.ndarray:
         return ms.sine_derivatives(ms.as_theta(theta, 3, "RandomSine"), t)
+
+    def prepare(self, theta: np.ndarray) -> np.ndarray:
+        return ms.sine_prepared(ms.as_theta(theta, 3, "RandomSine"))
+
+    def evaluate_prepared(self, prepared: np.ndarray, t: float | np.ndarray) -> np.ndarray:
+        return ms.sine_rows(prepared, t)
 
     def bounds(self) -> np.ndarray:
         return ms.derivative_bounds(max(abs(a) for a in self.amplitude), self.frequency[1])

@@ -100,6 +100,10 @@ class InitialState:
         """One initial state, ``(4,)`` float64 (``rng.uniform(low, high)``, bit for bit)."""
         return ms.uniform_between(rng, *self._bounds)
 
+    def sample_many(self, rngs) -> np.ndarray:
+        """``sample(g)`` for each generator of ``rngs``: ``(len(rngs), 4)``."""
+        return ms.uniform_between(rngs, *self._bounds)
+
 
 _PARAM_FIELDS = tuple(f.name for f in dataclasses.fields(FlexibleJointParams))
 

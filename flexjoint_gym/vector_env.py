@@ -9,6 +9,7 @@ vector environment equals N single environments step for step, autoreset include
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -117,10 +118,11 @@ class FlexibleJointVectorEnv(VectorEnv):
         self._k = np.zeros(n, dtype=np.int64)
         self._a_prev = np.zeros(n)
         self._u = np.zeros(n)
-        first_ref = sc.reference.sample(np.random.default_rng(0))
-        first_dist = sc.disturbance.sample(np.random.default_rng(0))
-        self._ref_theta = np.zeros((n, np.size(first_ref)))
-        self._dist_theta = np.zeros((n, np.size(first_dist)))
+        # Per-copy parameters in column-major order: each parameter's column is contiguous,
+        # as the per-step arithmetic and the disturbance's matrix product want it.
+        first_ref = sc.reference.prepare(sc.reference.sample(np.random.default_rng(0)))
+        self._ref_prepared = np.zeros((n, first_ref.shape[-1]), order="F")
+        self._dist_theta = np.zeros((n, sc.disturbance.n_params), order="F")
         # Randomization is relative, so a damping that is zero stays zero (None: skipped).
         coeffs = plant_coefficients(sc.params)
         self._coeffs = tuple(None if c is None else np.full(n, c) for c in coeffs) if self._randomized else coeffs
@@ -136,14 +138,15 @@ class FlexibleJointVectorEnv(VectorEnv):
         if self._x is None:
             raise RuntimeError("call reset() before step()")
         n = self.num_envs
-        act = np.asarray(actions, dtype=np.float64)
+        act = np.asarray(actions)
         if act.shape != (n, 1):
             raise ValueError(f"actions must have shape ({n}, 1), got shape {act.shape}")
-        if not np.all(np.isfinite(act)):
-            raise ValueError(
-                f"actions must be finite; got non-finite values in envs {np.flatnonzero(~np.isfinite(act[:, 0]))}"
-            )
-        a = np.clip(act[:, 0], -1.0, 1.0)
+        a = act[:, 0].astype(np.float64)
+        # One sum finds a NaN or an infinity (an overflow of finite values only costs the full check).
+        if not math.isfinite(a.sum()) and not np.all(np.isfinite(a)):
+            raise ValueError(f"actions must be finite; got non-finite values in envs {np.flatnonzero(~np.isfinite(a))}")
+        np.minimum(a, 1.0, out=a)
+        np.maximum(a, -1.0, out=a)
         u = self.max_torque * a
         sc = self.scenario
         d = self._disturbance_at_stages()
@@ -186,7 +189,7 @@ class FlexibleJointVectorEnv(VectorEnv):
                 info["final_obs"], info["_final_obs"] = obs.copy(), restart.copy()
                 info["final_info"], info["_final_info"] = _masked(info, restart), restart.copy()
                 self._restart(restart, obs, info)
-        return obs, r.astype(np.float64), terminated, truncated, info
+        return obs, r, terminated, truncated, info
 
     def _restart(self, mask: np.ndarray, obs: np.ndarray, info: dict[str, Any]) -> None:
         """Reset the copies in ``mask``, writing their first observation and reset info in place."""
@@ -222,18 +225,19 @@ class FlexibleJointVectorEnv(VectorEnv):
     # -- internals --------------------------------------------------------------------------
     def _reset_envs(self, idx: np.ndarray) -> None:
         sc = self.scenario
-        for i in idx:
-            ep = core.draw_episode(sc, self._gens[i])
-            self._x[:, i] = ep.x0
-            self._ref_theta[i] = ep.reference_theta
-            self._dist_theta[i] = ep.disturbance_theta
-            if self._randomized:
-                for c, value in zip(self._coeffs, ep.params.coefficients(), strict=False):
+        ep = core.draw_episodes(sc, [self._gens[i] for i in idx])
+        self._x[:, idx] = ep.x0.T
+        self._ref_prepared[idx] = sc.reference.prepare(ep.reference_theta)
+        self._dist_theta[idx] = ep.disturbance_theta
+        if self._randomized:
+            for i, params in zip(idx, ep.params, strict=True):
+                for c, value in zip(self._coeffs, params.coefficients(), strict=False):
                     if c is not None:
                         c[i] = value
-            if self._noise is not None:
-                self._noise[i] = ep.noise
-            self._drawn[i] = ep.drawn_params
+        if self._noise is not None:
+            self._noise[idx] = ep.noise
+        for i, drawn in zip(idx, ep.drawn_params, strict=True):
+            self._drawn[i] = drawn
         self._k[idx] = 0
         self._a_prev[idx] = 0.0
         self._u[idx] = 0.0
@@ -260,17 +264,20 @@ class FlexibleJointVectorEnv(VectorEnv):
 
     def _reference(self) -> np.ndarray:
         t = (self._stride * self._k) * self._h2
-        return np.broadcast_to(self.scenario.reference.evaluate(self._ref_theta, t), (self.num_envs, 5))
+        return np.broadcast_to(self.scenario.reference.evaluate_prepared(self._ref_prepared, t), (self.num_envs, 5))
 
     def _observe(self, ref: np.ndarray | None = None) -> np.ndarray:
         if ref is None:
             ref = self._reference()
-        obs = np.empty((self.num_envs, 9), dtype=np.float32)
-        obs[:, :4] = self._x.T
+        # Filled row by row as (9, N), whose rows are contiguous like those of the state and the
+        # reference, and returned as its (N, 9) transpose: the copies run 3x faster.
+        rows = np.empty((9, self.num_envs), dtype=np.float32)
+        rows[:4] = self._x
+        rows[4:] = ref.T
+        obs = rows.T
         if self._noise is not None:  # added in float32, as the single environment does
             obs[:, :4] += self._noise[np.arange(self.num_envs), np.minimum(self._k, self._n_steps)]
             np.clip(obs, self.single_observation_space.low, self.single_observation_space.high, out=obs)
-        obs[:, 4:] = ref
         return obs
 
     def _info(self, mask: np.ndarray, ref: np.ndarray | None = None, d_now: np.ndarray | None = None) -> dict:
@@ -279,11 +286,13 @@ class FlexibleJointVectorEnv(VectorEnv):
             ref = self._reference()
         t = (self._stride * self._k) * self._h2
         d0 = self.scenario.disturbance.evaluate(self._dist_theta, t) if d_now is None else d_now
+        # Read-only views of arrays made for this step (a restart replaces its entries, see
+        # _restart, and the next step makes new ones), so no copy is needed.
         info = {
             "time": t,
-            "reference": np.array(ref),
-            "disturbance": np.broadcast_to(d0, (self.num_envs,)).astype(float),
-            "state": self._x.T.copy(),
+            "reference": ref,
+            "disturbance": np.broadcast_to(d0, (self.num_envs,)),
+            "state": _read_only(self._x.T),
         }
         info.update({"_" + key: mask.copy() for key in list(info)})
         return info
@@ -295,6 +304,12 @@ class FlexibleJointVectorEnv(VectorEnv):
         values = {name: np.array([self._drawn[i].get(name, 0.0) for i in range(self.num_envs)]) for name in names}
         values.update({"_" + name: mask.copy() for name in names})
         return {"params": values, "_params": mask.copy()}
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    view = a.view()
+    view.flags.writeable = False
+    return view
 
 
 def _masked(info: dict[str, Any], mask: np.ndarray) -> dict[str, Any]:

@@ -238,3 +238,27 @@ def test_random_disturbance_draws_as_numpys_uniform_would():
         phases = rng.uniform(0.0, ms.TWO_PI, size=5)
         want = np.concatenate([weights * np.cos(phases), weights * np.sin(phases)])
         np.testing.assert_array_equal(d.sample(np.random.default_rng(seed)), want)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(1, 24), st.floats(0.0, 5.0), st.integers(0, 2**32 - 1))
+def test_random_disturbance_batch_draw_equals_single_draws(n_components, bound, seed):
+    """sample_many transforms each copy's raw uniforms as sample does, bit for bit (the weight
+    normalization's sum over a row of the batch rounds as the sum over one copy)."""
+    dist = RandomDisturbance(bound=bound, n_components=n_components)
+    batch = dist.sample_many([np.random.default_rng(seed + i) for i in range(7)])
+    for i, row in enumerate(batch):
+        np.testing.assert_array_equal(row, dist.sample(np.random.default_rng(seed + i)))
+
+
+@pytest.mark.parametrize("name", sorted(DISTURBANCES) + ["two_random"])
+def test_sample_many_draws_each_generators_sample(name):
+    two = RandomDisturbance() + RandomDisturbance(bound=0.1, n_components=3)  # one stream serves both, in order
+    dist = DISTURBANCES.get(name, two)
+    rngs = [np.random.default_rng(seed) for seed in range(9)]
+    batch = dist.sample_many(rngs)
+    assert batch.shape == (9, dist.n_params)
+    for seed, (row, g) in enumerate(zip(batch, rngs, strict=True)):
+        alone = np.random.default_rng(seed)
+        np.testing.assert_array_equal(row, dist.sample(alone))
+        assert g.random() == alone.random()  # the same number of draws

@@ -254,3 +254,26 @@ def test_check_real_upper_bound():
         check_real("A", "b", 1.0, low=0.0, high=1.0)
     with pytest.raises(ValueError, match=r"A.b must be < 2 and finite, got 3"):
         check_real("A", "b", 3, high=2)
+
+
+@pytest.mark.parametrize("name", sorted(REFERENCES))
+def test_sample_many_draws_each_generators_sample_bit_for_bit(name):
+    """A batch of copies drawn at once equals each copy drawn alone, stream positions included."""
+    ref = REFERENCES[name]
+    rngs = [np.random.default_rng(seed) for seed in range(13)]
+    batch = ref.sample_many(rngs)
+    assert batch.shape == (13, ref.n_params)
+    for seed, (row, g) in enumerate(zip(batch, rngs, strict=True)):
+        alone = np.random.default_rng(seed)
+        np.testing.assert_array_equal(row, ref.sample(alone))
+        assert g.random() == alone.random()
+
+
+@pytest.mark.parametrize("name", sorted(REFERENCES))
+def test_prepared_evaluation_is_evaluate_bit_for_bit(name):
+    """The vector env's per-step path (prepare once, evaluate_prepared each step) is evaluate."""
+    ref = REFERENCES[name]
+    thetas = ref.sample_many([np.random.default_rng(seed) for seed in range(64)])
+    t = np.linspace(0.0, 10.0, 64)
+    for theta, times in ((thetas, t), (thetas[5], t), (thetas, 3.7)):
+        np.testing.assert_array_equal(ref.evaluate_prepared(ref.prepare(theta), times), ref.evaluate(theta, times))

@@ -131,3 +131,34 @@ def test_invalid_arguments_raise():
         FlexibleJointVectorEnv(2, autoreset_mode="sometimes")
     with pytest.raises(TypeError):
         FlexibleJointVectorEnv(2, colour="red")
+
+
+def test_batched_episode_draws_equal_single_draws():
+    """core.draw_episodes (the vector env's reset) gives each copy what draw_episode gives it alone."""
+    from flexjoint_gym import core
+    from flexjoint_gym.scenarios import resolve_scenario
+
+    kwargs = dict(CONFIGS["randomized-noisy"])
+    sc = resolve_scenario(kwargs.pop("scenario"), kwargs)
+
+    def gens(seed):
+        return core.spawn_generators(np.random.default_rng(seed))
+
+    batch = core.draw_episodes(sc, [gens(seed) for seed in range(6)])
+    for seed in range(6):
+        alone = core.draw_episode(sc, gens(seed))
+        for field in ("x0", "reference_theta", "disturbance_theta", "noise"):
+            np.testing.assert_array_equal(getattr(batch, field)[seed], getattr(alone, field), err_msg=field)
+        assert batch.params[seed] == alone.params and batch.drawn_params[seed] == alone.drawn_params
+
+
+def test_vector_info_arrays_cannot_be_written_into_the_env():
+    """info's state, reference and disturbance are read-only views: a user cannot corrupt the env."""
+    vec = FlexibleJointVectorEnv(3)
+    vec.reset(seed=0)
+    _, _, _, _, info = vec.step(np.zeros((3, 1), np.float32))
+    before = info["state"].copy()
+    for key in ("state", "reference", "disturbance"):
+        with pytest.raises(ValueError, match="read-only"):
+            info[key][(0,) * info[key].ndim] = 1.0
+    np.testing.assert_array_equal(vec._x.T, before)
