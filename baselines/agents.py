@@ -60,6 +60,8 @@ class AgentPolicy:
         name: a label for tables and plots.
         action_map: how its actions become torque (:class:`baselines.features.ActionMap`;
             direct if omitted).
+        feature_set: the optional features it was trained with (:class:`baselines.features.FeatureSet`;
+            all of them if omitted).
     """
 
     def __init__(
@@ -70,9 +72,11 @@ class AgentPolicy:
         max_torque: float = 100.0,
         name: str = "agent",
         action_map: feat.ActionMap | None = None,
+        feature_set: feat.FeatureSet | None = None,
     ):
         self.model = model
         self.action_map = action_map or feat.ActionMap()
+        self.feature_set = feature_set or feat.FeatureSet()
         self.params = params
         self.coeffs = params.coefficients()
         self.dt = float(dt)
@@ -109,7 +113,9 @@ class AgentPolicy:
             memory = feat.advance(prev, obs2, prev.prev_action, self.dt)
             if episode_start is not None:
                 memory = feat.reset_where(memory, episode_start)
-        action, _ = self.model.predict(feat.features(obs2, memory, self.coeffs), deterministic=deterministic)
+        action, _ = self.model.predict(
+            feat.features(obs2, memory, self.coeffs, self.feature_set), deterministic=deterministic
+        )
         if self.action_map.design is not feat.ActionDesign.DIRECT:
             env_action, applied = self.action_map.env_action(
                 action, obs2, self.coeffs, self.max_torque, self.env_max_torque, prev=memory.prev_action
@@ -137,6 +143,7 @@ class AgentPolicy:
             manifest.get("max_torque", 100.0),
             name=manifest.get("name", algo.value),
             action_map=feat.ActionMap.from_config(manifest.get("action")),
+            feature_set=feat.FeatureSet.from_config(manifest.get("features")),
         )
 
 

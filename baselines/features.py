@@ -14,9 +14,12 @@ index  feature                                 scale
 3      e4 = ḟ1(x) − xd''' (= e1''')            / 20 rad/s³
 4      tanh(e1 / 2 mrad)                       fine resolution near zero error
 5-9    xd, xd', xd'', xd''', xd''''            / (2π · 1 Hz)^k, k = 0..4
-10     ∫ e1 dt since the episode began         / 0.01 rad·s
+10     ∫ e1 dt since the episode began         / 0.01 rad·s (0 without it, see below)
 11     the previous action a⁻                  (already in [−1, 1])
 =====  ======================================  ===============================
+
+A :class:`FeatureSet` can leave the integral out (``integral: false`` in a hyperparameter
+file's ``features`` block): feature 10 is then 0. Every agent keeps the same 12-entry layout.
 
 Every entry is clipped to ±:data:`CLIP`. e3 and e4 are the error coordinates of the sliding
 mode controller (:mod:`baselines.smc`), computed with the *nominal* model, as the SMC
@@ -72,6 +75,32 @@ class Memory(NamedTuple):
     @classmethod
     def zeros(cls, n: int) -> Memory:
         return cls(np.zeros(n), np.zeros(n))
+
+
+@dataclass(frozen=True)
+class FeatureSet:
+    """Which of the optional features an agent sees.
+
+    Args:
+        integral: feature 10 carries ∫e1 dt; if False it is 0. The nominal plant under the
+            feedforward design has no constant load for an integral to remove, and PPO never
+            learned a useful gain on it (|w| < 0.01 of either sign over runs): a small positive
+            one is a slow unstable mode, whose offset reached 6 mrad by the end of an episode.
+    """
+
+    integral: bool = True
+
+    def __post_init__(self):
+        if not isinstance(self.integral, bool):
+            raise ValueError(f"FeatureSet.integral must be true or false, got {self.integral!r}")
+
+    @classmethod
+    def from_config(cls, raw: dict[str, Any] | None) -> FeatureSet:
+        """From the ``features`` block of a hyperparameter file or manifest (absent: all features)."""
+        return cls(**(raw or {}))
+
+    def to_config(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
 
 
 class ActionDesign(ChoiceEnum):
@@ -183,13 +212,14 @@ def space() -> spaces.Box:
     return spaces.Box(-CLIP, CLIP, (N_FEATURES,), np.float32)
 
 
-def features(obs: np.ndarray, memory: Memory, coeffs: tuple) -> np.ndarray:
+def features(obs: np.ndarray, memory: Memory, coeffs: tuple, feature_set: FeatureSet | None = None) -> np.ndarray:
     """The ``(N, 12)`` float32 features of raw observations ``obs`` ``(N, 9)``.
 
     Args:
         obs: environment observations (layout in :mod:`flexjoint_gym.observation`).
         memory: the integral and previous action of each copy.
         coeffs: the nominal model's :meth:`FlexibleJointParams.coefficients`.
+        feature_set: the optional features (:class:`FeatureSet`; all of them if omitted).
     """
     x, ref = obs_layout.split(np.asarray(obs, dtype=np.float64).reshape(-1, obs_layout.SIZE))
     cols = [x[:, i] for i in range(4)] + [ref[:, i] for i in range(5)]
@@ -198,7 +228,7 @@ def features(obs: np.ndarray, memory: Memory, coeffs: tuple) -> np.ndarray:
     out[:, 0:4] = e / ERROR_SCALES
     out[:, 4] = np.tanh(e[:, 0] / FINE_SCALE)
     out[:, 5:10] = ref / REFERENCE_SCALES
-    out[:, 10] = memory.integral / INTEGRAL_SCALE
+    out[:, 10] = memory.integral / INTEGRAL_SCALE if feature_set is None or feature_set.integral else 0.0
     out[:, 11] = memory.prev_action
     return np.clip(out, -CLIP, CLIP).astype(np.float32)
 
@@ -232,6 +262,7 @@ class FeatureVecEnv(VecEnvWrapper):
         dt: the control period [s] (``venv.get_attr("dt")[0]`` if omitted).
         action_map: how the agent's actions become the env's torque (:class:`ActionMap`;
             direct if omitted).
+        feature_set: the optional features (:class:`FeatureSet`; all of them if omitted).
     """
 
     def __init__(
@@ -240,11 +271,13 @@ class FeatureVecEnv(VecEnvWrapper):
         params: FlexibleJointParams | None = None,
         dt: float | None = None,
         action_map: ActionMap | None = None,
+        feature_set: FeatureSet | None = None,
     ):
         super().__init__(venv, observation_space=space())
         self.coeffs = (params or venv.get_attr("params")[0]).coefficients()
         self.dt = float(dt if dt is not None else venv.get_attr("dt")[0])
         self.action_map = action_map or ActionMap()
+        self.feature_set = feature_set or FeatureSet()
         self.max_torque = float(venv.get_attr("max_torque")[0])
         self.memory = Memory.zeros(self.num_envs)
         self._actions = np.zeros(self.num_envs)
@@ -254,7 +287,7 @@ class FeatureVecEnv(VecEnvWrapper):
         obs = self.venv.reset()
         self._obs = obs
         self.memory = Memory.zeros(self.num_envs)
-        return features(obs, self.memory, self.coeffs)
+        return features(obs, self.memory, self.coeffs, self.feature_set)
 
     def step_async(self, actions: np.ndarray) -> None:
         self._actions = np.asarray(actions)
@@ -277,7 +310,42 @@ class FeatureVecEnv(VecEnvWrapper):
             rewards = rewards - (self.action_map.change_weight * change * change).astype(rewards.dtype)
         for i in np.flatnonzero(dones):
             one = Memory(finished.integral[i : i + 1], finished.prev_action[i : i + 1])
-            infos[i]["terminal_observation"] = features(after[i], one, self.coeffs)[0]
+            infos[i]["terminal_observation"] = features(after[i], one, self.coeffs, self.feature_set)[0]
         self.memory = reset_where(finished, dones)
         self._obs = obs
-        return features(obs, self.memory, self.coeffs), rewards, dones, infos
+        return features(obs, self.memory, self.coeffs, self.feature_set), rewards, dones, infos
+
+
+try:  # the odd policy needs torch and stable-baselines3 (the "rl" extra)
+    from stable_baselines3.common.policies import ActorCriticPolicy
+    from torch import nn
+except ImportError:  # pragma: no cover
+    ActorCriticPolicy = object  # type: ignore[assignment,misc]
+
+#: activations f with f(−x) = −f(x), under which an MLP without biases is odd
+ODD_ACTIVATIONS = ("Tanh", "Softsign", "Hardtanh", "Identity")
+
+
+class OddMlpPolicy(ActorCriticPolicy):
+    """PPO's ``MlpPolicy`` whose actor is an odd function of the features: μ(−f) = −μ(f).
+
+    The plant and the task are symmetric under the mirror x → −x about the hanging
+    position: gravity's sin x1 is odd, the distributions of references, disturbances and
+    initial states are symmetric, and every feature above is odd. The best policy is then
+    odd too. An MLP's biases break the symmetry, and what they learn is a constant torque
+    that the feedback must balance with a constant error: with a linear actor, an offset of
+    0.3–1 mrad, the larger part of its steady error. This actor's biases are fixed at zero and
+    its activation must be odd (``tanh``, PPO's default); the critic is PPO's own. In YAML:
+    ``policy: OddMlpPolicy``.
+    """
+
+    def _build(self, lr_schedule) -> None:
+        if self.activation_fn.__name__ not in ODD_ACTIVATIONS:
+            raise ValueError(
+                f"OddMlpPolicy needs an odd activation_fn (one of {ODD_ACTIVATIONS}), got {self.activation_fn.__name__}"
+            )
+        super()._build(lr_schedule)
+        for module in [*self.mlp_extractor.policy_net.modules(), self.action_net]:
+            if isinstance(module, nn.Linear) and module.bias is not None:
+                nn.init.zeros_(module.bias)
+                module.bias.requires_grad_(False)  # no gradient: the optimizer leaves it at 0

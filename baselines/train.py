@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from baselines.agents import AgentPolicy, Algo
-from baselines.features import ActionMap, FeatureVecEnv
+from baselines.features import ActionMap, FeatureSet, FeatureVecEnv, OddMlpPolicy
 from baselines.results import replace_atomic, write_atomic
 from flexjoint_gym.scenarios import get_scenario
 
@@ -62,6 +62,11 @@ def load_hyperparams(algo: Algo, path: Path | None = None, env_id: str = ENV_ID)
     if env_id not in blocks:
         raise RunError(f"{path} has no block for {env_id}; blocks: {sorted(blocks)}")
     return json.loads(json.dumps(blocks[env_id]))
+
+
+def _policy(name: str) -> Any:
+    """YAML's policy: SB3's own names, or this package's :class:`~baselines.features.OddMlpPolicy`."""
+    return OddMlpPolicy if name == "OddMlpPolicy" else name
 
 
 def _policy_kwargs(raw: dict[str, Any] | None) -> dict[str, Any]:
@@ -99,7 +104,8 @@ def make_vec_env(hp: dict[str, Any], scenario: str, seed: int):
 
     venv = SB3VecEnv(int(hp.get("n_envs", 1)), scenario=scenario, **hp.get("env_kwargs", {}))
     venv.seed(seed)
-    venv = VecMonitor(FeatureVecEnv(venv, action_map=ActionMap.from_config(hp.get("action"))))
+    action_map, feature_set = ActionMap.from_config(hp.get("action")), FeatureSet.from_config(hp.get("features"))
+    venv = VecMonitor(FeatureVecEnv(venv, action_map=action_map, feature_set=feature_set))
     if hp.get("normalize_reward", False):
         venv = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=hp.get("gamma", 0.99))
     return venv
@@ -109,7 +115,8 @@ def _model_kwargs(algo: Algo, hp: dict[str, Any], n_actions: int) -> dict[str, A
     kwargs = {
         k: v
         for k, v in hp.items()
-        if k not in {"n_envs", "env_kwargs", "normalize_reward", "policy", "noise_std", "n_timesteps", "action"}
+        if k
+        not in {"n_envs", "env_kwargs", "normalize_reward", "policy", "noise_std", "n_timesteps", "action", "features"}
     }
     kwargs["policy_kwargs"] = _policy_kwargs(kwargs.get("policy_kwargs"))
     if "noise_std" in hp:
@@ -257,7 +264,13 @@ def train(
     else:
         kwargs = _model_kwargs(a, hp, venv.action_space.shape[0])
         model = a.model_class(
-            hp.get("policy", "MlpPolicy"), venv, seed=cfg.seed, device="cpu", tensorboard_log=tb, verbose=0, **kwargs
+            _policy(hp.get("policy", "MlpPolicy")),
+            venv,
+            seed=cfg.seed,
+            device="cpu",
+            tensorboard_log=tb,
+            verbose=0,
+            **kwargs,
         )
         done_before, wall_before = 0, 0.0
     t0 = time.time()
@@ -303,6 +316,7 @@ def train(
         "dt": float(venv.get_attr("dt")[0]),
         "max_torque": float(venv.get_attr("max_torque")[0]),
         "action": ActionMap.from_config(hp.get("action")).to_config(),
+        "features": FeatureSet.from_config(hp.get("features")).to_config(),
         "params": {k: float(v) for k, v in dataclasses.asdict(venv.get_attr("params")[0]).items()},
         "hyperparams": hp,
         "torch_threads": torch.get_num_threads(),
@@ -317,6 +331,7 @@ def train(
             manifest["max_torque"],
             a.value,
             action_map=ActionMap.from_config(manifest["action"]),
+            feature_set=FeatureSet.from_config(manifest["features"]),
         )
         manifest["evaluation"] = evaluate_agent(policy, cfg.scenario, evaluate_seeds)
     write_atomic(run / "manifest.json", json.dumps(manifest, indent=2))

@@ -49,8 +49,10 @@ class RecordingModel:
         return np.clip(x.astype(np.float64) @ self.weights, -1.5, 1.5).astype(np.float32), None
 
 
-def _policy(model: RecordingModel, dt: float = 0.01, action_map: feat.ActionMap | None = None) -> AgentPolicy:
-    return AgentPolicy(model, FlexibleJointParams(), dt, max_torque=SCENARIO.max_torque, action_map=action_map)
+def _policy(model: RecordingModel, dt: float = 0.01, action_map=None, feature_set=None) -> AgentPolicy:
+    return AgentPolicy(
+        model, FlexibleJointParams(), dt, max_torque=SCENARIO.max_torque, action_map=action_map, feature_set=feature_set
+    )
 
 
 DIRECT = feat.ActionMap()
@@ -143,11 +145,16 @@ def test_agent_rollout_sees_the_training_features():
 
 
 @pytest.mark.parametrize(
-    "action_map",
-    [DIRECT, RESIDUAL, dataclasses.replace(RESIDUAL, expo=0.5, smoothing=0.6)],
-    ids=["direct", "feedforward", "expo-smoothed"],
+    "action_map, feature_set",
+    [
+        (DIRECT, None),
+        (RESIDUAL, None),
+        (dataclasses.replace(RESIDUAL, expo=0.5, smoothing=0.6), None),
+        (RESIDUAL, feat.FeatureSet(integral=False)),
+    ],
+    ids=["direct", "feedforward", "expo-smoothed", "no-integral"],
 )
-def test_batched_agent_with_episode_starts_equals_feature_vec_env(action_map):
+def test_batched_agent_with_episode_starts_equals_feature_vec_env(action_map, feature_set):
     """Three copies, several episodes each, ending at different steps (runaway terminations):
     predict(obs, state, episode_start=dones) equals FeatureVecEnv step for step, and every
     terminal_observation equals the features of the raw terminal observation under the
@@ -155,14 +162,16 @@ def test_batched_agent_with_episode_starts_equals_feature_vec_env(action_map):
     action that FeatureVecEnv sends for the learner's action."""
     n = 3
     raw = SB3VecEnv(n, scenario=SCENARIO, observation_noise=NOISE)
-    wrapped = feat.FeatureVecEnv(SB3VecEnv(n, scenario=SCENARIO, observation_noise=NOISE), action_map=action_map)
+    wrapped = feat.FeatureVecEnv(
+        SB3VecEnv(n, scenario=SCENARIO, observation_noise=NOISE), action_map=action_map, feature_set=feature_set
+    )
     raw.seed(11)
     wrapped.seed(11)
     raw_obs, f_obs = raw.reset(), wrapped.reset()
     agent_model, train_model, terminal_model = RecordingModel(), RecordingModel(), RecordingModel()
     policy, terminal_policy = (
-        _policy(agent_model, action_map=action_map),
-        _policy(terminal_model, action_map=action_map),
+        _policy(agent_model, action_map=action_map, feature_set=feature_set),
+        _policy(terminal_model, action_map=action_map, feature_set=feature_set),
     )
     state, starts = None, np.ones(n, dtype=bool)
     n_terminal, staggered, saturated = 0, False, 0
@@ -192,6 +201,8 @@ def test_batched_agent_with_episode_starts_equals_feature_vec_env(action_map):
             assert "terminal_observation" not in f_infos[i]
     assert staggered and n_terminal >= 2 * n
     assert saturated > 0  # the torque limit was reached, so the memory's "applied" action was exercised
+    if feature_set is not None and not feature_set.integral:
+        assert np.all(f_obs[:, 10] == 0.0) and np.any(wrapped.memory.integral != 0.0)
 
 
 def test_feedforward_action_map_against_hand_computation():

@@ -280,7 +280,7 @@ def test_shipped_hyperparams_build_their_model(algo, file):
     venv = tr.make_vec_env(hp, "tracking", 0)
     try:
         kwargs = tr._model_kwargs(Algo(algo), hp, venv.action_space.shape[0])
-        model = Algo(algo).model_class(hp.get("policy", "MlpPolicy"), venv, seed=0, device="cpu", **kwargs)
+        model = Algo(algo).model_class(tr._policy(hp.get("policy", "MlpPolicy")), venv, seed=0, device="cpu", **kwargs)
         assert model.n_envs == int(hp.get("n_envs", 1))
         assert model.observation_space.shape == (12,)
     finally:
@@ -325,3 +325,48 @@ def test_linear_schedules_in_the_zoo_style():
             tr.RunError, match=f"learning_rate must be a positive number or 'lin_<positive number>', got '{bad}'"
         ):
             tr._model_kwargs(Algo.PPO, {"learning_rate": bad}, 1)
+
+
+def test_odd_policy_trains_saves_and_loads_an_odd_actor(tmp_path):
+    """policy: OddMlpPolicy keeps the actor's biases at zero through training, so the
+    loaded agent's deterministic action is odd in the features; a non-odd activation is refused."""
+    from baselines.features import N_FEATURES, OddMlpPolicy
+
+    block = {**TINY["ppo"], "policy": "OddMlpPolicy"}
+    block["policy_kwargs"] = {"net_arch": {"pi": [8], "vf": [8]}, "log_std_init": -2.0}
+    hyperparams = tmp_path / "odd.yml"
+    hyperparams.write_text(yaml.safe_dump({tr.ENV_ID: block}))
+    tr.train(
+        "ppo",
+        scenario="paper-regulation",
+        timesteps=4 * ROLLOUT,
+        out=tmp_path / "run",
+        hyperparams=hyperparams,
+        progress_bar=False,
+        evaluate_seeds=0,
+    )
+    model = AgentPolicy.load(tmp_path / "run").model
+    assert isinstance(model.policy, OddMlpPolicy)
+    actor = [*model.policy.mlp_extractor.policy_net.modules(), model.policy.action_net]
+    biases = [m.bias for m in actor if isinstance(m, torch.nn.Linear)]
+    assert len(biases) == 2 and all(float(b.abs().max()) == 0.0 for b in biases)
+    weights = model.policy.action_net.weight.detach()
+    assert float(weights.abs().max()) > 0.0  # the weights did train
+    f = np.random.default_rng(0).uniform(-0.5, 0.5, size=(64, N_FEATURES)).astype(np.float32)
+    a, _ = model.predict(f, deterministic=True)
+    b, _ = model.predict(-f, deterministic=True)
+    np.testing.assert_allclose(a, -b, atol=1e-6)
+    assert np.abs(a).max() > 0.0
+
+    block["policy_kwargs"]["activation_fn"] = "ReLU"
+    hyperparams.write_text(yaml.safe_dump({tr.ENV_ID: block}))
+    with pytest.raises(ValueError, match=r"OddMlpPolicy needs an odd activation_fn .*got ReLU"):
+        tr.train(
+            "ppo",
+            scenario="paper-regulation",
+            timesteps=ROLLOUT,
+            out=tmp_path / "relu",
+            hyperparams=hyperparams,
+            progress_bar=False,
+            evaluate_seeds=0,
+        )
