@@ -3,17 +3,20 @@
 With e1 = x1 − xd [rad], e2 = x2 − xd' [rad/s], the normalized action a ∈ [−1, 1]
 (torque u = max_torque · a) and the previous step's action a⁻::
 
-    r = −( w_e · min(|e1|, c_e)²  +  w_a · min(|e1|, c_e)  +  w_v · min(|e2|, c_v)²
-           +  w_u · a²  +  w_Δ · (a − a⁻)² )
+    r = −( w_e · min(|e1|, c_e)²  +  w_a · min(|e1|, c_e)  +  w_l · ln(1 + min(|e1|, c_e) / ε)
+           +  w_v · min(|e2|, c_v)²  +  w_u · a²  +  w_Δ · (a − a⁻)² )
 
 The errors are clipped at c_e and c_v so that the reward stays bounded:
 
-    −(w_e c_e² + w_a c_e + w_v c_v² + w_u + 4 w_Δ)  ≤  r  ≤  0,
+    −(w_e c_e² + w_a c_e + w_l ln(1 + c_e/ε) + w_v c_v² + w_u + 4 w_Δ)  ≤  r  ≤  0,
 
 with r = 0 only when the link follows the reference exactly with zero torque. With
-the default weights the lower bound is −(π² + 0 + 0.01·10² + 0.01 + 0) = −10.88.
+the default weights the lower bound is −(π² + 0 + 0 + 0.01·10² + 0.01 + 0) = −10.88.
 The quadratic term alone gives a vanishing gradient near zero error; the absolute term
-w_a keeps a constant pull there. The last term penalizes changes of the action between
+w_a keeps a constant pull there. The logarithmic term w_l pulls hardest near zero (its
+slope is w_l / (ε + |e1|)) and grows slowly with large errors, so that precision in the
+steady state weighs as much in a return as a fast transient: at ε = 0.5 mrad, 1 mrad costs
+ln 3 = 1.1 and 50 mrad ln 101 = 4.6. The last term penalizes changes of the action between
 steps (chattering).
 """
 
@@ -21,6 +24,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+import numpy as np
 
 
 @dataclass(frozen=True)
@@ -30,6 +35,8 @@ class RewardWeights:
     Attributes:
         error: w_e, per rad² of link-angle error e1.
         abs_error: w_a, per rad of |e1|.
+        log_error: w_l, the weight of ln(1 + |e1| / ε).
+        log_error_scale: ε [rad], the error at which the logarithmic term's slope halves.
         velocity_error: w_v, per (rad/s)² of link-velocity error e2.
         effort: w_u, per unit of squared normalized action a².
         action_change: w_Δ, per unit of squared action change (a − a⁻)².
@@ -39,6 +46,8 @@ class RewardWeights:
 
     error: float = 1.0
     abs_error: float = 0.0
+    log_error: float = 0.0
+    log_error_scale: float = 5e-4
     velocity_error: float = 0.01
     effort: float = 0.01
     action_change: float = 0.0
@@ -46,11 +55,11 @@ class RewardWeights:
     velocity_error_clip: float = 10.0
 
     def __post_init__(self) -> None:
-        for name in ("error", "abs_error", "velocity_error", "effort", "action_change"):
+        for name in ("error", "abs_error", "log_error", "velocity_error", "effort", "action_change"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"RewardWeights.{name} must be a finite number >= 0, got {value!r}")
-        for name in ("error_clip", "velocity_error_clip"):
+        for name in ("error_clip", "velocity_error_clip", "log_error_scale"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
                 raise ValueError(f"RewardWeights.{name} must be a finite number > 0, got {value!r}")
@@ -61,16 +70,19 @@ class RewardWeights:
         return -(
             self.error * self.error_clip**2
             + self.abs_error * self.error_clip
+            + self.log_error * math.log1p(self.error_clip / self.log_error_scale)
             + self.velocity_error * self.velocity_error_clip**2
             + self.effort
             + 4.0 * self.action_change
         )
 
     def as_tuple(self) -> tuple[float, ...]:
-        """``(w_e, w_a, w_v, w_u, w_Δ, c_e, c_e², c_v²)`` as floats, the form :func:`reward` takes."""
+        """``(w_e, w_a, w_l, 1/ε, w_v, w_u, w_Δ, c_e, c_e², c_v²)`` as floats, the form :func:`reward` takes."""
         return (
             float(self.error),
             float(self.abs_error),
+            float(self.log_error),
+            1.0 / float(self.log_error_scale),
             float(self.velocity_error),
             float(self.effort),
             float(self.action_change),
@@ -91,10 +103,12 @@ def reward(e1, e2, a, a_prev, weights: tuple, minimum=min):
         weights: :meth:`RewardWeights.as_tuple`.
         minimum: ``min`` for floats, ``numpy.minimum`` for arrays.
     """
-    w_e, w_a, w_v, w_u, w_d, c_e, c_e2, c_v2 = weights
+    w_e, w_a, w_l, inv_eps, w_v, w_u, w_d, c_e, c_e2, c_v2 = weights
     cost = w_e * minimum(e1 * e1, c_e2)
     if w_a:  # terms whose weight is zero are skipped, not computed and multiplied by 0
         cost += w_a * minimum(abs(e1), c_e)
+    if w_l:
+        cost += w_l * np.log1p(minimum(abs(e1), c_e) * inv_eps)
     if w_v:
         cost += w_v * minimum(e2 * e2, c_v2)
     if w_u:

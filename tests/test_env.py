@@ -247,6 +247,18 @@ def test_reward_formula():
     assert r2 == pytest.approx(-(2.0 * (x[0] - ref[0]) ** 2 + 0.5 * (x[1] - ref[1]) ** 2 + 0.3 * 0.25 + 0.1 * 1.0))
 
 
+def test_log_error_term_and_its_bound():
+    weights = {"error": 0.0, "velocity_error": 0.0, "effort": 0.0, "log_error": 0.7, "log_error_scale": 0.01}
+    env = FlexibleJointEnv("paper-regulation", reward_weights=weights)
+    assert env.scenario.reward_weights.lower_bound == pytest.approx(-0.7 * math.log(1.0 + math.pi / 0.01))
+    env.reset(seed=0)
+    _, r, _, _, info = env.step(np.array([0.5], np.float32))
+    e1 = info["state"][0] - info["reference"][0]
+    assert isinstance(r, float) and r == pytest.approx(-0.7 * math.log(1.0 + abs(e1) / 0.01), rel=1e-12)
+    with pytest.raises(ValueError, match="RewardWeights.log_error_scale must be a finite number > 0"):
+        FlexibleJointEnv(reward_weights={"log_error_scale": 0.0})
+
+
 def test_overrides_and_reset_options():
     env = FlexibleJointEnv("tracking", disturbance=SineDisturbance(amplitude=0.1), initial_state=[0.1, 0, 0.1, 0])
     _, info = env.reset(seed=0)

@@ -22,6 +22,9 @@ CONFIGS = {
     "runaway": dict(scenario="paper-regulation", episode_seconds=0.5, max_torque=2000.0),
     # runaways desynchronize the copies: the grouped disturbance evaluation is exercised
     "desync": dict(scenario="tracking", episode_seconds=0.4, max_torque=3000.0),
+    "log-reward": dict(
+        scenario="paper-tracking-1hz", episode_seconds=0.3, reward_weights={"log_error": 2.0, "abs_error": 1.0}
+    ),
     "fine-dt": dict(scenario="paper-tracking-1hz", dt=0.004, substeps=3, episode_seconds=0.1),
 }
 STEP_KEYS = ("time", "reference", "disturbance", "state", "torque")
