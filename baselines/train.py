@@ -7,9 +7,19 @@ style of rl-baselines3-zoo. A run folder holds::
     checkpoint/        the last checkpoint: model.zip, replay_buffer.pkl (off-policy),
                        state.json (steps done, wall time); every file replaced atomically
     tb/                TensorBoard logs, if tensorboard is installed
-    model.zip          the final model
+    model.zip          the final model, or with ``select_best`` the selected one
+    best/, selection.json, final_model.zip
+                       with ``select_best``: the best checkpoint so far, the validation
+                       history, and the final model
     manifest.json      written last: algorithm, seed, timesteps, command, wall time,
                        throughput and evaluation figures; its presence marks a finished run
+
+``select_best: {every: N, episodes: M, metric: NAME}`` in a hyperparameter block evaluates the
+deterministic policy every N steps on M validation episodes (seeds 20000 + i, apart from the
+manifest's held-out 10000 + i and the benchmark's 0-4) and ships the checkpoint with the lowest
+median ``NAME`` (see :data:`SELECT_METRICS`): early stopping on a validation set, as the zoo's
+``EvalCallback`` keeps a best model. Evaluating does not change the training: the same seed
+gives the same run with or without it.
 
 ``--resume DIR`` continues an interrupted run from its last checkpoint; a finished run is
 never overwritten unless ``--force`` is given.
@@ -82,6 +92,41 @@ def _policy_kwargs(raw: dict[str, Any] | None) -> dict[str, Any]:
     return kwargs
 
 
+#: first seed of the validation episodes of ``select_best``
+VALIDATION_SEED = 20_000
+#: the metrics ``select_best`` can minimize (medians over the validation episodes)
+SELECT_METRICS = ("e1_rmse", "e1_rmse_after", "steady_amplitude", "torque_rms", "torque_tv_rate")
+
+
+@dataclass(frozen=True)
+class Selection:
+    """The ``select_best`` block: evaluate every ``every`` steps on ``episodes`` validation
+    episodes and keep the checkpoint with the lowest median ``metric``."""
+
+    every: int
+    episodes: int = 10
+    metric: str = "e1_rmse_after"
+
+    def __post_init__(self):
+        for name in ("every", "episodes"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
+                raise RunError(f"select_best.{name} must be a positive integer, got {value!r}")
+        if self.metric not in SELECT_METRICS:
+            raise RunError(f"select_best.metric must be one of {SELECT_METRICS}, got {self.metric!r}")
+
+    @classmethod
+    def from_config(cls, raw: dict[str, Any] | None) -> Selection | None:
+        if raw is None:
+            return None
+        if not isinstance(raw, dict):
+            raise RunError(f"select_best must be a mapping (every, episodes, metric), got {raw!r}")
+        try:
+            return cls(**raw)
+        except TypeError as err:
+            raise RunError(f"select_best: {err}") from None
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     algo: str
@@ -116,7 +161,17 @@ def _model_kwargs(algo: Algo, hp: dict[str, Any], n_actions: int) -> dict[str, A
         k: v
         for k, v in hp.items()
         if k
-        not in {"n_envs", "env_kwargs", "normalize_reward", "policy", "noise_std", "n_timesteps", "action", "features"}
+        not in {
+            "n_envs",
+            "env_kwargs",
+            "normalize_reward",
+            "policy",
+            "noise_std",
+            "n_timesteps",
+            "action",
+            "features",
+            "select_best",
+        }
     }
     kwargs["policy_kwargs"] = _policy_kwargs(kwargs.get("policy_kwargs"))
     if "noise_std" in hp:
@@ -194,6 +249,64 @@ def _checkpoint_callback(run: Path, every: int, started: float, done_before: flo
     return AtomicCheckpoint(), save_checkpoint
 
 
+def _selection_callback(run: Path, selection: Selection, agent: Any, scenario: str):
+    """The ``select_best`` callback, and ``finish(model)``: score the final model, put the
+    selected one in ``run/model.zip`` and return the selection record. The record and the best
+    checkpoint survive an interruption (``selection.json``, ``best/model.zip``), so a resumed run
+    continues the same selection."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    path = run / "selection.json"
+    record = (
+        json.loads(path.read_text())
+        if path.is_file()
+        else {
+            **dataclasses.asdict(selection),
+            "seeds": [VALIDATION_SEED + i for i in range(selection.episodes)],
+            "history": [],
+            "best": None,
+        }
+    )
+
+    def score(model) -> float:
+        value = evaluate_agent(agent(model), scenario, selection.episodes, VALIDATION_SEED)[selection.metric]
+        return math.inf if value is None else float(value)
+
+    def consider(model) -> None:
+        step, value = int(model.num_timesteps), score(model)
+        record["history"].append([step, value if math.isfinite(value) else None])
+        best = record["best"]
+        if best is None or (math.isfinite(value) and (best["value"] is None or value < best["value"])):
+            _save_atomic(model.save, run / "best" / "model.zip")
+            record["best"] = {"step": step, "value": value if math.isfinite(value) else None}
+        write_atomic(path, json.dumps(record, indent=2))
+
+    class SelectBest(BaseCallback):
+        def __init__(self):
+            super().__init__()
+            self.last = 0
+
+        def _on_training_start(self) -> None:
+            self.last = self.model.num_timesteps
+
+        def _on_rollout_start(self) -> None:
+            if self.model.num_timesteps - self.last >= selection.every:
+                self.last = self.model.num_timesteps
+                consider(self.model)
+
+        def _on_step(self) -> bool:
+            return True
+
+    def finish(model) -> dict[str, Any]:
+        if not record["history"] or record["history"][-1][0] != model.num_timesteps:
+            consider(model)
+        _save_atomic(model.save, run / "final_model.zip")
+        replace_atomic(run / "model.zip", lambda tmp: shutil.copyfile(run / "best" / "model.zip", tmp))
+        return record
+
+    return SelectBest(), finish
+
+
 def train(
     algo: str,
     scenario: str = "tracking",
@@ -239,6 +352,7 @@ def train(
                 raise RunError(f"{run} already holds {what}; pass --force to replace it")
             shutil.rmtree(run)
         hp = load_hyperparams(a, hyperparams)
+        Selection.from_config(hp.get("select_best"))  # a bad block fails before anything is written
         steps = int(timesteps if timesteps is not None else float(hp.get("n_timesteps", 100_000)))
         default = (
             f"flexjoint train --algo {a.value} --scenario {scenario} --seed {seed} --timesteps {steps} "
@@ -275,6 +389,17 @@ def train(
         done_before, wall_before = 0, 0.0
     t0 = time.time()
     callback, save_checkpoint = _checkpoint_callback(run, cfg.checkpoint_every, t0, wall_before)
+    selection = Selection.from_config(hp.get("select_best"))
+    if selection is not None:
+        nominal = venv.get_attr("params")[0]
+        dt, max_torque = float(venv.get_attr("dt")[0]), float(venv.get_attr("max_torque")[0])
+        action_map, feature_set = ActionMap.from_config(hp.get("action")), FeatureSet.from_config(hp.get("features"))
+
+        def agent(m):
+            return AgentPolicy(m, nominal, dt, max_torque, a.value, action_map=action_map, feature_set=feature_set)
+
+        select, finish_selection = _selection_callback(run, selection, agent, cfg.scenario)
+        callback = [callback, select]
     remaining = cfg.timesteps - done_before
     if remaining > 0:
         try:
@@ -295,7 +420,10 @@ def train(
             ) from None
     wall = wall_before + time.time() - t0
     save_checkpoint(model, run, t0, wall_before)
-    _save_atomic(model.save, run / "model.zip")
+    if selection is None:
+        _save_atomic(model.save, run / "model.zip")
+    else:
+        selected = finish_selection(model)
     if resume:
         resumed = json.loads((run / "resumed.json").read_text()) if (run / "resumed.json").is_file() else []
         resumed.append(
@@ -319,11 +447,14 @@ def train(
         "features": FeatureSet.from_config(hp.get("features")).to_config(),
         "params": {k: float(v) for k, v in dataclasses.asdict(venv.get_attr("params")[0]).items()},
         "hyperparams": hp,
+        **({"selection": selected} if selection is not None else {}),
         "torch_threads": torch.get_num_threads(),
         "python": sys.version.split()[0],
     }
     venv.close()
     if evaluate_seeds > 0:
+        if selection is not None:  # the manifest's figures are those of the shipped (selected) model
+            model = a.model_class.load(run / "model.zip", device="cpu")
         policy = AgentPolicy(
             model,
             _nominal(manifest),

@@ -18,7 +18,7 @@ torch = pytest.importorskip("torch")
 yaml = pytest.importorskip("yaml")
 
 import gymnasium as gym  # noqa: E402
-from _training import N_ENVS, ROLLOUT, TINY, run_tiny, temporary_files  # noqa: E402
+from _training import N_ENVS, ROLLOUT, TINY, run_tiny, temporary_files, tiny_yaml  # noqa: E402
 from stable_baselines3.common.save_util import load_from_pkl  # noqa: E402
 
 import baselines.train as tr  # noqa: E402
@@ -370,3 +370,74 @@ def test_odd_policy_trains_saves_and_loads_an_odd_actor(tmp_path):
             progress_bar=False,
             evaluate_seeds=0,
         )
+
+
+def test_select_best_ships_the_best_validation_checkpoint(tmp_path):
+    """select_best scores the policy every `every` steps on validation seeds (20000 + i), keeps
+    the lowest, ships it as model.zip (the final model stays as final_model.zip), records the
+    history in the manifest, and leaves the training itself unchanged."""
+    import zipfile
+
+    total = 6 * ROLLOUT
+    block = {**TINY["ppo"], "select_best": {"every": 2 * ROLLOUT, "episodes": 2, "metric": "e1_rmse"}}
+    hyperparams = tmp_path / "select.yml"
+    hyperparams.write_text(yaml.safe_dump({tr.ENV_ID: block}))
+    manifest = tr.train(
+        "ppo",
+        scenario="paper-regulation",
+        timesteps=total,
+        out=tmp_path / "run",
+        hyperparams=hyperparams,
+        progress_bar=False,
+        evaluate_seeds=1,
+    )
+    run = tmp_path / "run"
+    sel = manifest["selection"]
+    assert sel == json.loads((run / "selection.json").read_text())
+    assert sel["seeds"] == [20_000, 20_001] and sel["metric"] == "e1_rmse"
+    steps = [step for step, _ in sel["history"]]
+    assert steps == sorted(steps) and steps[-1] == total and len(steps) >= 3
+    values = [v for _, v in sel["history"]]
+    assert sel["best"]["value"] == min(values) and [sel["best"]["step"], sel["best"]["value"]] in sel["history"]
+
+    # the shipped model is the selected one, and its score is the recorded one
+    agent = AgentPolicy.load(run)
+    assert agent.model.num_timesteps == sel["best"]["step"]
+    rescored = tr.evaluate_agent(agent, "paper-regulation", 2, tr.VALIDATION_SEED)["e1_rmse"]
+    assert rescored == sel["best"]["value"]
+    with zipfile.ZipFile(run / "model.zip") as a, zipfile.ZipFile(run / "best" / "model.zip") as b:
+        assert a.read("policy.pth") == b.read("policy.pth")
+    assert (run / "final_model.zip").is_file()
+
+    # the final model equals a run without selection: evaluating does not disturb training
+    plain = tr.train(
+        "ppo",
+        scenario="paper-regulation",
+        timesteps=total,
+        out=tmp_path / "plain",
+        hyperparams=tiny_yaml(tmp_path, "ppo"),
+        progress_bar=False,
+        evaluate_seeds=0,
+    )
+    assert plain["timesteps"] == total
+    final = Algo.PPO.model_class.load(run / "final_model.zip", device="cpu").policy.state_dict()
+    reference = Algo.PPO.model_class.load(tmp_path / "plain" / "model.zip", device="cpu").policy.state_dict()
+    for key, value in reference.items():
+        assert torch.equal(final[key], value), key
+
+
+@pytest.mark.parametrize(
+    "block, message",
+    [
+        ({"every": 0}, "select_best.every must be a positive integer"),
+        ({"every": 100, "metric": "return"}, "select_best.metric must be one of"),
+        ({"every": 100, "patience": 3}, "select_best: .*patience"),
+        ([100], "select_best must be a mapping"),
+    ],
+)
+def test_bad_select_best_blocks_fail_before_writing(tmp_path, block, message):
+    hyperparams = tmp_path / "bad.yml"
+    hyperparams.write_text(yaml.safe_dump({tr.ENV_ID: {**TINY["ppo"], "select_best": block}}))
+    with pytest.raises(tr.RunError, match=message):
+        tr.train("ppo", timesteps=ROLLOUT, out=tmp_path / "run", hyperparams=hyperparams, progress_bar=False)
+    assert not (tmp_path / "run").exists()
