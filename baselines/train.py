@@ -19,7 +19,8 @@ deterministic policy every N steps on M validation episodes (seeds 20000 + i, ap
 manifest's held-out 10000 + i and the benchmark's 0-4) and ships the checkpoint with the lowest
 median ``NAME`` (see :data:`SELECT_METRICS`): early stopping on a validation set, as the zoo's
 ``EvalCallback`` keeps a best model. Evaluating does not change the training: the same seed
-gives the same run with or without it.
+gives the same run with or without it. The history is a log: a resumed run appends to it (the
+evaluations between the last checkpoint and an interruption stay, and their steps come again).
 
 ``--resume DIR`` continues an interrupted run from its last checkpoint; a finished run is
 never overwritten unless ``--force`` is given.

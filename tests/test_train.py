@@ -441,3 +441,27 @@ def test_bad_select_best_blocks_fail_before_writing(tmp_path, block, message):
     with pytest.raises(tr.RunError, match=message):
         tr.train("ppo", timesteps=ROLLOUT, out=tmp_path / "run", hyperparams=hyperparams, progress_bar=False)
     assert not (tmp_path / "run").exists()
+
+
+def test_select_best_survives_an_interruption(tmp_path, monkeypatch):
+    """The validation history and the best checkpoint are on disk as training goes: a resumed
+    run appends to the same history and ships the best over both parts."""
+    total = 8 * ROLLOUT
+    block = {**TINY["ppo"], "select_best": {"every": ROLLOUT, "episodes": 1, "metric": "e1_rmse"}}
+    hyperparams = tmp_path / "select.yml"
+    hyperparams.write_text(yaml.safe_dump({tr.ENV_ID: block}))
+    kwargs = dict(scenario="paper-regulation", timesteps=total, out=tmp_path / "run", hyperparams=hyperparams)
+    instrument(monkeypatch, stop_at=5 * ROLLOUT + 10)
+    with pytest.raises(Interrupted):
+        tr.train("ppo", checkpoint_every=2 * ROLLOUT, progress_bar=False, evaluate_seeds=0, **kwargs)
+    run = tmp_path / "run"
+    before = json.loads((run / "selection.json").read_text())["history"]
+    assert [step for step, _ in before] == [ROLLOUT * i for i in range(1, 6)]
+    assert (run / "best" / "model.zip").is_file() and not (run / "model.zip").exists()
+
+    monkeypatch.undo()
+    manifest = tr.train("ppo", out=run, resume=True, progress_bar=False, evaluate_seeds=0)
+    history = manifest["selection"]["history"]
+    assert history[: len(before)] == before and history[-1][0] == total  # appended, through the end
+    assert manifest["selection"]["best"]["value"] == min(v for _, v in history)
+    assert AgentPolicy.load(run).model.num_timesteps == manifest["selection"]["best"]["step"]
