@@ -15,8 +15,9 @@ What this teaches
 
 The hyperparameters start from ``baselines/hyperparams/ppo_direct.yml`` (the reward weights and
 the PPO settings of an agent that commands the torque itself), with a smaller network so that a
-few minutes of CPU go further. The shipped PPO (``ppo.yml``) commands a correction to the
-model's feedforward instead: ``docs/rl_on_this_plant.md``.
+few minutes of CPU go further. The shipped PPO (``ppo.yml``) is a linear feedback that commands
+a correction to the model's feedforward instead, chosen on validation episodes:
+``docs/rl_on_this_plant.md``.
 
 Run::
 
