@@ -33,7 +33,8 @@ class FlexibleJointVectorEnv(VectorEnv):
     Autoreset follows Gymnasium's ``NEXT_STEP`` mode: the step after an episode ends
     resets that copy, ignores its action and returns its first observation with a
     reward of 0. ``info`` is a dict of arrays with ``_key`` masks, as ``SyncVectorEnv``
-    builds it; its ``state``, ``reference`` and ``disturbance`` are read-only. With ``param_randomization`` each copy draws its own plant at each reset.
+    builds it; its ``state``, ``reference`` and ``disturbance`` are read-only. With
+    ``param_randomization`` each copy draws its own plant at each reset.
     ``max_episode_steps`` (which ``gym.make_vec`` passes when a spec defines it) sets
     the episode length in steps; by default it is ``episode_seconds / dt``.
     """
