@@ -187,7 +187,7 @@ def evaluate(
     bar = _progress(len(jobs) * len(seeds), progress)
     for cond_name, pol_name in ((c, p) for p, c in jobs):
         cond = CONDITIONS[cond_name]
-        policy = POLICIES[pol_name](cond.make_env(nominal=True))
+        policy = policy_builder(pol_name)(cond.make_env(nominal=True))
         env = cond.make_env()
         for seed in seeds:
             row, traj = run_episode(policy, env, seed)
@@ -311,12 +311,37 @@ def _progress(total: int, enabled: bool):
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--policies", nargs="+", default=None, help=f"default: all available of {list(POLICIES)}")
-    parser.add_argument("--conditions", nargs="+", default=list(CONDITIONS), help=f"default: all of {list(CONDITIONS)}")
+    parser.add_argument(
+        "--policies",
+        nargs="+",
+        default=None,
+        help=f"names of {list(POLICIES)} or run folders of flexjoint train (default: every available name)",
+    )
+    conditions = ", ".join(CONDITIONS).replace("%", "%%")  # argparse formats help with %
+    parser.add_argument("--conditions", nargs="+", default=list(CONDITIONS), help=f"default: all of {conditions}")
     parser.add_argument("--seeds", type=int, default=5, help="episodes per policy and condition (default 5)")
     parser.add_argument("--out", default="results/compare", help="output folder (default results/compare)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def policy_builder(name: str) -> Callable:
+    """The builder of a policy named in :data:`POLICIES`, or of the agent in a run folder
+    (one holding ``manifest.json`` and ``model.zip``, as ``flexjoint train`` writes it)."""
+    if name in POLICIES:
+        return POLICIES[name]
+    folder = Path(name)
+    if (folder / "manifest.json").is_file() and (folder / "model.zip").is_file():
+
+        def build(env):
+            from baselines.agents import AgentPolicy
+
+            return AgentPolicy.load(folder).for_env(env)
+
+        return build
+    raise ValueError(
+        f"unknown policy {name!r}: not one of {list(POLICIES)} nor a run folder with manifest.json and model.zip"
+    )
 
 
 def available_policies() -> list[str]:
@@ -328,11 +353,11 @@ def available_policies() -> list[str]:
 
 def main(args: argparse.Namespace) -> int:
     policies = args.policies or available_policies()
-    unknown = [p for p in policies if p not in POLICIES] + [c for c in args.conditions if c not in CONDITIONS]
+    for p in policies:
+        policy_builder(p)
+    unknown = [c for c in args.conditions if c not in CONDITIONS]
     if unknown:
-        raise ValueError(
-            f"unknown policies or conditions {unknown}; policies: {list(POLICIES)}; conditions: {list(CONDITIONS)}"
-        )
+        raise ValueError(f"unknown conditions {unknown}; conditions: {list(CONDITIONS)}")
     if args.seeds < 1:
         raise ValueError(f"--seeds must be >= 1, got {args.seeds}")
     seeds = list(range(args.seeds))

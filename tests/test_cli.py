@@ -138,9 +138,9 @@ def test_resume_needs_a_run(tmp_path, capsys):
 def test_compare_rejects_unknown_names_and_no_seeds(tmp_path, capsys):
     out = ["--out", str(tmp_path / "out"), "--no-plots", "--no-progress"]
     err = exits_with(["compare", "--policies", "smc", *out], capsys)
-    assert "flexjoint compare: error: unknown policies or conditions ['smc']" in err
+    assert "flexjoint compare: error: unknown policy 'smc': not one of" in err
     err = exits_with(["compare", "--policies", "lqr", "--conditions", "mars", *out], capsys)
-    assert "unknown policies or conditions ['mars']" in err
+    assert "unknown conditions ['mars']" in err
     err = exits_with(["compare", "--policies", "lqr", "--seeds", "0", *out], capsys)
     assert "--seeds must be >= 1, got 0" in err
     assert not (tmp_path / "out").exists()
@@ -170,3 +170,11 @@ def test_console_script_exit_codes(tmp_path):
     missing = tmp_path / "missing"
     none = subprocess.run([script, "train", "--resume", str(missing)], capture_output=True, text=True, timeout=60)
     assert none.returncode == 2 and "holds no run" in none.stderr and "Traceback" not in none.stderr
+
+
+@pytest.mark.parametrize("command", [[], ["train"], ["compare"]])
+def test_help_prints_and_exits_zero(command, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main([*command, "--help"])
+    assert exit_info.value.code == 0
+    assert "usage: flexjoint" in capsys.readouterr().out

@@ -211,9 +211,9 @@ def _args(tmp_path, **changes) -> argparse.Namespace:
 
 
 def test_main_rejects_unknown_names_and_no_seeds(tmp_path):
-    with pytest.raises(ValueError, match="unknown policies or conditions \\['nope'\\]"):
+    with pytest.raises(ValueError, match="unknown policy 'nope': not one of .* nor a run folder"):
         compare.main(_args(tmp_path, policies=["nope"]))
-    with pytest.raises(ValueError, match="unknown policies or conditions \\['mars'\\]"):
+    with pytest.raises(ValueError, match="unknown conditions \\['mars'\\]"):
         compare.main(_args(tmp_path, policies=["lqr"], conditions=["mars"]))
     with pytest.raises(ValueError, match="--seeds must be >= 1"):
         compare.main(_args(tmp_path, policies=["lqr"], seeds=0))
@@ -226,3 +226,15 @@ def test_available_policies_lists_only_shipped_agents():
     names = compare.available_policies()
     assert names[:4] == ["smc-paper", "smc-tuned", "lqr", "feedback-lin"]
     assert set(names[4:]) == set(shipped()) & {"ppo", "sac", "td3"}
+
+
+def test_a_run_folder_is_a_policy(tmp_path):
+    """compare takes the folder of a finished training run, and evaluates its agent exactly as
+    the same agent shipped: the shipped PPO's folder gives the figures of the name "ppo"."""
+    from baselines.agents import shipped
+
+    folder = str(shipped()["ppo"])
+    rows, _ = compare.evaluate(["ppo", folder], ["tracking"], [0], progress=False)
+    by_name = {r["policy"]: r for r in rows}
+    for key in ("e1_rmse", "e1_rmse_after", "torque_rms", "torque_tv_rate"):
+        assert by_name[folder][key] == by_name["ppo"][key], key
