@@ -275,11 +275,12 @@ def _selection_callback(run: Path, selection: Selection, agent: Any, scenario: s
 
     def consider(model) -> None:
         step, value = int(model.num_timesteps), score(model)
-        record["history"].append([step, value if math.isfinite(value) else None])
+        stored = value if math.isfinite(value) else None  # JSON has no infinity
+        record["history"].append([step, stored])
         best = record["best"]
-        if best is None or (math.isfinite(value) and (best["value"] is None or value < best["value"])):
+        if best is None or (stored is not None and (best["value"] is None or value < best["value"])):
             _save_atomic(model.save, run / "best" / "model.zip")
-            record["best"] = {"step": step, "value": value if math.isfinite(value) else None}
+            record["best"] = {"step": step, "value": stored}
         write_atomic(path, json.dumps(record, indent=2))
 
     class SelectBest(BaseCallback):
@@ -365,6 +366,14 @@ def train(
     a = Algo.parse(cfg.algo)
     hp = cfg.hyperparams
     venv = make_vec_env(hp, cfg.scenario, cfg.seed)
+    nominal = venv.get_attr("params")[0]
+    dt, max_torque = float(venv.get_attr("dt")[0]), float(venv.get_attr("max_torque")[0])
+    action_map, feature_set = ActionMap.from_config(hp.get("action")), FeatureSet.from_config(hp.get("features"))
+
+    def agent(m) -> AgentPolicy:
+        """The model as the policy it is evaluated as: on the nominal model, with its action map and features."""
+        return AgentPolicy(m, nominal, dt, max_torque, a.value, action_map=action_map, feature_set=feature_set)
+
     tb = str(run / "tb") if _has_tensorboard() else None
     state_file = run / "checkpoint" / "state.json"
     if resume and state_file.is_file():
@@ -392,13 +401,6 @@ def train(
     callback, save_checkpoint = _checkpoint_callback(run, cfg.checkpoint_every, t0, wall_before)
     selection = Selection.from_config(hp.get("select_best"))
     if selection is not None:
-        nominal = venv.get_attr("params")[0]
-        dt, max_torque = float(venv.get_attr("dt")[0]), float(venv.get_attr("max_torque")[0])
-        action_map, feature_set = ActionMap.from_config(hp.get("action")), FeatureSet.from_config(hp.get("features"))
-
-        def agent(m):
-            return AgentPolicy(m, nominal, dt, max_torque, a.value, action_map=action_map, feature_set=feature_set)
-
         select, finish_selection = _selection_callback(run, selection, agent, cfg.scenario)
         callback = [callback, select]
     remaining = cfg.timesteps - done_before
@@ -442,11 +444,11 @@ def train(
         "resumed": json.loads((run / "resumed.json").read_text()) if (run / "resumed.json").is_file() else [],
         "wall_seconds": round(wall, 1),
         "env_steps_per_second": round(model.num_timesteps / wall, 1) if wall > 0 else None,
-        "dt": float(venv.get_attr("dt")[0]),
-        "max_torque": float(venv.get_attr("max_torque")[0]),
-        "action": ActionMap.from_config(hp.get("action")).to_config(),
-        "features": FeatureSet.from_config(hp.get("features")).to_config(),
-        "params": {k: float(v) for k, v in dataclasses.asdict(venv.get_attr("params")[0]).items()},
+        "dt": dt,
+        "max_torque": max_torque,
+        "action": action_map.to_config(),
+        "features": feature_set.to_config(),
+        "params": {k: float(v) for k, v in dataclasses.asdict(nominal).items()},
         "hyperparams": hp,
         **({"selection": selected} if selection is not None else {}),
         "torch_threads": torch.get_num_threads(),
@@ -456,24 +458,9 @@ def train(
     if evaluate_seeds > 0:
         if selection is not None:  # the manifest's figures are those of the shipped (selected) model
             model = a.model_class.load(run / "model.zip", device="cpu")
-        policy = AgentPolicy(
-            model,
-            _nominal(manifest),
-            manifest["dt"],
-            manifest["max_torque"],
-            a.value,
-            action_map=ActionMap.from_config(manifest["action"]),
-            feature_set=FeatureSet.from_config(manifest["features"]),
-        )
-        manifest["evaluation"] = evaluate_agent(policy, cfg.scenario, evaluate_seeds)
+        manifest["evaluation"] = evaluate_agent(agent(model), cfg.scenario, evaluate_seeds)
     write_atomic(run / "manifest.json", json.dumps(manifest, indent=2))
     return manifest
-
-
-def _nominal(manifest: dict[str, Any]):
-    from flexjoint_gym.params import FlexibleJointParams
-
-    return FlexibleJointParams(**manifest["params"])
 
 
 def evaluate_agent(policy: Any, scenario: str, n_seeds: int, first_seed: int = 10_000) -> dict[str, Any]:

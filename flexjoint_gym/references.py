@@ -102,8 +102,25 @@ class Constant(Reference):
         return np.array([abs(self.value), 0.0, 0.0, 0.0, 0.0])
 
 
+class _SingleSine(Reference):
+    """The evaluation shared by :class:`Sine` and :class:`RandomSine`: ``theta = (A, f, φ)``."""
+
+    @property
+    def n_params(self) -> int:
+        return 3
+
+    def evaluate(self, theta: np.ndarray, t: float | np.ndarray) -> np.ndarray:
+        return ms.sine_derivatives(ms.as_theta(theta, 3, type(self).__name__), t)
+
+    def prepare(self, theta: np.ndarray) -> np.ndarray:
+        return ms.sine_prepared(ms.as_theta(theta, 3, type(self).__name__))
+
+    def evaluate_prepared(self, prepared: np.ndarray, t: float | np.ndarray) -> np.ndarray:
+        return ms.sine_rows(prepared, t)
+
+
 @dataclass(frozen=True)
-class Sine(Reference):
+class Sine(_SingleSine):
     """xd = A sin(2π f t + φ).
 
     Attributes:
@@ -121,28 +138,15 @@ class Sine(Reference):
         object.__setattr__(self, "frequency", ms.check_real("Sine", "frequency", self.frequency, low=0.0))
         object.__setattr__(self, "phase", ms.check_real("Sine", "phase", self.phase))
 
-    @property
-    def n_params(self) -> int:
-        return 3
-
     def sample(self, rng: np.random.Generator) -> np.ndarray:
         return np.array([self.amplitude, self.frequency, self.phase])
-
-    def evaluate(self, theta: np.ndarray, t: float | np.ndarray) -> np.ndarray:
-        return ms.sine_derivatives(ms.as_theta(theta, 3, "Sine"), t)
-
-    def prepare(self, theta: np.ndarray) -> np.ndarray:
-        return ms.sine_prepared(ms.as_theta(theta, 3, "Sine"))
-
-    def evaluate_prepared(self, prepared: np.ndarray, t: float | np.ndarray) -> np.ndarray:
-        return ms.sine_rows(prepared, t)
 
     def bounds(self) -> np.ndarray:
         return ms.derivative_bounds(self.amplitude, self.frequency)
 
 
 @dataclass(frozen=True)
-class RandomSine(Reference):
+class RandomSine(_SingleSine):
     """A :class:`Sine` whose A, f, φ are drawn uniformly from ``(low, high)`` ranges each episode.
 
     A range with ``low == high`` fixes that parameter. ``theta = (A, f, φ)`` as for :class:`Sine`.
@@ -162,10 +166,6 @@ class RandomSine(Reference):
         object.__setattr__(self, "frequency", ms.check_range("RandomSine", "frequency", self.frequency, low=0.0))
         object.__setattr__(self, "phase", ms.check_range("RandomSine", "phase", self.phase))
 
-    @property
-    def n_params(self) -> int:
-        return 3
-
     @functools.cached_property
     def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
         low, high = np.array([self.amplitude, self.frequency, self.phase]).T
@@ -176,15 +176,6 @@ class RandomSine(Reference):
 
     def sample_many(self, rngs) -> np.ndarray:
         return ms.uniform_between(rngs, *self._bounds)
-
-    def evaluate(self, theta: np.ndarray, t: float | np.ndarray) -> np.ndarray:
-        return ms.sine_derivatives(ms.as_theta(theta, 3, "RandomSine"), t)
-
-    def prepare(self, theta: np.ndarray) -> np.ndarray:
-        return ms.sine_prepared(ms.as_theta(theta, 3, "RandomSine"))
-
-    def evaluate_prepared(self, prepared: np.ndarray, t: float | np.ndarray) -> np.ndarray:
-        return ms.sine_rows(prepared, t)
 
     def bounds(self) -> np.ndarray:
         return ms.derivative_bounds(max(abs(a) for a in self.amplitude), self.frequency[1])

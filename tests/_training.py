@@ -53,14 +53,15 @@ def tiny_yaml(folder: Path, algo: str, **changes) -> Path:
     return path
 
 
-def run_tiny(folder: Path, algo: str, timesteps: int, name: str = "run", **kwargs) -> dict:
+def run_tiny(folder: Path, algo: str, timesteps: int, name: str = "run", changes: dict | None = None, **kwargs) -> dict:
+    """Train the tiny block of ``algo`` (with ``changes`` to its keys) into ``folder/name``."""
     kwargs.setdefault("evaluate_seeds", 0)
     return tr.train(
         algo,
         scenario="paper-regulation",
         timesteps=timesteps,
         out=folder / name,
-        hyperparams=tiny_yaml(folder, algo),
+        hyperparams=tiny_yaml(folder, algo, **(changes or {})),
         progress_bar=False,
         **kwargs,
     )

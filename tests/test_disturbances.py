@@ -8,6 +8,7 @@ import pickle
 
 import numpy as np
 import pytest
+from _sampling import assert_sample_many_draws_each_sample
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -254,11 +255,4 @@ def test_random_disturbance_batch_draw_equals_single_draws(n_components, bound, 
 @pytest.mark.parametrize("name", sorted(DISTURBANCES) + ["two_random"])
 def test_sample_many_draws_each_generators_sample(name):
     two = RandomDisturbance() + RandomDisturbance(bound=0.1, n_components=3)  # one stream serves both, in order
-    dist = DISTURBANCES.get(name, two)
-    rngs = [np.random.default_rng(seed) for seed in range(9)]
-    batch = dist.sample_many(rngs)
-    assert batch.shape == (9, dist.n_params)
-    for seed, (row, g) in enumerate(zip(batch, rngs, strict=True)):
-        alone = np.random.default_rng(seed)
-        np.testing.assert_array_equal(row, dist.sample(alone))
-        assert g.random() == alone.random()  # the same number of draws
+    assert_sample_many_draws_each_sample(DISTURBANCES.get(name, two), 9)

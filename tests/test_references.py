@@ -8,6 +8,7 @@ import pickle
 
 import numpy as np
 import pytest
+from _sampling import assert_sample_many_draws_each_sample
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -259,14 +260,7 @@ def test_check_real_upper_bound():
 @pytest.mark.parametrize("name", sorted(REFERENCES))
 def test_sample_many_draws_each_generators_sample_bit_for_bit(name):
     """A batch of copies drawn at once equals each copy drawn alone, stream positions included."""
-    ref = REFERENCES[name]
-    rngs = [np.random.default_rng(seed) for seed in range(13)]
-    batch = ref.sample_many(rngs)
-    assert batch.shape == (13, ref.n_params)
-    for seed, (row, g) in enumerate(zip(batch, rngs, strict=True)):
-        alone = np.random.default_rng(seed)
-        np.testing.assert_array_equal(row, ref.sample(alone))
-        assert g.random() == alone.random()
+    assert_sample_many_draws_each_sample(REFERENCES[name], 13)
 
 
 @pytest.mark.parametrize("name", sorted(REFERENCES))

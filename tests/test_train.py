@@ -18,7 +18,7 @@ torch = pytest.importorskip("torch")
 yaml = pytest.importorskip("yaml")
 
 import gymnasium as gym  # noqa: E402
-from _training import N_ENVS, ROLLOUT, TINY, run_tiny, temporary_files, tiny_yaml  # noqa: E402
+from _training import N_ENVS, ROLLOUT, TINY, run_tiny, temporary_files  # noqa: E402
 from stable_baselines3.common.save_util import load_from_pkl  # noqa: E402
 
 import baselines.train as tr  # noqa: E402
@@ -332,19 +332,8 @@ def test_odd_policy_trains_saves_and_loads_an_odd_actor(tmp_path):
     loaded agent's deterministic action is odd in the features; a non-odd activation is refused."""
     from baselines.features import N_FEATURES, OddMlpPolicy
 
-    block = {**TINY["ppo"], "policy": "OddMlpPolicy"}
-    block["policy_kwargs"] = {"net_arch": {"pi": [8], "vf": [8]}, "log_std_init": -2.0}
-    hyperparams = tmp_path / "odd.yml"
-    hyperparams.write_text(yaml.safe_dump({tr.ENV_ID: block}))
-    tr.train(
-        "ppo",
-        scenario="paper-regulation",
-        timesteps=4 * ROLLOUT,
-        out=tmp_path / "run",
-        hyperparams=hyperparams,
-        progress_bar=False,
-        evaluate_seeds=0,
-    )
+    odd = {"policy": "OddMlpPolicy", "policy_kwargs": {"net_arch": {"pi": [8], "vf": [8]}, "log_std_init": -2.0}}
+    run_tiny(tmp_path, "ppo", 4 * ROLLOUT, changes=odd)
     model = AgentPolicy.load(tmp_path / "run").model
     assert isinstance(model.policy, OddMlpPolicy)
     actor = [*model.policy.mlp_extractor.policy_net.modules(), model.policy.action_net]
@@ -358,18 +347,9 @@ def test_odd_policy_trains_saves_and_loads_an_odd_actor(tmp_path):
     np.testing.assert_allclose(a, -b, atol=1e-6)
     assert np.abs(a).max() > 0.0
 
-    block["policy_kwargs"]["activation_fn"] = "ReLU"
-    hyperparams.write_text(yaml.safe_dump({tr.ENV_ID: block}))
+    odd["policy_kwargs"]["activation_fn"] = "ReLU"
     with pytest.raises(ValueError, match=r"OddMlpPolicy needs an odd activation_fn .*got ReLU"):
-        tr.train(
-            "ppo",
-            scenario="paper-regulation",
-            timesteps=ROLLOUT,
-            out=tmp_path / "relu",
-            hyperparams=hyperparams,
-            progress_bar=False,
-            evaluate_seeds=0,
-        )
+        run_tiny(tmp_path, "ppo", ROLLOUT, name="relu", changes=odd)
 
 
 def test_select_best_ships_the_best_validation_checkpoint(tmp_path):
@@ -379,18 +359,8 @@ def test_select_best_ships_the_best_validation_checkpoint(tmp_path):
     import zipfile
 
     total = 6 * ROLLOUT
-    block = {**TINY["ppo"], "select_best": {"every": 2 * ROLLOUT, "episodes": 2, "metric": "e1_rmse"}}
-    hyperparams = tmp_path / "select.yml"
-    hyperparams.write_text(yaml.safe_dump({tr.ENV_ID: block}))
-    manifest = tr.train(
-        "ppo",
-        scenario="paper-regulation",
-        timesteps=total,
-        out=tmp_path / "run",
-        hyperparams=hyperparams,
-        progress_bar=False,
-        evaluate_seeds=1,
-    )
+    select = {"select_best": {"every": 2 * ROLLOUT, "episodes": 2, "metric": "e1_rmse"}}
+    manifest = run_tiny(tmp_path, "ppo", total, changes=select, evaluate_seeds=1)
     run = tmp_path / "run"
     sel = manifest["selection"]
     assert sel == json.loads((run / "selection.json").read_text())
@@ -410,15 +380,7 @@ def test_select_best_ships_the_best_validation_checkpoint(tmp_path):
     assert (run / "final_model.zip").is_file()
 
     # the final model equals a run without selection: evaluating does not disturb training
-    plain = tr.train(
-        "ppo",
-        scenario="paper-regulation",
-        timesteps=total,
-        out=tmp_path / "plain",
-        hyperparams=tiny_yaml(tmp_path, "ppo"),
-        progress_bar=False,
-        evaluate_seeds=0,
-    )
+    plain = run_tiny(tmp_path, "ppo", total, name="plain")
     assert plain["timesteps"] == total
     final = Algo.PPO.model_class.load(run / "final_model.zip", device="cpu").policy.state_dict()
     reference = Algo.PPO.model_class.load(tmp_path / "plain" / "model.zip", device="cpu").policy.state_dict()
@@ -436,10 +398,8 @@ def test_select_best_ships_the_best_validation_checkpoint(tmp_path):
     ],
 )
 def test_bad_select_best_blocks_fail_before_writing(tmp_path, block, message):
-    hyperparams = tmp_path / "bad.yml"
-    hyperparams.write_text(yaml.safe_dump({tr.ENV_ID: {**TINY["ppo"], "select_best": block}}))
     with pytest.raises(tr.RunError, match=message):
-        tr.train("ppo", timesteps=ROLLOUT, out=tmp_path / "run", hyperparams=hyperparams, progress_bar=False)
+        run_tiny(tmp_path, "ppo", ROLLOUT, changes={"select_best": block})
     assert not (tmp_path / "run").exists()
 
 
@@ -447,13 +407,10 @@ def test_select_best_survives_an_interruption(tmp_path, monkeypatch):
     """The validation history and the best checkpoint are on disk as training goes: a resumed
     run appends to the same history and ships the best over both parts."""
     total = 8 * ROLLOUT
-    block = {**TINY["ppo"], "select_best": {"every": ROLLOUT, "episodes": 1, "metric": "e1_rmse"}}
-    hyperparams = tmp_path / "select.yml"
-    hyperparams.write_text(yaml.safe_dump({tr.ENV_ID: block}))
-    kwargs = dict(scenario="paper-regulation", timesteps=total, out=tmp_path / "run", hyperparams=hyperparams)
+    select = {"select_best": {"every": ROLLOUT, "episodes": 1, "metric": "e1_rmse"}}
     instrument(monkeypatch, stop_at=5 * ROLLOUT + 10)
     with pytest.raises(Interrupted):
-        tr.train("ppo", checkpoint_every=2 * ROLLOUT, progress_bar=False, evaluate_seeds=0, **kwargs)
+        run_tiny(tmp_path, "ppo", total, changes=select, checkpoint_every=2 * ROLLOUT)
     run = tmp_path / "run"
     before = json.loads((run / "selection.json").read_text())["history"]
     assert [step for step, _ in before] == [ROLLOUT * i for i in range(1, 6)]
