@@ -26,7 +26,7 @@ def _positive_int(text: str) -> int:
 
 
 def _train(args: argparse.Namespace, argv: Sequence[str]) -> int:
-    from baselines.train import train
+    from baselines.rl.train import train
 
     if args.resume is None and (args.algo is None or args.out is None):
         raise SystemExit("flexjoint train: --algo and --out are required (or --resume DIR)")
@@ -54,13 +54,13 @@ def _train(args: argparse.Namespace, argv: Sequence[str]) -> int:
 
 
 def _compare(args: argparse.Namespace, argv: Sequence[str]) -> int:
-    from baselines.compare import main as compare_main
+    from baselines.benchmark.compare import main as compare_main
 
     return compare_main(args)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from baselines.agents import Algo
+    from baselines.rl.agents import Algo
     from flexjoint_gym.scenarios import ScenarioName
 
     parser = argparse.ArgumentParser(
@@ -89,7 +89,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     t.set_defaults(func=_train)
 
-    from baselines.compare import add_arguments
+    from baselines.benchmark.compare import add_arguments
 
     c = sub.add_parser("compare", help="benchmark every controller and agent on the scenario suite")
     add_arguments(c)
@@ -100,7 +100,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
-    from baselines.train import RunError
+    from baselines.rl.train import RunError
 
     try:
         return args.func(args, argv)

@@ -1,4 +1,4 @@
-"""02 · The sliding mode controller by hand, checked against baselines.smc.
+"""02 · The sliding mode controller by hand, checked against baselines.controllers.smc.
 
 What this teaches
 -----------------
@@ -6,7 +6,7 @@ What this teaches
   the error coordinates e1..e4 (e1 and its first three derivatives along the model), the
   sliding variable σ = α1 e1 + α2 e2 + α3 e3 + e4, the drift A of σ' = A + B u + C d, and
   u = −(A + Γ sat(σ/ε) + δσ)/B.
-* That this hand-written law gives the same torque as ``baselines.smc.SlidingModeController``.
+* That this hand-written law gives the same torque as ``baselines.controllers.smc.SlidingModeController``.
 * The two phases of sliding mode control, seen on the paper's regulation: *reaching* (σ is
   driven into the boundary layer |σ| < ε) and *sliding* (σ stays there, and e1 obeys the
   reduced dynamics (s + 3)³ e1 = σ), and the steady error that the boundary layer leaves:
@@ -30,8 +30,8 @@ import numpy as np
 from _cli import example_parser  # noqa: E402 - examples/_cli.py, beside this script
 
 import flexjoint_gym  # noqa: F401  (registers FlexibleJoint-v0)
-from baselines.metrics import episode_metrics, rollout, sliding_surface
-from baselines.smc import SlidingModeController
+from baselines.benchmark.metrics import episode_metrics, rollout, sliding_surface
+from baselines.controllers.smc import SlidingModeController
 from flexjoint_gym import FlexibleJointParams
 
 
@@ -77,7 +77,7 @@ def main() -> None:
     obs, _ = env.reset(seed=0)
     u_hand, sigma0 = smc_by_hand(obs, params)
     u_lib = float(smc.control(obs[:4].astype(float), obs[4:].astype(float)))
-    print(f"at x0: σ = {sigma0:.3f}, u by hand = {u_hand:.6f} N·m, baselines.smc = {u_lib:.6f} N·m")
+    print(f"at x0: σ = {sigma0:.3f}, u by hand = {u_hand:.6f} N·m, baselines.controllers.smc = {u_lib:.6f} N·m")
     rng = np.random.default_rng(0)
     for _ in range(100):
         o = rng.normal(scale=[0.5, 2, 0.5, 2, 0.5, 1, 2, 5, 10])

@@ -34,8 +34,8 @@ import numpy as np
 from _cli import example_parser  # noqa: E402 - examples/_cli.py, beside this script
 
 import flexjoint_gym  # noqa: F401  (registers FlexibleJoint-v0)
-from baselines.metrics import episode_metrics, rollout, sliding_surface
-from baselines.smc import PAPER_GAINS, TUNED_10MS_GAINS, SlidingModeController
+from baselines.benchmark.metrics import episode_metrics, rollout, sliding_surface
+from baselines.controllers.smc import PAPER_GAINS, TUNED_10MS_GAINS, SlidingModeController
 
 OMEGA_D, D = 3.0, 0.4  # the paper's disturbance d = 0.4 sin 3t [rad/s²]
 

@@ -3,12 +3,12 @@
 What this teaches
 -----------------
 * The training pipeline, piece by piece: the batched plant (``SB3VecEnv``), the scaled
-  error features an agent sees (``FeatureVecEnv``, see ``baselines/features.py``), episode
+  error features an agent sees (``FeatureVecEnv``, see ``baselines/rl/features.py``), episode
   statistics (``VecMonitor``) and reward normalization (``VecNormalize``), then
   stable-baselines3's PPO.
 * How to *watch* training honestly: every ``--eval-every`` steps the current policy is
   evaluated deterministically on fixed held-out seeds through the same rollout and metrics
-  as the SMC (``baselines.metrics``), and the SMC's score on the same seeds is the line to
+  as the SMC (``baselines.benchmark.metrics``), and the SMC's score on the same seeds is the line to
   beat. The training return (noisy, stochastic policy, normalized reward) is printed too,
   so you can compare the two curves.
 * How to save an agent so that ``AgentPolicy.load`` (and example 05) can load it.
@@ -26,7 +26,7 @@ Run::
     python examples/04_train_ppo.py --timesteps 3e6 --out runs/my_ppo
 
 Outputs in ``--out``: ``learning_curve.csv``, ``learning_curve.png``, ``model.zip`` and
-``manifest.json`` (load with ``baselines.agents.AgentPolicy.load(out)``).
+``manifest.json`` (load with ``baselines.rl.agents.AgentPolicy.load(out)``).
 """
 
 from __future__ import annotations
@@ -41,14 +41,14 @@ import numpy as np
 from _cli import example_parser  # noqa: E402 - examples/_cli.py, beside this script
 
 import flexjoint_gym  # noqa: F401  (registers FlexibleJoint-v0)
-from baselines.agents import AgentPolicy, Algo
-from baselines.features import FeatureVecEnv
-from baselines.metrics import episode_metrics, rollout
-from baselines.smc import TUNED_10MS_GAINS, SlidingModeController
-from baselines.train import HYPERPARAMS_DIR, load_hyperparams
+from baselines.benchmark.metrics import episode_metrics, rollout
+from baselines.controllers.smc import TUNED_10MS_GAINS, SlidingModeController
+from baselines.rl.agents import AgentPolicy, Algo
+from baselines.rl.features import FeatureVecEnv
+from baselines.rl.train import HYPERPARAMS_DIR, load_hyperparams
 
 SCENARIO = "tracking"  # random sine references, random band-limited disturbance (see flexjoint_gym/scenarios.py)
-EVAL_SEEDS_FIRST = 10_000  # held-out seeds, the same ones baselines.train.evaluate_agent uses
+EVAL_SEEDS_FIRST = 10_000  # held-out seeds, the same ones baselines.rl.train.evaluate_agent uses
 
 
 def parse_args() -> argparse.Namespace:

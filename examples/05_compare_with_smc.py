@@ -3,10 +3,10 @@
 What this teaches
 -----------------
 * A fair comparison runs every policy through the *same* rollout on the *same* seeds and
-  scores it with the *same* metrics: ``baselines.compare.run_episode`` (which calls
-  ``baselines.metrics.rollout`` and ``episode_metrics``), as ``flexjoint compare`` does.
+  scores it with the *same* metrics: ``baselines.benchmark.compare.run_episode`` (which calls
+  ``baselines.benchmark.metrics.rollout`` and ``episode_metrics``), as ``flexjoint compare`` does.
 * Statistics across seeds: the interquartile mean (IQM) and a 95% bootstrap confidence
-  interval (``baselines.compare.summarize``). An episode that runs away is counted as
+  interval (``baselines.benchmark.compare.summarize``). An episode that runs away is counted as
   *diverged* and kept out of the averages, never averaged in.
 * What to look at besides the error: the RMS torque, and the total variation of the
   torque per second (chattering). An agent can win on error and lose on smoothness.
@@ -34,9 +34,9 @@ import numpy as np
 from _cli import example_parser  # noqa: E402 - examples/_cli.py, beside this script
 
 import flexjoint_gym  # noqa: F401  (registers FlexibleJoint-v0)
-from baselines.agents import AgentPolicy
-from baselines.compare import CONDITIONS, POLICIES, markdown, run_episode, summarize
+from baselines.benchmark.compare import CONDITIONS, POLICIES, markdown, run_episode, summarize
 from baselines.plots import trajectory_overlay
+from baselines.rl.agents import AgentPolicy
 
 EXAMPLES = Path(__file__).resolve().parent
 

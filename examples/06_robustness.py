@@ -36,9 +36,9 @@ import numpy as np
 from _cli import example_parser  # noqa: E402 - examples/_cli.py, beside this script
 
 import flexjoint_gym  # noqa: F401  (registers FlexibleJoint-v0)
-from baselines.agents import AgentPolicy
-from baselines.compare import POLICIES
-from baselines.metrics import episode_metrics, rollout
+from baselines.benchmark.compare import POLICIES
+from baselines.benchmark.metrics import episode_metrics, rollout
+from baselines.rl.agents import AgentPolicy
 from flexjoint_gym import FlexibleJointParams
 
 EXAMPLES = Path(__file__).resolve().parent

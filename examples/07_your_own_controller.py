@@ -4,11 +4,11 @@ What this teaches
 -----------------
 * The one interface every controller and agent in this package shares: stable-baselines3's
   ``predict(observation, state=None, episode_start=None, deterministic=True) -> (action, state)``.
-  Anything with that method runs through ``baselines.metrics.rollout``, the benchmark, and
+  Anything with that method runs through ``baselines.benchmark.metrics.rollout``, the benchmark, and
   SB3's own ``evaluate_policy``.
 * Two ways to write one:
 
-  1. subclass ``baselines.policy.ObservationPolicy`` and write only the control law
+  1. subclass ``baselines.controllers.policy.ObservationPolicy`` and write only the control law
      ``control(x, reference) -> u`` in N·m; the base class scales and clips the action and
      handles batches of observations;
   2. write ``predict`` yourself, and use its ``state`` to carry memory between steps (here:
@@ -38,9 +38,9 @@ import numpy as np
 from _cli import example_parser  # noqa: E402 - examples/_cli.py, beside this script
 
 import flexjoint_gym  # noqa: F401  (registers FlexibleJoint-v0)
-from baselines.metrics import episode_metrics, rollout
-from baselines.policy import ObservationPolicy
-from baselines.smc import SlidingModeController
+from baselines.benchmark.metrics import episode_metrics, rollout
+from baselines.controllers.policy import ObservationPolicy
+from baselines.controllers.smc import SlidingModeController
 from flexjoint_gym import FlexibleJointParams, observation
 from flexjoint_gym.disturbances import SineDisturbance, StepDisturbance
 
@@ -54,7 +54,7 @@ def motor_reference(params: FlexibleJointParams, reference: np.ndarray) -> tuple
     """Motor angle x3_d, motor velocity x4_d and torque u_ff that make the link follow xd exactly.
 
     From x2' = f1 solved for x3, differentiated, then x4' = (k/J)(x1 − x3) + u/J solved for u
-    (undamped model; baselines/lqr.py has the general version).
+    (undamped model; baselines/controllers/lqr.py has the general version).
     """
     xd, xd1, xd2, xd3, xd4 = (reference[..., i] for i in range(5))
     a, k_i = params.gravity_coefficient, params.link_stiffness

@@ -31,14 +31,14 @@ import numpy as np
 from _cli import example_parser  # noqa: E402 - examples/_cli.py, beside this script
 
 import flexjoint_gym  # noqa: F401  (registers FlexibleJoint-v0)
-from baselines.lqr import LQRController
-from baselines.metrics import rollout
-from baselines.policy import ObservationPolicy
+from baselines.benchmark.metrics import rollout
+from baselines.controllers.lqr import LQRController
+from baselines.controllers.policy import ObservationPolicy
 from flexjoint_gym import FlexibleJointParams
 from flexjoint_gym.linearization import equilibrium, to_control_linear, to_control_nonlinear
 from flexjoint_gym.references import Constant
 
-Q = np.diag([100.0, 1.0, 1.0, 0.1])  # the same weights as baselines.lqr.DEFAULT_Q, DEFAULT_R
+Q = np.diag([100.0, 1.0, 1.0, 0.1])  # the same weights as baselines.controllers.lqr.DEFAULT_Q, DEFAULT_R
 R = 0.01
 STATES = ["x1", "x2", "x3", "x4"]
 
@@ -99,7 +99,7 @@ def main() -> None:
     # 2. LQR and pole placement on the linear model.
     K, _, poles = control.lqr(link, Q, R)
     print("LQR gain K =", np.round(K, 3), " closed-loop poles", np.round(poles, 2))
-    print("  baselines.lqr.LQRController gives the same K:", np.allclose(K, LQRController(p).K))
+    print("  baselines.controllers.lqr.LQRController gives the same K:", np.allclose(K, LQRController(p).K))
     K_acker = control.acker(link.A, link.B, [-3.0] * 4)  # (s + 3)⁴, as the feedback linearization's default
     print("pole placement at (s + 3)⁴: K =", np.round(K_acker, 3))
     Kd, _, _ = control.dlqr(control.c2d(link, 0.01), Q, R)  # the env's 10 ms, zero-order hold

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flexjoint_gym import _multisine as ms
+from flexjoint_gym import multisine as ms
 
 
 class Disturbance(abc.ABC):

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flexjoint_gym import _multisine as ms
+from flexjoint_gym import multisine as ms
 
 #: xd and its first four time derivatives: the length of :meth:`Reference.evaluate`'s last axis.
 N_DERIVATIVES = 5

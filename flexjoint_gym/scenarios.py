@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from flexjoint_gym import _multisine as ms
+from flexjoint_gym import multisine as ms
 from flexjoint_gym.disturbances import RandomDisturbance, SineDisturbance
 from flexjoint_gym.params import FlexibleJointParams
 from flexjoint_gym.references import Constant, RandomSine, Sine

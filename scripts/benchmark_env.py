@@ -133,9 +133,9 @@ def vector_env(sizes: list[int], seconds: float, passes: int = 3) -> list[dict]:
 
 
 def controllers(repeats: int) -> list[dict]:
-    from baselines.feedback_linearization import FeedbackLinearizationController
-    from baselines.lqr import LQRController
-    from baselines.smc import SlidingModeController
+    from baselines.controllers.feedback_linearization import FeedbackLinearizationController
+    from baselines.controllers.lqr import LQRController
+    from baselines.controllers.smc import SlidingModeController
 
     env = gym.make("FlexibleJoint-v0")
     obs, _ = env.reset(seed=0)

@@ -1,6 +1,6 @@
 """Reproduce the paper's simulations through ``FlexibleJoint-v0``, at 1 ms and at 10 ms.
 
-Runs the corrected SMC (baselines.smc, ERRATA.md) on the paper's scenarios through
+Runs the corrected SMC (baselines.controllers.smc, ERRATA.md) on the paper's scenarios through
 ``gym.make("FlexibleJoint-v0", scenario=..., dt=...)``:
 
 * regulation from x0 = [0.3, 0.5, 0.3, 0.5] under d = 0.4 sin 3t (``paper-regulation``);
@@ -9,8 +9,8 @@ Runs the corrected SMC (baselines.smc, ERRATA.md) on the paper's scenarios throu
 
 each at dt = 1 ms (close to the paper's continuous time, except at 5 Hz, see below) and at
 the env's default 10 ms, with the paper's gains and with the gains tuned for 10 ms
-(``baselines.smc.TUNED_10MS_GAINS``), each with ``sat`` (the boundary layer) and ``sign``.
-Every episode is scored by baselines.metrics, the package's single evaluation path.
+(``baselines.controllers.smc.TUNED_10MS_GAINS``), each with ``sat`` (the boundary layer) and ``sign``.
+Every episode is scored by baselines.benchmark.metrics, the package's single evaluation path.
 
 It also runs a continuous-time reference of the paper gains (scipy ``solve_ivp``, DOP853,
 rtol = atol = 1e-10, the law evaluated at every right-hand-side call, no hold), and sweeps the
@@ -48,8 +48,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 import flexjoint_gym  # noqa: E402, F401 - registers FlexibleJoint-v0
 from baselines import results  # noqa: E402
-from baselines.metrics import Trajectory, episode_metrics, rollout, sliding_surface  # noqa: E402
-from baselines.smc import PAPER_GAINS, TUNED_10MS_GAINS, SlidingModeController  # noqa: E402
+from baselines.benchmark.metrics import Trajectory, episode_metrics, rollout, sliding_surface  # noqa: E402
+from baselines.controllers.smc import PAPER_GAINS, TUNED_10MS_GAINS, SlidingModeController  # noqa: E402
 from flexjoint_gym.dynamics import derivatives  # noqa: E402
 from flexjoint_gym.scenarios import Scenario, get_scenario, paper_tracking  # noqa: E402
 
@@ -225,7 +225,7 @@ def metrics_markdown(runs: list[Run], sweep: list[dict], sweep5: list[dict], com
         f'Produced by `{command}`. All runs through `gym.make("FlexibleJoint-v0", scenario=..., dt=...)`, '
         "seed 0, except the rows marked *continuous*, which solve the closed loop with the law evaluated "
         "continuously (scipy DOP853, rtol = atol = 1e-10), as the paper simulates it. Paper gains: α = (27, 27, 9), "
-        "ε = 0.5, δ = 1, ρ = 1 (Γ = 41.04). Tuned gains: `baselines.smc.TUNED_10MS_GAINS` "
+        "ε = 0.5, δ = 1, ρ = 1 (Γ = 41.04). Tuned gains: `baselines.controllers.smc.TUNED_10MS_GAINS` "
         "(docs/results/smc_tuning.md).",
         "",
         "Columns: settling time of |e1| < 0.01 rad (the last time |e1| ≥ 0.01 rad); steady amplitude = max |e1| "

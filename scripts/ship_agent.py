@@ -14,7 +14,7 @@ import shutil
 import sys
 from pathlib import Path
 
-from baselines.agents import SHIPPED_DIR, Algo
+from baselines.rl.agents import SHIPPED_DIR, Algo
 
 
 def main() -> int:

@@ -50,13 +50,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 import flexjoint_gym  # noqa: E402, F401 - registers FlexibleJoint-v0
-from baselines.metrics import (  # noqa: E402
+from baselines.benchmark.metrics import (  # noqa: E402
     DEFAULT_THRESHOLD,
     episode_metrics,
     rollout,
     sliding_surface,
 )
-from baselines.smc import TUNED_10MS_GAINS, SlidingModeController  # noqa: E402
+from baselines.controllers.smc import TUNED_10MS_GAINS, SlidingModeController  # noqa: E402
 from flexjoint_gym import FlexibleJointParams  # noqa: E402
 from flexjoint_gym.disturbances import ZeroDisturbance  # noqa: E402
 from flexjoint_gym.dynamics import energy, integrate, plant_coefficients  # noqa: E402
@@ -400,7 +400,7 @@ def fig_metrics(out: Path) -> None:
 
 
 def fig_ppo(out: Path, run: Path) -> None:
-    from baselines.agents import AgentPolicy
+    from baselines.rl.agents import AgentPolicy
 
     print(f"PPO run {run}")
     with open(run / "learning_curve.csv") as f:

@@ -4,7 +4,7 @@ Why: the paper's gains are designed in continuous time. Held over a 10 ms period
 lags the equivalent control by half a period, σ drifts out of the boundary layer, and at 1 Hz
 the steady error grows ~30-fold (ERRATA.md, "Sampled data"; docs/paper_reproduction.md).
 
-What is searched (the law itself is unchanged: baselines.smc.SlidingModeController, sat):
+What is searched (the law itself is unchanged: baselines.controllers.smc.SlidingModeController, sat):
 
 * p, the triple pole of the sliding surface: α = (p³, 3p², 3p), so that on σ = 0 the error
   obeys (s + p)³ e1 = 0 (the paper: p = 3);
@@ -37,7 +37,7 @@ Usage::
     python scripts/tune_smc.py --out /tmp/tune --quick       # a coarse grid, seconds
 
 Writes ``smc_tuning.json`` and ``smc_tuning.md`` in ``--out`` and prints the winning gains,
-to be pasted into ``baselines.smc.TUNED_10MS_GAINS``.
+to be pasted into ``baselines.controllers.smc.TUNED_10MS_GAINS``.
 """
 
 from __future__ import annotations
@@ -57,8 +57,8 @@ from tqdm import tqdm
 
 import flexjoint_gym  # noqa: F401 - registers FlexibleJoint-v0
 from baselines import results as result_files
-from baselines.metrics import episode_metrics, rollout, sliding_surface, time_rms
-from baselines.smc import SlidingModeController
+from baselines.benchmark.metrics import episode_metrics, rollout, sliding_surface, time_rms
+from baselines.controllers.smc import SlidingModeController
 from flexjoint_gym.scenarios import paper_tracking
 
 #: The paper's gains (Section 4, as read in ERRATA.md).

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import yaml
 
-import baselines.train as tr
+import baselines.rl.train as tr
 
 N_ENVS = 2
 ROLLOUT = 64 * N_ENVS  # PPO's n_steps · n_envs

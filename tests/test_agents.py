@@ -8,8 +8,8 @@ import pytest
 pytest.importorskip("stable_baselines3")
 import torch  # noqa: E402
 
-from baselines.agents import SHIPPED_DIR, AgentPolicy, load_shipped, shipped  # noqa: E402
-from baselines.train import evaluate_agent  # noqa: E402
+from baselines.rl.agents import SHIPPED_DIR, AgentPolicy, load_shipped, shipped  # noqa: E402
+from baselines.rl.train import evaluate_agent  # noqa: E402
 
 AGENTS = sorted(shipped())
 

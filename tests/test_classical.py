@@ -1,4 +1,4 @@
-"""Tests of baselines.lqr and baselines.feedback_linearization.
+"""Tests of baselines.controllers.lqr and baselines.controllers.feedback_linearization.
 
 Oracles: python-control's lqr/dlqr on the same matrices; the linear error dynamics that
 feedback linearization promises, solved with a matrix exponential; finite differences of the
@@ -16,9 +16,9 @@ import pytest
 import scipy.linalg
 from _closed_loop import PAPER_X0, paper_disturbance, simulate, sine_reference
 
-from baselines.feedback_linearization import FeedbackLinearizationController
-from baselines.lqr import DEFAULT_Q, DEFAULT_R, LQRController
-from baselines.smc import SlidingModeController
+from baselines.controllers.feedback_linearization import FeedbackLinearizationController
+from baselines.controllers.lqr import DEFAULT_Q, DEFAULT_R, LQRController
+from baselines.controllers.smc import SlidingModeController
 from flexjoint_gym.dynamics import linearize, state_derivative
 from flexjoint_gym.params import FlexibleJointParams
 

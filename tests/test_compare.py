@@ -1,4 +1,4 @@
-"""Tests of baselines.compare and baselines.plots.
+"""Tests of baselines.benchmark.compare and baselines.plots.
 
 Oracles: the IQM and the bootstrap CI against direct computation (scipy's trimmed mean,
 a loop over the same resamples); the summary, winner and tables of hand-made episode rows.
@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 
 import flexjoint_gym  # noqa: F401 - registers FlexibleJoint-v0
-from baselines import compare
-from baselines.metrics import Trajectory, episode_metrics, rollout
-from baselines.smc import SlidingModeController
+from baselines.benchmark import compare
+from baselines.benchmark.metrics import Trajectory, episode_metrics, rollout
+from baselines.controllers.smc import SlidingModeController
 
 METRIC_KEYS = [key for key, _ in compare.METRICS]
 
@@ -221,7 +221,7 @@ def test_main_rejects_unknown_names_and_no_seeds(tmp_path):
 
 
 def test_available_policies_lists_only_shipped_agents():
-    from baselines.agents import shipped
+    from baselines.rl.agents import shipped
 
     names = compare.available_policies()
     assert names[:4] == ["smc-paper", "smc-tuned", "lqr", "feedback-lin"]
@@ -231,7 +231,7 @@ def test_available_policies_lists_only_shipped_agents():
 def test_a_run_folder_is_a_policy(tmp_path):
     """compare takes the folder of a finished training run, and evaluates its agent exactly as
     the same agent shipped: the shipped PPO's folder gives the figures of the name "ppo"."""
-    from baselines.agents import shipped
+    from baselines.rl.agents import shipped
 
     folder = str(shipped()["ppo"])
     rows, _ = compare.evaluate(["ppo", folder], ["tracking"], [0], progress=False)

@@ -229,7 +229,7 @@ def test_specs_are_frozen_and_picklable():
 
 def test_random_disturbance_draws_as_numpys_uniform_would():
     """The written-out sampler equals the one with Generator.uniform, bit for bit."""
-    from flexjoint_gym import _multisine as ms
+    from flexjoint_gym import multisine as ms
 
     d = RandomDisturbance(bound=0.7, n_components=5)
     for seed in range(100):

@@ -133,7 +133,7 @@ def test_07_your_own_controller(tmp_path):
 
 def test_08_python_control(tmp_path):
     out = run(EXAMPLES / "08_python_control.py", "--out", str(tmp_path))
-    assert "baselines.lqr.LQRController gives the same K: True" in out
+    assert "baselines.controllers.lqr.LQRController gives the same K: True" in out
     assert "same as LQRController(dt=0.01): True" in out
     assert "zeros of x1/u: [] (none: relative degree 4)" in out
     final = [float(v) for v in re.findall(r"x1\(3 s\) = ([\d.]+) rad", out)]

@@ -1,4 +1,4 @@
-"""Tests of baselines.features and of the memory AgentPolicy carries in SB3's ``state``.
+"""Tests of baselines.rl.features and of the memory AgentPolicy carries in SB3's ``state``.
 
 Equivalence: an AgentPolicy stepping raw observations with ``state`` and ``episode_start``
 sees exactly the features FeatureVecEnv gives the learner over the SB3 adapter, episode
@@ -18,9 +18,9 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 import flexjoint_gym  # noqa: E402, F401 - registers FlexibleJoint-v0
-from baselines import features as feat  # noqa: E402
-from baselines.agents import AgentPolicy  # noqa: E402
-from baselines.metrics import rollout  # noqa: E402
+from baselines.benchmark.metrics import rollout  # noqa: E402
+from baselines.rl import features as feat  # noqa: E402
+from baselines.rl.agents import AgentPolicy  # noqa: E402
 from flexjoint_gym.params import FlexibleJointParams  # noqa: E402
 from flexjoint_gym.sb3 import SB3VecEnv  # noqa: E402
 from flexjoint_gym.scenarios import get_scenario  # noqa: E402
@@ -208,7 +208,7 @@ def test_batched_agent_with_episode_starts_equals_feature_vec_env(action_map, fe
 def test_feedforward_action_map_against_hand_computation():
     """u = u_ff + R a with u_ff the LQR baseline's feedforward (flat_inverse, tested in test_dynamics);
     applied() inverts torque() where the limit does not bind; bad fields name themselves."""
-    from baselines.lqr import LQRController
+    from baselines.controllers.lqr import LQRController
 
     params = FlexibleJointParams()
     coeffs = params.coefficients()

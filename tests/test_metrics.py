@@ -1,4 +1,4 @@
-"""Tests of baselines.metrics.
+"""Tests of baselines.benchmark.metrics.
 
 Oracles: closed forms on a synthetic episode (e1 = 0.1 e^(−t) sampled every millisecond, u a
 square wave of known amplitude and period), and the env's own bookkeeping for the rollout.
@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import flexjoint_gym  # noqa: F401 - registers FlexibleJoint-v0
-from baselines.metrics import (
+from baselines.benchmark.metrics import (
     EpisodeMetrics,
     Trajectory,
     compute_metrics,
@@ -27,7 +27,7 @@ from baselines.metrics import (
     torque_rms,
     total_variation_rate,
 )
-from baselines.smc import SlidingModeController
+from baselines.controllers.smc import SlidingModeController
 from flexjoint_gym.core import TerminationReason
 
 T_END, DT = 10.0, 1e-3

@@ -234,7 +234,7 @@ def test_specs_are_frozen_and_picklable():
 
 def test_uniform_between_is_numpys_uniform_bit_for_bit():
     """The samplers' fast draw equals Generator.uniform(low, high) exactly, stream position included."""
-    from flexjoint_gym._multisine import uniform_between
+    from flexjoint_gym.multisine import uniform_between
 
     low, high = np.array([0.1, -2.0, 0.0, 3.0]), np.array([1.0, 5.0, 0.0, 3.5])
     for seed in range(200):
@@ -248,7 +248,7 @@ def test_uniform_between_is_numpys_uniform_bit_for_bit():
 
 
 def test_check_real_upper_bound():
-    from flexjoint_gym._multisine import check_real
+    from flexjoint_gym.multisine import check_real
 
     assert check_real("A", "b", 0.5, low=0.0, high=1.0) == 0.5
     with pytest.raises(ValueError, match=r"A.b must be >= 0.0 and < 1.0 and finite, got 1.0"):

@@ -2,7 +2,7 @@
 
 tests/test_smc.py checks ERRATA.md's closed-loop figures with a hand-written sampled-data
 loop (tests/_closed_loop.py). Here the same claims are checked through the environment
-(``gym.make`` at a 1 ms control period, baselines.metrics.rollout), which is the path the
+(``gym.make`` at a 1 ms control period, baselines.benchmark.metrics.rollout), which is the path the
 reproduction script, the tuning script and the benchmark use. Oracles: ERRATA.md's figures,
 the discrete-time bound 2/(Γ/ε + δ), and the half-period-delay prediction B·U·Ts/2 for σ.
 """
@@ -20,8 +20,8 @@ import numpy as np
 import pytest
 
 import flexjoint_gym  # noqa: F401 - registers FlexibleJoint-v0
-from baselines.metrics import episode_metrics, rollout, sliding_surface, time_rms
-from baselines.smc import PAPER_GAINS, TUNED_10MS_GAINS, SlidingModeController, Switching
+from baselines.benchmark.metrics import episode_metrics, rollout, sliding_surface, time_rms
+from baselines.controllers.smc import PAPER_GAINS, TUNED_10MS_GAINS, SlidingModeController, Switching
 from flexjoint_gym.params import FlexibleJointParams
 from flexjoint_gym.scenarios import paper_tracking
 

@@ -1,4 +1,4 @@
-"""Tests of baselines.smc (and the ObservationPolicy interface of baselines.policy).
+"""Tests of baselines.controllers.smc (and the ObservationPolicy interface of baselines.controllers.policy).
 
 Oracles: an independent symbolic derivation (sympy) of the plant from its Lagrangian and
 of the control law from σ' = -Γ switch(σ/ε) - δσ; the formulas of ERRATA.md written out
@@ -19,8 +19,8 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from baselines.policy import ObservationPolicy
-from baselines.smc import SlidingModeController, Switching
+from baselines.controllers.policy import ObservationPolicy
+from baselines.controllers.smc import SlidingModeController, Switching
 from flexjoint_gym.dynamics import integrate
 from flexjoint_gym.params import FlexibleJointParams
 

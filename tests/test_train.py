@@ -1,4 +1,4 @@
-"""Tests of baselines.train: short runs of each algorithm, resuming, atomic files, seeding.
+"""Tests of baselines.rl.train: short runs of each algorithm, resuming, atomic files, seeding.
 
 Every run here uses a tiny hyperparameter block (a few-unit network, 2 copies, 1-second
 episodes so that episode ends occur during training) passed through ``hyperparams=``;
@@ -21,10 +21,10 @@ import gymnasium as gym  # noqa: E402
 from _training import N_ENVS, ROLLOUT, TINY, run_tiny, temporary_files  # noqa: E402
 from stable_baselines3.common.save_util import load_from_pkl  # noqa: E402
 
-import baselines.train as tr  # noqa: E402
+import baselines.rl.train as tr  # noqa: E402
 from baselines import cli  # noqa: E402
-from baselines.agents import AgentPolicy, Algo  # noqa: E402
-from baselines.metrics import episode_metrics, rollout  # noqa: E402
+from baselines.benchmark.metrics import episode_metrics, rollout  # noqa: E402
+from baselines.rl.agents import AgentPolicy, Algo  # noqa: E402
 
 MANIFEST_KEYS = {
     "algo",
@@ -330,7 +330,7 @@ def test_linear_schedules_in_the_zoo_style():
 def test_odd_policy_trains_saves_and_loads_an_odd_actor(tmp_path):
     """policy: OddMlpPolicy keeps the actor's biases at zero through training, so the
     loaded agent's deterministic action is odd in the features; a non-odd activation is refused."""
-    from baselines.features import N_FEATURES, OddMlpPolicy
+    from baselines.rl.features import N_FEATURES, OddMlpPolicy
 
     odd = {"policy": "OddMlpPolicy", "policy_kwargs": {"net_arch": {"pi": [8], "vf": [8]}, "log_std_init": -2.0}}
     run_tiny(tmp_path, "ppo", 4 * ROLLOUT, changes=odd)

@@ -9,7 +9,7 @@
 # - `select_best`: every 50k steps the deterministic policy is scored on 20 validation
 #   episodes (seeds 20000+), and the checkpoint with the lowest median steady RMSE is shipped.
 #   The steady error wanders by 10x between checkpoints while the return barely moves;
-# - observations are already scaled features (baselines/features.py): no observation
+# - observations are already scaled features (baselines/rl/features.py): no observation
 #   normalization, only the reward's;
 # - the agent commands a correction to the nominal model's flatness feedforward, not the
 #   torque (`action`): 20 N·m at full action, linear, with a small penalty (weight 1) on the

@@ -6,7 +6,7 @@
 # n_epochs 10, ent_coef 0.0, learning_rate 1e-3, clip_range 0.2, use_sde True,
 # sde_sample_freq 4, normalize true). Changed for this plant: a 10 ms step makes a horizon
 # of a second 100 steps, so gamma 0.99; observations are already scaled features
-# (baselines/features.py), so no observation normalization, only the reward's; the gSDE
+# (baselines/rl/features.py), so no observation normalization, only the reward's; the gSDE
 # policy squashes its output with tanh, as SAC does, so that the mean cannot sit beyond the
 # torque limit (unsquashed, PPO learned to bang between the limits).
 # Use: flexjoint train --algo ppo --hyperparams baselines/hyperparams/ppo_direct.yml --out runs/ppo-direct

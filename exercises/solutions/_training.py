@@ -1,4 +1,4 @@
-"""A short PPO training run through ``baselines.train.train``, shared by the exercise solutions.
+"""A short PPO training run through ``baselines.rl.train.train``, shared by the exercise solutions.
 
 It writes a hyperparameter file derived from ``baselines/hyperparams/ppo.yml`` (the
 repository's PPO block) with the changes an exercise asks for, then calls the package's own
@@ -15,9 +15,9 @@ import gymnasium as gym
 import numpy as np
 import yaml
 
-from baselines.agents import AgentPolicy, Algo
-from baselines.metrics import episode_metrics, rollout
-from baselines.train import ENV_ID, HYPERPARAMS_DIR, load_hyperparams, train
+from baselines.benchmark.metrics import episode_metrics, rollout
+from baselines.rl.agents import AgentPolicy, Algo
+from baselines.rl.train import ENV_ID, HYPERPARAMS_DIR, load_hyperparams, train
 
 
 def held_out(policy: Any, seeds: range, **env_kwargs: Any) -> tuple[list, int, Any]:
@@ -142,7 +142,7 @@ def train_ppo_low_pass(out: Path, timesteps: int, beta: float, *, seed: int = 0)
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
-    from baselines.features import FeatureVecEnv
+    from baselines.rl.features import FeatureVecEnv
     from flexjoint_gym.sb3 import SB3VecEnv
 
     torch.set_num_threads(1)

@@ -21,8 +21,8 @@ import math
 import gymnasium as gym
 
 import flexjoint_gym  # noqa: F401
-from baselines.metrics import episode_metrics, rollout, sliding_surface
-from baselines.smc import SlidingModeController
+from baselines.benchmark.metrics import episode_metrics, rollout, sliding_surface
+from baselines.controllers.smc import SlidingModeController
 
 TARGET = 1e-3  # rad
 OMEGA, D = 3.0, 0.4

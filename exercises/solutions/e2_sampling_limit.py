@@ -21,8 +21,8 @@ import os
 import gymnasium as gym
 
 import flexjoint_gym  # noqa: F401
-from baselines.metrics import episode_metrics, rollout, sliding_surface
-from baselines.smc import PAPER_GAINS, TUNED_10MS_GAINS, SlidingModeController
+from baselines.benchmark.metrics import episode_metrics, rollout, sliding_surface
+from baselines.controllers.smc import PAPER_GAINS, TUNED_10MS_GAINS, SlidingModeController
 
 
 def stays(dt: float, gains) -> tuple[bool, float]:

@@ -23,9 +23,9 @@ import gymnasium as gym
 import numpy as np
 
 import flexjoint_gym  # noqa: F401
-from baselines.metrics import episode_metrics, rollout
-from baselines.policy import ObservationPolicy
-from baselines.smc import TUNED_10MS_GAINS, SlidingModeController
+from baselines.benchmark.metrics import episode_metrics, rollout
+from baselines.controllers.policy import ObservationPolicy
+from baselines.controllers.smc import TUNED_10MS_GAINS, SlidingModeController
 from flexjoint_gym import FlexibleJointParams
 from flexjoint_gym.linearization import to_control_linear
 

@@ -29,9 +29,9 @@ from pathlib import Path
 from _training import held_out, train_ppo, train_ppo_low_pass
 
 import flexjoint_gym  # noqa: F401
-from baselines.agents import Algo
-from baselines.smc import SlidingModeController
-from baselines.train import load_hyperparams
+from baselines.controllers.smc import SlidingModeController
+from baselines.rl.agents import Algo
+from baselines.rl.train import load_hyperparams
 
 HERE = Path(__file__).resolve().parent
 BETA = 0.3

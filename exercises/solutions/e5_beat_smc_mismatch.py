@@ -22,8 +22,8 @@ import gymnasium as gym
 from _training import held_out, train_ppo
 
 import flexjoint_gym  # noqa: F401
-from baselines.agents import AgentPolicy
-from baselines.compare import POLICIES
+from baselines.benchmark.compare import POLICIES
+from baselines.rl.agents import AgentPolicy
 
 HERE = Path(__file__).resolve().parent
 MISMATCH = {"k": 0.4}

@@ -48,7 +48,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from baselines.policy import DEFAULT_MAX_TORQUE, ObservationPolicy, check_params
+from baselines.controllers.policy import DEFAULT_MAX_TORQUE, ObservationPolicy, check_params
 from flexjoint_gym.enums import ChoiceEnum
 from flexjoint_gym.params import FlexibleJointParams
 

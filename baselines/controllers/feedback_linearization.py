@@ -2,7 +2,7 @@ r"""Exact feedback linearization of the flexible-joint arm, with pole placement.
 
 The link angle x1 is a flat output of relative degree 4 (Spong 1987): its error
 e1 = x1 - xd and the derivatives e2, e3, e4 (the SMC's error coordinates,
-:mod:`baselines.smc`) obey
+:mod:`baselines.controllers.smc`) obey
 
     e1'''' = w(x, xd'''') + B u + C d,    B = k/(I J),   C = k/I,
 
@@ -34,8 +34,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from baselines.policy import DEFAULT_MAX_TORQUE, ObservationPolicy, check_params
-from baselines.smc import _error_coordinates, _input_gain, _state_and_reference
+from baselines.controllers.policy import DEFAULT_MAX_TORQUE, ObservationPolicy, check_params
+from baselines.controllers.smc import _error_coordinates, _input_gain, _state_and_reference
 from flexjoint_gym.params import FlexibleJointParams
 
 __all__ = ["FeedbackLinearizationController"]
@@ -66,7 +66,7 @@ class FeedbackLinearizationController(ObservationPolicy):
 
     gives :math:`e_1^{(4)} + c_3 e_1^{(3)} + c_2 \ddot e_1 + c_1 \dot e_1 + c_0 e_1 = (k/I) d`
     with :math:`s^4 + c_3 s^3 + c_2 s^2 + c_1 s + c_0 = \prod_i (s - p_i)`; :math:`e_i`
-    and :math:`w` are as in :mod:`baselines.smc` (module docstring of this module for
+    and :math:`w` are as in :mod:`baselines.controllers.smc` (module docstring of this module for
     the equations). With the default poles (-3, -3, -3, -3) it equals the SMC's
     :math:`u_e - 3σ/B` for α = (27, 27, 9), i.e. the SMC without its switching term.
 

@@ -41,13 +41,13 @@ from typing import Any
 
 import numpy as np
 
-from baselines.agents import AgentPolicy, Algo
-from baselines.features import ActionMap, FeatureSet, FeatureVecEnv, OddMlpPolicy
 from baselines.results import replace_atomic, write_atomic
+from baselines.rl.agents import AgentPolicy, Algo
+from baselines.rl.features import ActionMap, FeatureSet, FeatureVecEnv, OddMlpPolicy
 from flexjoint_gym.scenarios import get_scenario
 
 ENV_ID = "FlexibleJoint-v0"
-HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
+HYPERPARAMS_DIR = Path(__file__).resolve().parents[1] / "hyperparams"
 _ACTIVATIONS = ("ReLU", "Tanh", "ELU", "LeakyReLU", "SiLU", "GELU")
 
 
@@ -76,7 +76,7 @@ def load_hyperparams(algo: Algo, path: Path | None = None, env_id: str = ENV_ID)
 
 
 def _policy(name: str) -> Any:
-    """YAML's policy: SB3's own names, or this package's :class:`~baselines.features.OddMlpPolicy`."""
+    """YAML's policy: SB3's own names, or this package's :class:`~baselines.rl.features.OddMlpPolicy`."""
     return OddMlpPolicy if name == "OddMlpPolicy" else name
 
 
@@ -467,8 +467,8 @@ def evaluate_agent(policy: Any, scenario: str, n_seeds: int, first_seed: int = 1
     """Median metrics over ``n_seeds`` episodes (seeds ``first_seed + i``), through the one rollout."""
     import gymnasium as gym
 
-    from baselines.compare import STEADY_FROM  # e1_rmse_after as the benchmark defines it (t > 5 s)
-    from baselines.metrics import episode_metrics, rollout
+    from baselines.benchmark.compare import STEADY_FROM  # e1_rmse_after as the benchmark defines it (t > 5 s)
+    from baselines.benchmark.metrics import episode_metrics, rollout
 
     env = gym.make(ENV_ID, scenario=scenario)
     rows = [episode_metrics(rollout(env, policy, first_seed + i), transient_time=STEADY_FROM) for i in range(n_seeds)]

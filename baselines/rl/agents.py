@@ -1,9 +1,9 @@
 """Trained RL agents behind the same ``predict`` interface as the controllers.
 
-An agent is a stable-baselines3 model trained on :mod:`baselines.features`; an
+An agent is a stable-baselines3 model trained on :mod:`baselines.rl.features`; an
 :class:`AgentPolicy` turns raw environment observations into those features (carrying
 the integral of error and the previous action as SB3's recurrent ``state``), so that
-:func:`baselines.metrics.rollout`, SB3's ``evaluate_policy`` and the benchmark run it
+:func:`baselines.benchmark.metrics.rollout`, SB3's ``evaluate_policy`` and the benchmark run it
 exactly as they run the SMC.
 
 The agents shipped with the package live in ``baselines/agents/<algo>/`` with a
@@ -24,11 +24,11 @@ from typing import Any
 
 import numpy as np
 
-from baselines import features as feat
+from baselines.rl import features as feat
 from flexjoint_gym.enums import ChoiceEnum
 from flexjoint_gym.params import FlexibleJointParams
 
-SHIPPED_DIR = Path(__file__).resolve().parent / "agents"
+SHIPPED_DIR = Path(__file__).resolve().parents[1] / "agents"
 
 
 class Algo(ChoiceEnum):
@@ -53,14 +53,14 @@ class AgentPolicy:
     """A trained SB3 model acting on raw ``FlexibleJoint-v0`` observations.
 
     Args:
-        model: the SB3 model (its observation space is :func:`baselines.features.space`).
+        model: the SB3 model (its observation space is :func:`baselines.rl.features.space`).
         params: the nominal model used for the features.
         dt: the control period [s] the agent was trained at (for ∫e1 dt).
         max_torque: the torque scale [N·m] it was trained with (informational).
         name: a label for tables and plots.
-        action_map: how its actions become torque (:class:`baselines.features.ActionMap`;
+        action_map: how its actions become torque (:class:`baselines.rl.features.ActionMap`;
             direct if omitted).
-        feature_set: the optional features it was trained with (:class:`baselines.features.FeatureSet`;
+        feature_set: the optional features it was trained with (:class:`baselines.rl.features.FeatureSet`;
             all of them if omitted).
     """
 

@@ -44,7 +44,7 @@ field                        definition                                         
 ``sigma_steady_amplitude``   max |σ| over the last ``steady_window`` seconds                σ's unit
 ===========================  =============================================================  ==========
 
-σ is the sliding variable of :class:`baselines.smc.SlidingModeController` (rad/s³); ε its
+σ is the sliding variable of :class:`baselines.controllers.smc.SlidingModeController` (rad/s³); ε its
 boundary-layer width. :func:`sliding_surface` gets both from a controller that has them.
 """
 
@@ -144,7 +144,7 @@ def rollout(env: Any, policy: Any, seed: int | None, *, options: Mapping[str, An
     """Run one episode of ``env`` under ``policy`` and record it.
 
     The policy acts through ``policy.predict(obs, deterministic=True)`` (stable-baselines3's
-    ``PolicyPredictor``: an SB3 model or a :class:`baselines.policy.ObservationPolicy`), from
+    ``PolicyPredictor``: an SB3 model or a :class:`baselines.controllers.policy.ObservationPolicy`), from
     the observation only. The recorded arrays come from ``info`` (``time``, ``state``,
     ``reference``, ``torque``), i.e. the true state even when the observation is noisy.
 

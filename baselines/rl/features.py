@@ -22,7 +22,7 @@ A :class:`FeatureSet` can leave the integral out (``integral: false`` in a hyper
 file's ``features`` block): feature 10 is then 0. Every agent keeps the same 12-entry layout.
 
 Every entry is clipped to ±:data:`CLIP`. e3 and e4 are the error coordinates of the sliding
-mode controller (:mod:`baselines.smc`), computed with the *nominal* model, as the SMC
+mode controller (:mod:`baselines.controllers.smc`), computed with the *nominal* model, as the SMC
 computes them; under parameter mismatch the features are as wrong as the SMC's model.
 
 How an action becomes torque is the :class:`ActionMap`. With ``direct`` (the default) the
@@ -37,7 +37,7 @@ transient. Either way the env clips u at its torque limit.
 
 The integral and the previous action are the policy's memory. They are carried as the
 ``state`` of stable-baselines3's ``predict(obs, state, episode_start)`` by
-:class:`~baselines.agents.AgentPolicy`, and kept per copy by :class:`FeatureVecEnv`
+:class:`~baselines.rl.agents.AgentPolicy`, and kept per copy by :class:`FeatureVecEnv`
 during training, with one update rule, :func:`advance`.
 """
 
@@ -51,11 +51,11 @@ from typing import Any, NamedTuple
 import numpy as np
 from gymnasium import spaces
 
-from baselines.smc import _error_coordinates
+from baselines.controllers.smc import _error_coordinates
 from flexjoint_gym import observation as obs_layout
-from flexjoint_gym._multisine import check_real
 from flexjoint_gym.dynamics import flat_inverse
 from flexjoint_gym.enums import ChoiceEnum
+from flexjoint_gym.multisine import check_real
 from flexjoint_gym.params import FlexibleJointParams
 
 N_FEATURES = 12

@@ -1,8 +1,8 @@
 """The benchmark: every controller and agent, on the same scenarios, through the same rollout.
 
 ``flexjoint compare`` runs each policy on each condition for several seeds with
-:func:`baselines.metrics.rollout` and scores every episode with
-:func:`baselines.metrics.episode_metrics`. Across seeds it reports the interquartile mean
+:func:`baselines.benchmark.metrics.rollout` and scores every episode with
+:func:`baselines.benchmark.metrics.episode_metrics`. Across seeds it reports the interquartile mean
 (IQM, the mean of the middle half, as rliable recommends) with a 95% percentile-bootstrap
 confidence interval. An episode that terminates (the state ran away) is counted as
 *diverged* and left out of the statistics, never averaged in. An episode whose error never
@@ -34,7 +34,7 @@ import gymnasium as gym
 import numpy as np
 
 import flexjoint_gym  # noqa: F401
-from baselines.metrics import episode_metrics, rollout
+from baselines.benchmark.metrics import episode_metrics, rollout
 from baselines.results import json_safe, write_atomic
 from flexjoint_gym.disturbances import RandomDisturbance
 
@@ -81,32 +81,32 @@ CONDITIONS: dict[str, Condition] = {
 
 
 def _smc_paper(env):
-    from baselines.smc import SlidingModeController
+    from baselines.controllers.smc import SlidingModeController
 
     return SlidingModeController.for_env(env)
 
 
 def _smc_tuned(env):
-    from baselines.smc import TUNED_10MS_GAINS, SlidingModeController
+    from baselines.controllers.smc import TUNED_10MS_GAINS, SlidingModeController
 
     return SlidingModeController.for_env(env, **TUNED_10MS_GAINS)
 
 
 def _lqr(env):
-    from baselines.lqr import LQRController
+    from baselines.controllers.lqr import LQRController
 
     return LQRController.for_env(env)
 
 
 def _fl(env):
-    from baselines.feedback_linearization import FeedbackLinearizationController
+    from baselines.controllers.feedback_linearization import FeedbackLinearizationController
 
     return FeedbackLinearizationController.for_env(env)
 
 
 def _shipped(name: str) -> Callable:
     def build(env):
-        from baselines.agents import load_shipped
+        from baselines.rl.agents import load_shipped
 
         return load_shipped(name).for_env(env)
 
@@ -334,7 +334,7 @@ def policy_builder(name: str) -> Callable:
     if (folder / "manifest.json").is_file() and (folder / "model.zip").is_file():
 
         def build(env):
-            from baselines.agents import AgentPolicy
+            from baselines.rl.agents import AgentPolicy
 
             return AgentPolicy.load(folder).for_env(env)
 
@@ -345,7 +345,7 @@ def policy_builder(name: str) -> Callable:
 
 
 def available_policies() -> list[str]:
-    from baselines.agents import shipped
+    from baselines.rl.agents import shipped
 
     agents = shipped()
     return [p for p in POLICIES if p not in ("ppo", "sac", "td3") or p in agents]

@@ -27,7 +27,7 @@ x_d(t) with u_ff(t) is an exact solution of the nonlinear model (d = 0), and
     u = u_ff - K (x - x_d).
 
 For a regulation reference (zeros) this is the plain LQR u = -K x. The feedforward
-equals the feedback-linearizing torque at zero error (:mod:`baselines.feedback_linearization`).
+equals the feedback-linearizing torque at zero error (:mod:`baselines.controllers.feedback_linearization`).
 
 References
 ----------
@@ -43,8 +43,8 @@ import math
 import numpy as np
 import scipy.linalg
 
-from baselines.policy import DEFAULT_MAX_TORQUE, ObservationPolicy, check_params
-from baselines.smc import _state_and_reference
+from baselines.controllers.policy import DEFAULT_MAX_TORQUE, ObservationPolicy, check_params
+from baselines.controllers.smc import _state_and_reference
 from flexjoint_gym.dynamics import flat_inverse, linearize
 from flexjoint_gym.params import FlexibleJointParams
 
