@@ -203,27 +203,6 @@ def integrate_floats(
     return x1, x2, x3, x4
 
 
-def flat_inverse(xd, xd1, xd2, xd3, xd4, coeffs: tuple, sin: Sin = np.sin, cos: Sin = np.cos) -> tuple:
-    """The motor state and torque that keep the model's link on a reference: ``(x3, x4, u)``.
-
-    The link angle is a flat output: from ``x1 = xd`` and its first four derivatives,
-    f1 gives ``x3 = xd + (xd'' + a sin xd + (c_l/I) xd') / (k/I)``, its derivative gives
-    ``x4``, and the motor equation gives ``u = (x4' − f2) / (1/J)`` with ``d = 0``.
-
-    Args:
-        xd, xd1, xd2, xd3, xd4: the reference and its derivatives (floats or arrays).
-        coeffs: :meth:`FlexibleJointParams.coefficients` (dampings as numbers, not None).
-        sin, cos: ``math`` functions for floats, ``numpy`` ones for arrays.
-    """
-    a, k_i, k_j, b, c_l, c_m = coeffs
-    s, c = sin(xd), cos(xd)
-    x3d = xd + (xd2 + a * s + c_l * xd1) / k_i
-    x4d = xd1 + (xd3 + a * c * xd1 + c_l * xd2) / k_i
-    x4d_dot = xd2 + (xd4 - a * s * xd1 * xd1 + a * c * xd2 + c_l * xd3) / k_i
-    u = (x4d_dot - k_j * (xd - x3d) + c_m * x4d) / b
-    return x3d, x4d, u
-
-
 def stage_times(t: float | np.ndarray, dt: float, substeps: int) -> np.ndarray:
     """The ``2 * substeps + 1`` times at which :func:`integrate` needs the disturbance.
 

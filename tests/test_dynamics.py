@@ -11,7 +11,6 @@ from scipy.integrate import solve_ivp
 from flexjoint_gym.dynamics import (
     derivatives,
     energy,
-    flat_inverse,
     integrate,
     integrate_floats,
     linearize,
@@ -19,6 +18,7 @@ from flexjoint_gym.dynamics import (
     stage_times,
     state_derivative,
 )
+from flexjoint_gym.model import flat_inverse
 from flexjoint_gym.params import FlexibleJointParams
 
 P = FlexibleJointParams()

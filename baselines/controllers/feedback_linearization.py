@@ -35,7 +35,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from baselines.controllers.policy import DEFAULT_MAX_TORQUE, ObservationPolicy, check_params
-from baselines.controllers.smc import _error_coordinates, _input_gain, _state_and_reference
+from flexjoint_gym.model import error_coordinates, input_gain, state_and_reference
 from flexjoint_gym.params import FlexibleJointParams
 
 __all__ = ["FeedbackLinearizationController"]
@@ -96,7 +96,7 @@ class FeedbackLinearizationController(ObservationPolicy):
         c = np.real(np.poly(self._poles))
         self._c = (float(c[4]), float(c[3]), float(c[2]), float(c[1]))  # (c0, c1, c2, c3)
         self._coeffs = params.coefficients()
-        self._inv_B = 1.0 / _input_gain(params)
+        self._inv_B = 1.0 / input_gain(params)
         self._scalar_model = params.batch_size is None
 
     @property
@@ -118,13 +118,13 @@ class FeedbackLinearizationController(ObservationPolicy):
         return f"{type(self).__name__}(poles={self._poles.tolist()}, max_torque={self.max_torque})"
 
     def _law(self, x1, x2, x3, x4, xd, xd1, xd2, xd3, xd4, sin, cos):
-        e1, e2, e3, e4, w = _error_coordinates(x1, x2, x3, x4, xd, xd1, xd2, xd3, xd4, self._coeffs, sin, cos)
+        e1, e2, e3, e4, w = error_coordinates(x1, x2, x3, x4, xd, xd1, xd2, xd3, xd4, self._coeffs, sin, cos)
         c0, c1, c2, c3 = self._c
         return -(w + c3 * e4 + c2 * e3 + c1 * e2 + c0 * e1) * self._inv_B
 
     def control(self, x: np.ndarray, reference: np.ndarray) -> np.ndarray:
         """Motor torque [N·m] for x ((4,) or (N, 4)) and reference ((5,) or (N, 5)); scalar or (N,)."""
-        return self._law(*_state_and_reference(x, reference), np.sin, np.cos)
+        return self._law(*state_and_reference(x, reference), np.sin, np.cos)
 
     def _control_values(self, values: list[float]) -> float:
         if not self._scalar_model:

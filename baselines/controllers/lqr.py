@@ -44,8 +44,8 @@ import numpy as np
 import scipy.linalg
 
 from baselines.controllers.policy import DEFAULT_MAX_TORQUE, ObservationPolicy, check_params
-from baselines.controllers.smc import _state_and_reference
-from flexjoint_gym.dynamics import flat_inverse, linearize
+from flexjoint_gym.dynamics import linearize
+from flexjoint_gym.model import flat_inverse, state_and_reference
 from flexjoint_gym.params import FlexibleJointParams
 
 __all__ = ["DEFAULT_Q", "DEFAULT_R", "LQRController"]
@@ -191,13 +191,13 @@ class LQRController(ObservationPolicy):
     # -- feedforward -----------------------------------------------------------------------
     def desired_state(self, reference: np.ndarray) -> np.ndarray:
         """x_d = (xd, xd', x3_d, x4_d), shape (4,) or (N, 4), for reference (5,) or (N, 5)."""
-        _, _, _, _, xd, xd1, xd2, xd3, xd4 = _state_and_reference(np.zeros(4), reference)
+        _, _, _, _, xd, xd1, xd2, xd3, xd4 = state_and_reference(np.zeros(4), reference)
         x3d, x4d, _ = flat_inverse(xd, xd1, xd2, xd3, xd4, self._coeffs, np.sin, np.cos)
         return np.stack(np.broadcast_arrays(xd, xd1, x3d, x4d), axis=-1)
 
     def feedforward(self, reference: np.ndarray) -> np.ndarray:
         """u_ff [N·m], scalar or (N,): the torque that keeps the model on x_d."""
-        _, _, _, _, xd, xd1, xd2, xd3, xd4 = _state_and_reference(np.zeros(4), reference)
+        _, _, _, _, xd, xd1, xd2, xd3, xd4 = state_and_reference(np.zeros(4), reference)
         return flat_inverse(xd, xd1, xd2, xd3, xd4, self._coeffs, np.sin, np.cos)[2]
 
     # -- the law ---------------------------------------------------------------------------
@@ -208,7 +208,7 @@ class LQRController(ObservationPolicy):
 
     def control(self, x: np.ndarray, reference: np.ndarray) -> np.ndarray:
         """u = u_ff - K (x - x_d) [N·m] for x ((4,) or (N, 4)) and reference ((5,) or (N, 5))."""
-        return self._law(*_state_and_reference(x, reference), np.sin, np.cos)
+        return self._law(*state_and_reference(x, reference), np.sin, np.cos)
 
     def _control_values(self, values: list[float]) -> float:
         return self._law(*values, math.sin, math.cos)

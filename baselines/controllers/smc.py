@@ -50,6 +50,7 @@ import numpy as np
 
 from baselines.controllers.policy import DEFAULT_MAX_TORQUE, ObservationPolicy, check_params
 from flexjoint_gym.enums import ChoiceEnum
+from flexjoint_gym.model import error_coordinates, input_gain, state_and_reference
 from flexjoint_gym.params import FlexibleJointParams
 
 __all__ = ["PAPER_GAINS", "TUNED_10MS_GAINS", "SlidingModeController", "Switching"]
@@ -110,50 +111,6 @@ _SWITCH_FLOAT: dict[Switching, Callable] = {
     Switching.TANH: math.tanh,
 }
 _SWITCH_ARRAY: dict[Switching, Callable] = {Switching.SAT: _sat_array, Switching.SIGN: np.sign, Switching.TANH: np.tanh}
-
-
-def _error_coordinates(x1, x2, x3, x4, xd, xd1, xd2, xd3, xd4, coeffs: tuple, sin: Callable, cos: Callable) -> tuple:
-    """The errors e1..e4 and the drift of e1'''' along the model, shared by SMC and feedback linearization.
-
-    Works on Python floats (``sin=math.sin, cos=math.cos``) and on arrays of one
-    broadcastable shape (``numpy.sin, numpy.cos``); ``coeffs`` is
-    :meth:`FlexibleJointParams.coefficients` = (a, k/I, k/J, 1/J, c_l/I, c_m/J).
-
-    Returns ``(e1, e2, e3, e4, w)`` with e2, e3, e4 the first three derivatives of
-    e1 = x1 - xd and ``e1'''' = w + B u + C d``, B = (k/I)(1/J), C = k/I, i.e.
-    ``w = f1'' - xd''''`` without its u and d terms.
-    """
-    a, k_i, k_j, _, c_l, c_m = coeffs
-    sin_x1 = sin(x1)
-    twist = x1 - x3
-    df1_dx1 = -a * cos(x1) - k_i  # ∂f1/∂x1; ∂f1/∂x3 = k/I is constant (ERRATA.md item 5)
-    f1 = -a * sin_x1 - k_i * twist - c_l * x2
-    f1_dot = df1_dx1 * x2 - c_l * f1 + k_i * x4
-    f2 = k_j * twist - c_m * x4  # sign as in eq. (6.2), not (8.2) (ERRATA.md items 2 and 6)
-    # f1'' = d/dt(∂f1/∂x1) x2 + ∂f1/∂x1 f1 - (c_l/I) f1' + (k/I) x4', with d/dt(∂f1/∂x1) = a sin(x1) x2
-    # and d/dt(∂f1/∂x3) = 0 (ERRATA.md item 5); x4' = f2 + b u + d gives the u and d terms.
-    w = a * sin_x1 * x2 * x2 + df1_dx1 * f1 - c_l * f1_dot + k_i * f2 - xd4
-    # e4 subtracts xd''' (ERRATA.md item 8); the reference terms stay inside A (items 9 and 10).
-    return x1 - xd, x2 - xd1, f1 - xd2, f1_dot - xd3, w
-
-
-def _state_and_reference(x: np.ndarray, reference: np.ndarray) -> tuple:
-    """The 9 components of (x, reference) as float64 arrays, after checking the last axes."""
-    x = np.asarray(x, dtype=np.float64)
-    reference = np.asarray(reference, dtype=np.float64)
-    if x.ndim == 0 or x.shape[-1] != 4:
-        raise ValueError(f"x must have shape (4,) or (N, 4), got {x.shape}")
-    if reference.ndim == 0 or reference.shape[-1] != 5:
-        raise ValueError(
-            f"reference must have shape (5,) or (N, 5) = (xd, xd', xd'', xd''', xd''''), got {reference.shape}"
-        )
-    return tuple(x[..., i] for i in range(4)) + tuple(reference[..., i] for i in range(5))
-
-
-def _input_gain(params: FlexibleJointParams) -> float | np.ndarray:
-    """B = (k/I)(1/J) = ∂σ'/∂u, as a float or an (N,) array."""
-    coeffs = params.coefficients()
-    return coeffs[1] * coeffs[3]
 
 
 def _finite(name: str, value: float) -> float:
@@ -240,7 +197,7 @@ class SlidingModeController(ObservationPolicy):
         super().__init__(max_torque)
         self._params = check_params(params)
         self._coeffs = params.coefficients()
-        self._inv_B = 1.0 / _input_gain(params)
+        self._inv_B = 1.0 / input_gain(params)
         self._alpha = _check_alpha(alpha)
         self._epsilon = _finite("epsilon", epsilon)
         if self._epsilon <= 0.0:
@@ -334,7 +291,7 @@ class SlidingModeController(ObservationPolicy):
 
     # -- the law ---------------------------------------------------------------------------
     def _law(self, x1, x2, x3, x4, xd, xd1, xd2, xd3, xd4, sin, cos, switch):
-        e1, e2, e3, e4, w = _error_coordinates(x1, x2, x3, x4, xd, xd1, xd2, xd3, xd4, self._coeffs, sin, cos)
+        e1, e2, e3, e4, w = error_coordinates(x1, x2, x3, x4, xd, xd1, xd2, xd3, xd4, self._coeffs, sin, cos)
         a1, a2, a3 = self._alpha
         sigma = a1 * e1 + a2 * e2 + a3 * e3 + e4
         drift = a1 * e2 + a2 * e3 + a3 * e4 + w  # A
@@ -356,7 +313,7 @@ class SlidingModeController(ObservationPolicy):
         u : float64, scalar or shape (N,)
             Unclipped torque.
         """
-        return self._law(*_state_and_reference(x, reference), np.sin, np.cos, self._switch_array)
+        return self._law(*state_and_reference(x, reference), np.sin, np.cos, self._switch_array)
 
     def _control_values(self, values: list[float]) -> float:
         if not self._scalar_model:
@@ -365,13 +322,13 @@ class SlidingModeController(ObservationPolicy):
 
     def sliding_variable(self, x: np.ndarray, reference: np.ndarray) -> np.ndarray:
         """σ = α1 e1 + α2 e2 + α3 e3 + e4, scalar or shape (N,) (same arguments as :meth:`control`)."""
-        e1, e2, e3, e4, _ = _error_coordinates(*_state_and_reference(x, reference), self._coeffs, np.sin, np.cos)
+        e1, e2, e3, e4, _ = error_coordinates(*state_and_reference(x, reference), self._coeffs, np.sin, np.cos)
         a1, a2, a3 = self._alpha
         return a1 * e1 + a2 * e2 + a3 * e3 + e4
 
     def equivalent_control(self, x: np.ndarray, reference: np.ndarray) -> np.ndarray:
         """u_e = -A / B [N·m], the torque that gives σ' = C d (same arguments as :meth:`control`)."""
-        e1, e2, e3, e4, w = _error_coordinates(*_state_and_reference(x, reference), self._coeffs, np.sin, np.cos)
+        e1, e2, e3, e4, w = error_coordinates(*state_and_reference(x, reference), self._coeffs, np.sin, np.cos)
         a1, a2, a3 = self._alpha
         return -(a1 * e2 + a2 * e3 + a3 * e4 + w) * self._inv_B
 

@@ -29,7 +29,7 @@ How an action becomes torque is the :class:`ActionMap`. With ``direct`` (the def
 agent commands the torque itself, ``u = max_torque · a``. With ``feedforward`` it commands
 a correction to the nominal model's flatness feedforward, ``u = u_ff + residual_torque · c(a)``,
 where u_ff is the torque that holds the model on the reference
-(:func:`flexjoint_gym.dynamics.flat_inverse`, the feedforward of the LQR baseline): the
+(:func:`flexjoint_gym.model.flat_inverse`, the feedforward of the LQR baseline): the
 model supplies what the reference needs, and the agent learns the feedback. The curve
 ``c(a) = (1 − expo) a + expo a³`` (``expo`` as on a radio-control transmitter) gives fine
 resolution near zero correction, where the steady state lives, and the full range for the
@@ -51,10 +51,9 @@ from typing import Any, NamedTuple
 import numpy as np
 from gymnasium import spaces
 
-from baselines.controllers.smc import _error_coordinates
 from flexjoint_gym import observation as obs_layout
-from flexjoint_gym.dynamics import flat_inverse
 from flexjoint_gym.enums import ChoiceEnum
+from flexjoint_gym.model import error_coordinates, flat_inverse
 from flexjoint_gym.multisine import check_real
 from flexjoint_gym.params import FlexibleJointParams
 
@@ -223,7 +222,7 @@ def features(obs: np.ndarray, memory: Memory, coeffs: tuple, feature_set: Featur
     """
     x, ref = obs_layout.split(np.asarray(obs, dtype=np.float64).reshape(-1, obs_layout.SIZE))
     cols = [x[:, i] for i in range(4)] + [ref[:, i] for i in range(5)]
-    e = np.stack(_error_coordinates(*cols, coeffs, np.sin, np.cos)[:4], axis=1)
+    e = np.stack(error_coordinates(*cols, coeffs, np.sin, np.cos)[:4], axis=1)
     out = np.empty((x.shape[0], N_FEATURES))
     out[:, 0:4] = e / ERROR_SCALES
     out[:, 4] = np.tanh(e[:, 0] / FINE_SCALE)
