@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flexjoint_gym import multisine as ms
+from flexjoint_gym.validation import check_count, check_real
 
 
 class Disturbance(abc.ABC):
@@ -104,10 +105,10 @@ class SineDisturbance(Disturbance):
 
     def __post_init__(self) -> None:
         name = "SineDisturbance"
-        object.__setattr__(self, "amplitude", ms.check_real(name, "amplitude", self.amplitude))
-        omega = ms.check_real(name, "angular_frequency", self.angular_frequency, low=0.0)
+        object.__setattr__(self, "amplitude", check_real(name, "amplitude", self.amplitude))
+        omega = check_real(name, "angular_frequency", self.angular_frequency, low=0.0)
         object.__setattr__(self, "angular_frequency", omega)
-        object.__setattr__(self, "phase", ms.check_real(name, "phase", self.phase))
+        object.__setattr__(self, "phase", check_real(name, "phase", self.phase))
 
     @property
     def n_params(self) -> int:
@@ -153,9 +154,9 @@ class RandomDisturbance(Disturbance):
 
     def __post_init__(self) -> None:
         name = "RandomDisturbance"
-        object.__setattr__(self, "bound", ms.check_real(name, "bound", self.bound, low=0.0))
-        object.__setattr__(self, "bandwidth", ms.check_real(name, "bandwidth", self.bandwidth, low=0.0, strict=True))
-        object.__setattr__(self, "n_components", ms.check_count(name, "n_components", self.n_components))
+        object.__setattr__(self, "bound", check_real(name, "bound", self.bound, low=0.0))
+        object.__setattr__(self, "bandwidth", check_real(name, "bandwidth", self.bandwidth, low=0.0, strict=True))
+        object.__setattr__(self, "n_components", check_count(name, "n_components", self.n_components))
 
     @property
     def n_params(self) -> int:
@@ -218,8 +219,8 @@ class StepDisturbance(Disturbance):
     time: float = 1.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "magnitude", ms.check_real("StepDisturbance", "magnitude", self.magnitude))
-        object.__setattr__(self, "time", ms.check_real("StepDisturbance", "time", self.time))
+        object.__setattr__(self, "magnitude", check_real("StepDisturbance", "magnitude", self.magnitude))
+        object.__setattr__(self, "time", check_real("StepDisturbance", "time", self.time))
 
     @property
     def n_params(self) -> int:

@@ -16,7 +16,6 @@ shape; batch shapes broadcast as ``np.broadcast_shapes(np.shape(t), theta.shape[
 from __future__ import annotations
 
 import math
-import numbers
 
 import numpy as np
 
@@ -165,46 +164,3 @@ def derivative_bounds(total: float, max_frequency: float, order: int = 4) -> np.
         out[k] = scale
         scale *= omega
     return out
-
-
-# -- validation of spec fields ---------------------------------------------------------------
-def check_real(
-    owner: str, name: str, value, *, low: float | None = None, strict: bool = False, high: float | None = None
-) -> float:
-    """``value`` as a float, or ValueError naming ``owner.name``, the value and the valid range.
-
-    The value must be finite, ``> low`` (``strict``) or ``>= low`` when ``low`` is given, and
-    ``< high`` when ``high`` is given.
-    """
-    bounds = ([f"{'>' if strict else '>='} {low}"] if low is not None else []) + (
-        [f"< {high}"] if high is not None else []
-    )
-    valid = " and ".join(bounds + ["finite"])
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{owner}.{name} must be a real number ({valid}), got {value!r}") from None
-    below = low is not None and (x <= low if strict else x < low)
-    if isinstance(value, bool) or not math.isfinite(x) or below or (high is not None and x >= high):
-        raise ValueError(f"{owner}.{name} must be {valid}, got {value!r}")
-    return x
-
-
-def check_count(owner: str, name: str, value) -> int:
-    """``value`` as an int ``>= 1``, or ValueError naming ``owner.name``."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
-        raise ValueError(f"{owner}.{name} must be an integer >= 1, got {value!r}")
-    return int(value)
-
-
-def check_range(owner: str, name: str, value, *, low: float | None = None) -> tuple[float, float]:
-    """A ``(low, high)`` pair of finite floats with ``low <= high`` (and both ``>= low``)."""
-    try:
-        lo, hi = value
-    except (TypeError, ValueError):
-        raise ValueError(f"{owner}.{name} must be a (low, high) pair, got {value!r}") from None
-    lo = check_real(owner, f"{name}[0]", lo, low=low)
-    hi = check_real(owner, f"{name}[1]", hi, low=low)
-    if lo > hi:
-        raise ValueError(f"{owner}.{name} must have low <= high, got {value!r}")
-    return lo, hi

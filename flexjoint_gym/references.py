@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flexjoint_gym import multisine as ms
+from flexjoint_gym.validation import check_count, check_range, check_real
 
 #: xd and its first four time derivatives: the length of :meth:`Reference.evaluate`'s last axis.
 N_DERIVATIVES = 5
@@ -82,7 +83,7 @@ class Constant(Reference):
     value: float = 0.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "value", ms.check_real("Constant", "value", self.value))
+        object.__setattr__(self, "value", check_real("Constant", "value", self.value))
 
     @property
     def n_params(self) -> int:
@@ -134,9 +135,9 @@ class Sine(_SingleSine):
     phase: float = 0.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "amplitude", ms.check_real("Sine", "amplitude", self.amplitude))
-        object.__setattr__(self, "frequency", ms.check_real("Sine", "frequency", self.frequency, low=0.0))
-        object.__setattr__(self, "phase", ms.check_real("Sine", "phase", self.phase))
+        object.__setattr__(self, "amplitude", check_real("Sine", "amplitude", self.amplitude))
+        object.__setattr__(self, "frequency", check_real("Sine", "frequency", self.frequency, low=0.0))
+        object.__setattr__(self, "phase", check_real("Sine", "phase", self.phase))
 
     def sample(self, rng: np.random.Generator) -> np.ndarray:
         return np.array([self.amplitude, self.frequency, self.phase])
@@ -162,9 +163,9 @@ class RandomSine(_SingleSine):
     phase: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "amplitude", ms.check_range("RandomSine", "amplitude", self.amplitude))
-        object.__setattr__(self, "frequency", ms.check_range("RandomSine", "frequency", self.frequency, low=0.0))
-        object.__setattr__(self, "phase", ms.check_range("RandomSine", "phase", self.phase))
+        object.__setattr__(self, "amplitude", check_range("RandomSine", "amplitude", self.amplitude))
+        object.__setattr__(self, "frequency", check_range("RandomSine", "frequency", self.frequency, low=0.0))
+        object.__setattr__(self, "phase", check_range("RandomSine", "phase", self.phase))
 
     @functools.cached_property
     def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
@@ -205,8 +206,8 @@ class SmoothStep(Reference):
 
     def __post_init__(self) -> None:
         for name in ("initial", "final", "start"):
-            object.__setattr__(self, name, ms.check_real("SmoothStep", name, getattr(self, name)))
-        duration = ms.check_real("SmoothStep", "duration", self.duration, low=0.0, strict=True)
+            object.__setattr__(self, name, check_real("SmoothStep", name, getattr(self, name)))
+        duration = check_real("SmoothStep", "duration", self.duration, low=0.0, strict=True)
         object.__setattr__(self, "duration", duration)
 
     @property
@@ -263,9 +264,9 @@ class RandomMultiSine(Reference):
 
     def __post_init__(self) -> None:
         name = "RandomMultiSine"
-        object.__setattr__(self, "amplitude", ms.check_real(name, "amplitude", self.amplitude, low=0.0))
-        object.__setattr__(self, "bandwidth", ms.check_real(name, "bandwidth", self.bandwidth, low=0.0, strict=True))
-        object.__setattr__(self, "n_components", ms.check_count(name, "n_components", self.n_components))
+        object.__setattr__(self, "amplitude", check_real(name, "amplitude", self.amplitude, low=0.0))
+        object.__setattr__(self, "bandwidth", check_real(name, "bandwidth", self.bandwidth, low=0.0, strict=True))
+        object.__setattr__(self, "n_components", check_count(name, "n_components", self.n_components))
 
     @property
     def n_params(self) -> int:

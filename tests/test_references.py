@@ -248,7 +248,7 @@ def test_uniform_between_is_numpys_uniform_bit_for_bit():
 
 
 def test_check_real_upper_bound():
-    from flexjoint_gym.multisine import check_real
+    from flexjoint_gym.validation import check_real
 
     assert check_real("A", "b", 0.5, low=0.0, high=1.0) == 0.5
     with pytest.raises(ValueError, match=r"A.b must be >= 0.0 and < 1.0 and finite, got 1.0"):

@@ -54,8 +54,8 @@ from gymnasium import spaces
 from flexjoint_gym import observation as obs_layout
 from flexjoint_gym.enums import ChoiceEnum
 from flexjoint_gym.model import error_coordinates, flat_inverse
-from flexjoint_gym.multisine import check_real
 from flexjoint_gym.params import FlexibleJointParams
+from flexjoint_gym.validation import check_real
 
 N_FEATURES = 12
 CLIP = 20.0

@@ -1,0 +1,80 @@
+"""The benchmark's conditions: a scenario and the env keywords that change it.
+
+Every evaluation of a policy (:func:`baselines.benchmark.evaluation.evaluate`) runs in one
+of these, or in a :class:`Condition` of the caller's own. Under parameter mismatch the
+policies keep the nominal model while the plant changes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import gymnasium as gym
+
+import flexjoint_gym
+from flexjoint_gym.disturbances import RandomDisturbance
+
+__all__ = ["CONDITIONS", "MISMATCHED", "Condition", "get_condition"]
+
+#: The plant parameters a mismatch condition draws per episode.
+MISMATCHED = ("k", "I", "J", "m")
+
+
+@dataclass(frozen=True)
+class Condition:
+    """A benchmark condition.
+
+    Args:
+        name: its label in tables.
+        scenario: a scenario name of ``FlexibleJoint-v0`` (:class:`flexjoint_gym.ScenarioName`).
+        env_kwargs: further keywords of ``gym.make``, as ``(name, value)`` pairs.
+        mismatch: draw the plant's k, I, J and m in ±mismatch (relative) each episode, while
+            every policy keeps the nominal model.
+        robustness: whether it is one of the robustness conditions (a table of its own).
+    """
+
+    name: str
+    scenario: str = "tracking"
+    env_kwargs: tuple = ()
+    mismatch: float = 0.0
+    robustness: bool = False
+
+    def make_env(self, *, nominal: bool = False) -> gym.Env:
+        """The condition's env; ``nominal=True`` leaves the mismatch out (the env a policy is built for)."""
+        kwargs = dict(self.env_kwargs)
+        if self.mismatch and not nominal:
+            kwargs["param_randomization"] = {name: self.mismatch for name in MISMATCHED}
+        return gym.make(flexjoint_gym.ENV_ID, scenario=self.scenario, **kwargs)
+
+
+CONDITIONS: dict[str, Condition] = {
+    c.name: c
+    for c in (
+        Condition("tracking", "tracking"),
+        Condition("paper-regulation", "paper-regulation"),
+        Condition("paper-tracking-0.5hz", "paper-tracking-0.5hz"),
+        Condition("paper-tracking-1hz", "paper-tracking-1hz"),
+        Condition("mismatch-20%", "tracking", mismatch=0.2, robustness=True),
+        Condition("mismatch-40%", "tracking", mismatch=0.4, robustness=True),
+        Condition("disturbance-x2", "tracking", (("disturbance", RandomDisturbance(bound=0.8)),), robustness=True),
+        Condition("noise", "tracking", (("observation_noise", (1e-3, 1e-2, 1e-3, 1e-2)),), robustness=True),
+        Condition("dt-20ms", "tracking", (("dt", 0.02),), robustness=True),
+        Condition("torque-40Nm", "tracking", (("max_torque", 40.0),), robustness=True),
+    )
+}
+
+
+def get_condition(condition: str | Condition) -> Condition:
+    """A :class:`Condition`, or the one of :data:`CONDITIONS` by name; a scenario name alone is
+    that scenario's nominal condition."""
+    if isinstance(condition, Condition):
+        return condition
+    if condition in CONDITIONS:
+        return CONDITIONS[condition]
+    try:
+        flexjoint_gym.get_scenario(condition)
+    except ValueError:
+        raise ValueError(
+            f"unknown condition {condition!r}: not one of {list(CONDITIONS)} nor a scenario name"
+        ) from None
+    return Condition(condition, condition)

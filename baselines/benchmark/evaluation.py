@@ -1,0 +1,190 @@
+"""The one evaluation of a policy: ``evaluate(policy, condition, seeds) -> Episodes``.
+
+Training validation (``select_best``), the manifest's evaluation, the SMC tuning, the
+examples, the exercises, the scripts and ``flexjoint compare`` all score a policy here, with
+one steady-state window and one rule for a failed episode:
+
+* **Steady state** is ``t ≥`` :data:`STEADY_FROM` = 5 s (the SMC's reaching transient lasts
+  3–4 s): :attr:`EpisodeMetrics.e1_rmse_after <baselines.benchmark.metrics.EpisodeMetrics>`
+  is the RMSE of e1 over that window.
+* **An episode fails** if it terminates (the state ran away: *diverged*) or if it *loses
+  track*: its steady RMSE of e1 exceeds :data:`LOST_TRACK_RMSE` = 0.1 rad. Statistics cover
+  the episodes that did not fail; the failures are counted and reported beside them.
+
+Example::
+
+    from baselines.benchmark.evaluation import evaluate
+    from baselines.controllers.smc import TUNED_10MS_GAINS, SlidingModeController
+
+    episodes = evaluate(lambda env: SlidingModeController.for_env(env, **TUNED_10MS_GAINS), "tracking", range(10))
+    episodes.median("e1_rmse_after"), episodes.n_failed
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from baselines.benchmark.conditions import Condition, get_condition
+from baselines.benchmark.metrics import EpisodeMetrics, Trajectory, episode_metrics, rollout
+
+__all__ = ["LOST_TRACK_RMSE", "STEADY_FROM", "Episode", "Episodes", "evaluate", "score"]
+
+#: Start [s] of the steady-state window: ``e1_rmse_after`` is the RMSE of e1 over t ≥ 5 s.
+STEADY_FROM = 5.0
+#: An episode whose steady RMSE of e1 exceeds this [rad] has lost track: it fails.
+LOST_TRACK_RMSE = 0.1
+
+
+@dataclass(frozen=True)
+class Episode:
+    """One scored episode.
+
+    Attributes:
+        seed: the env's reset seed.
+        metrics: every metric of :func:`baselines.benchmark.metrics.episode_metrics`, with the
+            steady window at :data:`STEADY_FROM`.
+        episode_return: the sum of the rewards.
+        trajectory: the recorded :class:`Trajectory`, if ``evaluate(..., record=True)``.
+    """
+
+    seed: int
+    metrics: EpisodeMetrics
+    episode_return: float
+    trajectory: Trajectory | None = None
+
+    @property
+    def diverged(self) -> bool:
+        """The episode terminated: the state ran away or became non-finite."""
+        return self.metrics.terminated
+
+    @property
+    def lost_track(self) -> bool:
+        """It did not diverge, but its steady RMSE of e1 exceeds :data:`LOST_TRACK_RMSE` (or is undefined)."""
+        steady = self.metrics.e1_rmse_after
+        return not self.diverged and not (math.isfinite(steady) and steady <= LOST_TRACK_RMSE)
+
+    @property
+    def failed(self) -> bool:
+        """Diverged or lost track: left out of the statistics, and counted."""
+        return self.diverged or self.lost_track
+
+    def value(self, key: str) -> float:
+        """A metric by name (``episode_return`` included); a never-settled ``settling_time`` is the duration."""
+        if key == "episode_return":
+            return self.episode_return
+        v = getattr(self.metrics, key)
+        if key == "settling_time" and not math.isfinite(v):
+            return self.metrics.duration
+        return float(v)
+
+    def to_row(self) -> dict[str, Any]:
+        """A flat JSON-safe row: the seed, the metrics, the return and the failure flags."""
+        return {
+            "seed": self.seed,
+            **self.metrics.to_dict(),
+            "episode_return": self.episode_return,
+            "diverged": self.diverged,
+            "lost_track": self.lost_track,
+        }
+
+
+class Episodes(Sequence):
+    """The episodes of one policy in one condition, in seed order."""
+
+    def __init__(self, episodes: Iterable[Episode], condition: Condition):
+        self._episodes = tuple(episodes)
+        self.condition = condition
+
+    def __getitem__(self, i):
+        return self._episodes[i]
+
+    def __len__(self) -> int:
+        return len(self._episodes)
+
+    @property
+    def seeds(self) -> list[int]:
+        return [e.seed for e in self._episodes]
+
+    @property
+    def n_diverged(self) -> int:
+        return sum(e.diverged for e in self._episodes)
+
+    @property
+    def n_lost_track(self) -> int:
+        return sum(e.lost_track for e in self._episodes)
+
+    @property
+    def n_failed(self) -> int:
+        return sum(e.failed for e in self._episodes)
+
+    @property
+    def succeeded(self) -> list[Episode]:
+        """The episodes that did not fail: the ones statistics are taken over."""
+        return [e for e in self._episodes if not e.failed]
+
+    def values(self, key: str) -> np.ndarray:
+        """``key`` over the episodes that did not fail (finite values only)."""
+        v = np.array([e.value(key) for e in self.succeeded], dtype=np.float64)
+        return v[np.isfinite(v)]
+
+    def median(self, key: str) -> float:
+        """The median of ``key`` over the episodes that did not fail; ``nan`` if every one failed."""
+        v = self.values(key)
+        return float(np.median(v)) if v.size else math.nan
+
+
+def _build(policy: Any, condition: Condition) -> Any:
+    """``policy`` itself, or built by ``policy(nominal_env)`` if it is a builder without ``predict``."""
+    if hasattr(policy, "predict"):
+        return policy
+    if not callable(policy):
+        raise TypeError(f"policy must have predict(obs, ...) or be a builder env -> policy, got {policy!r}")
+    env = condition.make_env(nominal=True)
+    try:
+        return policy(env)
+    finally:
+        env.close()
+
+
+def score(traj: Trajectory, seed: int, *, record: bool = False) -> Episode:
+    """The :class:`Episode` of a recorded trajectory, on the one steady window."""
+    metrics = episode_metrics(traj, transient_time=STEADY_FROM)
+    return Episode(int(seed), metrics, float(np.sum(traj.reward)), traj if record else None)
+
+
+def evaluate(
+    policy: Any | Callable[[Any], Any],
+    condition: str | Condition,
+    seeds: Iterable[int],
+    *,
+    record: bool = False,
+    progress: Callable[[int], None] | None = None,
+) -> Episodes:
+    """Run ``policy`` on one episode per seed of ``condition`` and score each.
+
+    Args:
+        policy: an object with SB3's ``predict`` (a controller, an agent, an SB3 model), or a
+            builder ``env -> policy`` that is called once with the condition's *nominal* env.
+        condition: a :class:`Condition`, a name of :data:`~baselines.benchmark.conditions.CONDITIONS`
+            or a scenario name.
+        seeds: the reset seed of each episode.
+        record: keep each episode's :class:`Trajectory`.
+        progress: called with 1 after each episode (a progress bar's ``update``).
+    """
+    cond = get_condition(condition)
+    agent = _build(policy, cond)
+    env = cond.make_env()
+    episodes = []
+    try:
+        for seed in seeds:
+            episodes.append(score(rollout(env, agent, int(seed)), int(seed), record=record))
+            if progress is not None:
+                progress(1)
+    finally:
+        env.close()
+    return Episodes(episodes, cond)
