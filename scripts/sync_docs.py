@@ -1,0 +1,324 @@
+"""Fill the generated blocks of README.md and docs/*.md from the results files.
+
+A generated block names its source and is rewritten from it, never by hand::
+
+    <!-- generated: docs/results/compare/summary.md#tracking -->
+    ...
+    <!-- end generated -->
+
+Sources:
+
+* ``PATH.md`` (the whole file, without its ``#`` title) or ``PATH.md#SECTION`` (one section, from
+  its heading to the next heading of the same or a higher level). ``SECTION`` is the heading's
+  text up to `` — ``, or its GitHub anchor (``tracking-f--05-hz-a--1-rad``).
+* ``PATH.json#VIEW``: a table rendered from a JSON results file by one of :data:`RENDERERS`.
+  ``PATH`` may be a glob (``baselines/agents/*/manifest.json``).
+
+Each results file is written by the command that measures it (:data:`PRODUCERS`); rerun that
+command, then this script::
+
+    python scripts/sync_docs.py            # rewrite every stale block
+    python scripts/sync_docs.py --check    # exit 1 if a block is stale (tests/test_docs.py does this)
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+import json
+import re
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parent.parent
+
+#: The command that writes each results file (for the docs and for the error of a missing file).
+PRODUCERS = {
+    "docs/results/compare/": "OMP_NUM_THREADS=1 flexjoint compare --out docs/results/compare --no-progress",
+    "docs/results/benchmark_env.json": "python scripts/benchmark_env.py",
+    "docs/results/paper/": "python scripts/reproduce_paper.py --out docs/results/paper --images docs/images",
+    "docs/results/smc_tuning": "python scripts/tune_smc.py --out docs/results",
+    "docs/results/teaching/": "python scripts/teaching_figures.py",
+    "baselines/agents/": "flexjoint train (the command in each manifest.json)",
+}
+
+BLOCK = re.compile(r"(<!-- generated: (?P<src>\S+) -->)\n(?P<body>.*?)(<!-- end generated -->)", re.S)
+HEADING = re.compile(r"^(#{1,6}) (.*)$")
+
+
+def producer(path: str) -> str:
+    """The command that writes the results file ``path``."""
+    for prefix, command in PRODUCERS.items():
+        if path.startswith(prefix):
+            return command
+    return "the command that writes it"
+
+
+def _missing(path: str) -> FileNotFoundError:
+    return FileNotFoundError(f"{path} does not exist: run `{producer(path)}`, then `python scripts/sync_docs.py`")
+
+
+def slug(heading: str) -> str:
+    """GitHub's anchor of a heading: lower case, punctuation dropped, spaces as hyphens."""
+    text = re.sub(r"[^\w\- ]", "", heading.strip().lower())
+    return text.replace(" ", "-")
+
+
+# --- Markdown sources -----------------------------------------------------------------------------
+
+
+def markdown_section(text: str, section: str | None, name: str = "the file") -> str:
+    """The whole Markdown ``text`` without its ``#`` title, or its section ``section``."""
+    lines = text.splitlines()
+    if section is None:
+        if lines and lines[0].startswith("# "):
+            lines = lines[1:]
+        return "\n".join(lines).strip()
+    for i, line in enumerate(lines):
+        m = HEADING.match(line)
+        if m and section in (m.group(2).split(" — ")[0].strip(), slug(m.group(2))):
+            level = len(m.group(1))
+            end = next(
+                (j for j in range(i + 1, len(lines)) if (h := HEADING.match(lines[j])) and len(h.group(1)) <= level),
+                len(lines),
+            )
+            return "\n".join(lines[i:end]).strip()
+    raise KeyError(f"{name} has no section {section!r}")
+
+
+# --- JSON sources ---------------------------------------------------------------------------------
+
+
+def num(x: float | None, digits: int = 3) -> str:
+    """A figure with ``digits`` significant digits, as the results files' Markdown prints them."""
+    if x is None:
+        return "—"
+    return f"{x:.{digits}g}"
+
+
+def _table(header: list[str], rows: list[list[str]], align: str | None = None) -> str:
+    align = align or "|" + "---|" * len(header)
+    return "\n".join(["| " + " | ".join(header) + " |", align] + ["| " + " | ".join(r) + " |" for r in rows])
+
+
+def speed_single(data: dict[str, Any]) -> str:
+    s, v = data["single"], data["vector_episodes"]
+    lo, hi = v["range"]
+    rows = [
+        ["`env.step` through `gym.make`, default settings", f"{s['flexjoint_step_us']:.2f} µs"],
+        ["Pendulum-v1 `env.step`, same run", f"{s['pendulum_step_us']:.2f} µs"],
+        ["ratio FlexibleJoint-v0 / Pendulum-v1", f"{s['ratio']:.2f}"],
+        ["a 10 s `paper-regulation` episode, zero action (1000 steps, reset included)", f"{data['episode_ms']:.1f} ms"],
+        [
+            f"vector env, N = {v['num_envs']}, whole episodes with their autoreset",
+            f"{v['env_steps_per_s'] / 1e6:.2f} M env-steps/s ({lo / 1e6:.2f}–{hi / 1e6:.2f} M over envs)",
+        ],
+    ]
+    return _table(["measure", "value"], rows) + f"\n\nMachine: {data['machine']}."
+
+
+def speed_vector(data: dict[str, Any]) -> str:
+    rows = []
+    for r in data["vector"]:
+        lo, hi = r["env_steps_per_s_range"]
+        rows.append(
+            [
+                str(r["num_envs"]),
+                f"{r['step_us']:.0f} µs",
+                f"{r['env_steps_per_s'] / 1e6:.2f} M",
+                f"{lo / 1e6:.2f}–{hi / 1e6:.2f} M",
+            ]
+        )
+    header = ["num_envs", "one batched step (median, between resets)", "env-steps per second", "range over envs"]
+    return _table(header, rows, "|---:|---:|---:|---:|")
+
+
+def speed_controllers(data: dict[str, Any]) -> str:
+    rows = [
+        [r["controller"], f"{r['predict_us']:.2f} µs", f"{r['predict_4096_us']:.0f} µs"] for r in data["controllers"]
+    ]
+    return _table(["controller", "`predict`, one observation", "`predict`, 4096 observations"], rows, "|---|---:|---:|")
+
+
+def _agent_action(m: dict[str, Any]) -> str:
+    action = m.get("action") or {}
+    design = action.get("design", "torque")
+    if design == "feedforward":
+        return f"feedforward + correction (≤ {num(action.get('residual_torque'))} N·m)"
+    return design
+
+
+def training(manifests: list[dict[str, Any]]) -> str:
+    rows = []
+    for m in manifests:
+        resumed = "; ".join(f"resumed at {r['from_step']:,}" for r in m.get("resumed", [])) or "—"
+        rows.append(
+            [
+                m["name"],
+                m["algo"].upper(),
+                _agent_action(m),
+                f"{m['timesteps']:,}",
+                str(m["seed"]),
+                f"{m['wall_seconds'] / 60:.1f} min",
+                f"{m['env_steps_per_second']:,.0f}",
+                str(m.get("torch_threads", "—")),
+                resumed,
+                f"`{m['command']}`",
+            ]
+        )
+    header = [
+        "agent",
+        "algorithm",
+        "action",
+        "env-steps",
+        "seed",
+        "wall time",
+        "env-steps/s",
+        "torch threads",
+        "resumed",
+        "command",
+    ]
+    return _table(header, rows, "|---|---|---|---:|---:|---:|---:|---:|---|---|")
+
+
+def training_evaluation(manifests: list[dict[str, Any]]) -> str:
+    rows = []
+    for m in manifests:
+        e = m["evaluation"]
+        seeds = e["seeds"]
+        rows.append(
+            [
+                m["name"],
+                f"{seeds[0]}–{seeds[-1]}" if seeds == list(range(seeds[0], seeds[-1] + 1)) else ", ".join(map(str, seeds)),
+                f"{e['terminated']}/{len(seeds)}",
+                num(e["e1_rmse"]),
+                num(e["e1_rmse_after"]),
+                num(e["torque_rms"]),
+                num(e["torque_tv_rate"]),
+                num(e["saturation_fraction"]),
+            ]
+        )
+    header = [
+        "agent",
+        "seeds",
+        "terminated",
+        "RMSE e1 [rad]",
+        "steady RMSE e1 [rad]",
+        "RMS torque [N·m]",
+        "TV(u)/s [N·m/s]",
+        "at torque limit",
+    ]
+    return _table(header, rows, "|---|---|---:|---:|---:|---:|---:|---:|")
+
+
+def _case_label(run: dict[str, Any]) -> str:
+    if run["case"] == "regulation":
+        return "regulation"
+    return f"{num(run['frequency'])} Hz, A = {num(run['amplitude'])} rad"
+
+
+def paper_steady_amplitude(data: dict[str, Any]) -> str:
+    """Steady amplitude of e1 per scenario: continuous, 1 ms and 10 ms, paper and tuned gains (sat)."""
+    columns = [(None, "paper"), (0.001, "paper"), (0.01, "paper"), (0.001, "tuned"), (0.01, "tuned")]
+    cells: dict[str, dict[tuple, str]] = {}
+    for run in data["runs"]:
+        if run["switching"] != "sat" or (run["dt"], run["gains"]) not in columns:
+            continue
+        m = run["metrics"]
+        text = num(m["steady_amplitude"], 2)
+        if m["terminated"]:
+            text += " (diverges)"
+        elif m["sigma_entry_time"] is None or m["sigma_entry_time"] == float("inf"):
+            text += " (σ never enters)"
+        elif m["sigma_stays"] is False:
+            text += " (σ leaves)"
+        cells.setdefault(_case_label(run), {})[(run["dt"], run["gains"])] = text
+    header = ["scenario", "continuous, paper", "1 ms, paper", "10 ms, paper", "1 ms, tuned", "10 ms, tuned"]
+    rows = [[case] + [row.get(c, "—") for c in columns] for case, row in cells.items()]
+    return _table(header, rows)
+
+
+#: ``(path glob, view) -> renderer``; the renderer takes the loaded JSON (a list for a glob).
+RENDERERS: dict[tuple[str, str], Callable[[Any], str]] = {
+    ("docs/results/benchmark_env.json", "single"): speed_single,
+    ("docs/results/benchmark_env.json", "vector"): speed_vector,
+    ("docs/results/benchmark_env.json", "controllers"): speed_controllers,
+    ("baselines/agents/*/manifest.json", "training"): training,
+    ("baselines/agents/*/manifest.json", "evaluation"): training_evaluation,
+    ("docs/results/paper/metrics.json", "steady-amplitude"): paper_steady_amplitude,
+}
+
+
+# --- blocks ---------------------------------------------------------------------------------------
+
+
+def render(source: str, root: Path = ROOT) -> str:
+    """The content of the block whose source is ``source`` (``PATH[#SECTION]``)."""
+    path, _, anchor = source.partition("#")
+    if path.endswith(".md"):
+        file = root / path
+        if not file.exists():
+            raise _missing(path)
+        return markdown_section(file.read_text(encoding="utf-8"), anchor or None, path)
+    if (path, anchor) not in RENDERERS:
+        raise KeyError(f"no renderer for {source!r}; known: {sorted('#'.join(k) for k in RENDERERS)}")
+    if any(c in path for c in "*?["):
+        files = sorted(glob.glob(str(root / path)))
+        if not files:
+            raise _missing(path)
+        data = [json.loads(Path(f).read_text(encoding="utf-8")) for f in files]
+    else:
+        if not (root / path).exists():
+            raise _missing(path)
+        data = json.loads((root / path).read_text(encoding="utf-8"))
+    return RENDERERS[(path, anchor)](data)
+
+
+def sources(text: str) -> list[str]:
+    """The sources of the generated blocks in ``text``, in order."""
+    return [m.group("src") for m in BLOCK.finditer(text)]
+
+
+def sync_text(text: str, root: Path = ROOT) -> str:
+    """``text`` with every generated block rewritten from its source."""
+
+    def fill(m: re.Match) -> str:
+        return f"{m.group(1)}\n\n{render(m.group('src'), root).strip()}\n\n{m.group(4)}"
+
+    return BLOCK.sub(fill, text)
+
+
+def documents(root: Path = ROOT) -> list[Path]:
+    """README.md and docs/*.md (not the results' own Markdown)."""
+    return [root / "README.md"] + sorted((root / "docs").glob("*.md"))
+
+
+def stale(root: Path = ROOT) -> list[Path]:
+    """The documents with a generated block that differs from its source."""
+    out = []
+    for doc in documents(root):
+        text = doc.read_text(encoding="utf-8")
+        if sync_text(text, root) != text:
+            out.append(doc)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--check", action="store_true", help="exit 1 if a block is stale; write nothing")
+    args = parser.parse_args(argv)
+    changed = stale()
+    if args.check:
+        for doc in changed:
+            print(f"stale: {doc.relative_to(ROOT)} (run python scripts/sync_docs.py)")
+        return 1 if changed else 0
+    for doc in changed:
+        doc.write_text(sync_text(doc.read_text(encoding="utf-8")), encoding="utf-8")
+        print(f"updated {doc.relative_to(ROOT)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
