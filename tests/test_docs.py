@@ -1,0 +1,152 @@
+"""README.md and docs/*.md against the repository: generated blocks equal their results files,
+quoted figures equal the file they cite, and every link and path points to something that exists."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+_spec = importlib.util.spec_from_file_location("sync_docs", ROOT / "scripts" / "sync_docs.py")
+sync_docs = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(sync_docs)
+
+DOCS = sync_docs.documents(ROOT)
+IDS = [str(p.relative_to(ROOT)) for p in DOCS]
+#: folders the commands write into when run: paths there exist only after a run
+OUTPUTS = ("runs/", "results/", "examples/out/", "exercises/out/", "/")
+
+
+def _text(doc: Path) -> str:
+    return doc.read_text(encoding="utf-8")
+
+
+def _prose(text: str) -> str:
+    """``text`` without its fenced code blocks (commands there may name files they create)."""
+    return re.sub(r"```.*?```", "", text, flags=re.S)
+
+
+@pytest.mark.parametrize("doc", DOCS, ids=IDS)
+def test_generated_blocks_equal_their_results_files(doc):
+    text = _text(doc)
+    for source in sync_docs.sources(text):
+        assert sync_docs.render(source, ROOT).strip(), f"{source} renders to nothing"
+    assert sync_docs.sync_text(text, ROOT) == text, f"{doc.name} is stale: run python scripts/sync_docs.py"
+
+
+def test_the_readme_quotes_the_generated_report():
+    text = _text(ROOT / "README.md")
+    assert "docs/results/compare/summary.md#tracking" in sync_docs.sources(text)
+    # CI runs the test command verbatim from the README
+    assert 'pip install -e ".[all]" && flexjoint compare' in text
+    assert 'pip install -e ".[dev]" && pytest' in text
+
+
+def test_a_stale_block_is_found(tmp_path):
+    (tmp_path / "r.md").write_text("# T\n\n## a\n\nnew\n\n## b\n\nother\n")
+    doc = "x\n<!-- generated: r.md#a -->\nold\n<!-- end generated -->\ny\n"
+    synced = sync_docs.sync_text(doc, tmp_path)
+    assert synced == "x\n<!-- generated: r.md#a -->\n\n## a\n\nnew\n\n<!-- end generated -->\ny\n"
+    assert sync_docs.sync_text(synced, tmp_path) == synced
+    with pytest.raises(FileNotFoundError, match="run `"):
+        sync_docs.render("missing.md", tmp_path)
+    with pytest.raises(KeyError, match="no section"):
+        sync_docs.render("r.md#c", tmp_path)
+
+
+def _links(text: str) -> list[str]:
+    return [t for t in re.findall(r"\]\(([^)\s]+)\)", _prose(text)) if not re.match(r"[a-z]+:|#", t)]
+
+
+@pytest.mark.parametrize("doc", DOCS, ids=IDS)
+def test_links_point_to_existing_files(doc):
+    missing = [t for t in _links(_text(doc)) if not (doc.parent / t.split("#")[0]).exists()]
+    assert not missing, f"{doc.name} links to missing files: {missing}"
+
+
+def _expand(path: str) -> list[str]:
+    m = re.search(r"\{([^}]*)\}", path)
+    if not m:
+        return [path]
+    return [p for alt in m.group(1).split(",") for p in _expand(path[: m.start()] + alt + path[m.end() :])]
+
+
+PATH = re.compile(r"`([\w.*{},/-]+/[\w.*{},-]+\.(?:py|md|json|yml|png|csv|txt|zip|toml))`")
+
+
+@pytest.mark.parametrize("doc", DOCS, ids=IDS)
+def test_quoted_paths_exist(doc):
+    missing = []
+    for path in PATH.findall(_prose(_text(doc))):
+        if path.startswith(OUTPUTS):
+            continue
+        for p in _expand(path):
+            if not any(list(base.glob(p)) for base in (ROOT, doc.parent)):
+                missing.append(p)
+    assert not missing, f"{doc.name} names paths that do not exist: {missing}"
+
+
+MODULE = re.compile(r"`((?:flexjoint_gym|baselines)(?:\.\w+)+)")
+
+
+@pytest.mark.parametrize("doc", DOCS, ids=IDS)
+def test_module_names_exist(doc):
+    bad = [m for m in MODULE.findall(_text(doc)) if not _module_file(m)]
+    assert not bad, f"{doc.name} names modules that do not exist: {bad}"
+
+
+def _module_file(dotted: str) -> bool:
+    """``baselines.controllers.smc.TUNED_10MS_GAINS``: some prefix is a module file, and the part
+    right after the package path is that module (not a missing one)."""
+    parts = dotted.split(".")
+    path = ROOT / parts[0]
+    for part in parts[1:]:
+        if (path / part).is_dir():
+            path = path / part
+            continue
+        if (path / f"{part}.py").exists():
+            return True
+        # not a module: an attribute of the package's __init__ (a class or a constant)
+        return (path / "__init__.py").exists() and part in (path / "__init__.py").read_text(encoding="utf-8")
+    return True
+
+
+NUMBERS = ROOT / "docs" / "results" / "teaching" / "numbers.json"
+QUOTE = re.compile(r"(−?\d[\d,]*(?:\.\d+)?(?:·10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+)?)[^\d\[\]`]{0,12}\[`([a-z_][\w.]*)`\]")
+SUPERSCRIPT = str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789")
+
+
+def _value(quoted: str) -> tuple[float, float]:
+    """The figure as printed and half a unit of its last printed digit."""
+    text = quoted.replace("−", "-").replace(",", "")
+    exponent = 0
+    if "·10" in text:
+        text, exp = text.split("·10")
+        exponent = int(exp.translate(SUPERSCRIPT))
+    decimals = len(text.split(".")[1]) if "." in text else 0
+    return float(text) * 10.0**exponent, 0.5 * 10.0 ** (exponent - decimals)
+
+
+@pytest.mark.parametrize("doc", DOCS, ids=IDS)
+def test_quoted_figures_equal_their_results_file(doc):
+    """A figure followed by [`key`] quotes docs/results/teaching/numbers.json: it is that value,
+    rounded as printed."""
+    numbers = json.loads(NUMBERS.read_text(encoding="utf-8"))
+    wrong = []
+    for quoted, key in QUOTE.findall(_text(doc)):
+        if key not in numbers:
+            continue
+        value, half_ulp = _value(quoted)
+        actual = numbers[key]
+        if isinstance(actual, list):
+            ok = any(math.isclose(abs(a), abs(value), abs_tol=half_ulp * 1.0001) for a in actual)
+        else:
+            ok = math.isclose(actual, value, abs_tol=half_ulp * 1.0001)
+        if not ok:
+            wrong.append(f"{quoted} [{key}] = {actual}")
+    assert not wrong, f"{doc.name} quotes figures that differ from {NUMBERS.name}: {wrong}"
