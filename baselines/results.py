@@ -1,7 +1,8 @@
 """Writing results safely: every file through a temporary file and ``os.replace``.
 
 A long run never leaves a half-written result: a reader sees the old file or the new
-one, and an interrupted write leaves no temporary file behind.
+one, and an interrupted write leaves no temporary file behind. Figures go through the same
+path (:func:`baselines.reporting.save_figure`).
 """
 
 from __future__ import annotations
@@ -65,8 +66,3 @@ def json_safe(obj: Any) -> Any:
 def write_json(path: Path, obj: Any, indent: int = 2) -> None:
     """``json_safe(obj)`` as strict JSON (no NaN tokens), written atomically."""
     write_atomic(path, json.dumps(json_safe(obj), indent=indent, allow_nan=False) + "\n")
-
-
-def save_figure(fig: Any, path: Path, dpi: int = 110) -> None:
-    """Save a matplotlib figure atomically (the format follows the path's suffix)."""
-    replace_atomic(path, lambda tmp: fig.savefig(tmp, dpi=dpi, bbox_inches="tight", format=Path(path).suffix[1:]))

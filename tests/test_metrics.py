@@ -14,6 +14,8 @@ import pytest
 
 import flexjoint_gym  # noqa: F401 - registers FlexibleJoint-v0
 from baselines.benchmark.metrics import (
+    DEFAULT_TRANSIENT_TIME,
+    STEADY_FROM,
     EpisodeMetrics,
     Trajectory,
     compute_metrics,
@@ -54,7 +56,7 @@ def test_closed_forms(synthetic):
     rmse = math.sqrt(0.005 * (1 - math.exp(-2 * T_END)) / T_END)
     assert m.e1_rmse == pytest.approx(rmse, rel=1e-6)
     assert m.e2_rmse == pytest.approx(rmse, rel=1e-6)
-    t0 = 2.0
+    t0 = STEADY_FROM  # the one steady window, 5 s
     rmse_after = math.sqrt(0.005 * (math.exp(-2 * t0) - math.exp(-2 * T_END)) / (T_END - t0))
     assert m.e1_rmse_after == pytest.approx(rmse_after, rel=1e-6)
     assert m.e1_max == pytest.approx(0.1)
@@ -73,6 +75,12 @@ def test_closed_forms(synthetic):
     assert compute_metrics(t, e1, e2, u, max_torque=U0 / 0.9995).saturation_fraction == 1.0  # 0.999 · limit
     # no σ given: not applicable
     assert math.isnan(m.sigma_entry_time) and m.sigma_stays is None
+
+
+def test_the_steady_window_is_the_one_of_the_evaluation():
+    from baselines.benchmark import evaluation
+
+    assert DEFAULT_TRANSIENT_TIME == STEADY_FROM == evaluation.STEADY_FROM == 5.0
 
 
 def test_pure_functions_agree_with_the_dataclass(synthetic):

@@ -4,9 +4,12 @@ import os
 from pathlib import Path
 
 import pytest
-from _training import temporary_files
 
 from baselines import results
+
+
+def temporary_files(folder: Path) -> list[Path]:
+    return [p for p in folder.rglob("*") if ".tmp" in p.name]
 
 
 def test_write_atomic_replaces_or_keeps_the_old_file(tmp_path, monkeypatch):

@@ -1,21 +1,23 @@
-"""The benchmark: every controller and agent, on the same scenarios, through the same rollout.
+"""The benchmark: every controller and agent, on the same conditions, through the one evaluation.
 
-``flexjoint compare`` runs each policy on each condition for several seeds with
-:func:`baselines.benchmark.metrics.rollout` and scores every episode with
-:func:`baselines.benchmark.metrics.episode_metrics`. Across seeds it reports the interquartile mean
-(IQM, the mean of the middle half, as rliable recommends) with a 95% percentile-bootstrap
-confidence interval. An episode that terminates (the state ran away) is counted as
-*diverged* and left out of the statistics, never averaged in. An episode whose error never
-settles below 0.01 rad counts with a settling time of its whole duration.
+``flexjoint compare`` runs each policy of :data:`POLICIES` on each condition of
+:data:`~baselines.benchmark.conditions.CONDITIONS` for several seeds with
+:func:`baselines.benchmark.evaluation.evaluate`, which scores every episode on the one
+steady window (t ≥ :data:`~baselines.benchmark.evaluation.STEADY_FROM` = 5 s) and flags the
+failed ones (diverged, or lost track: steady RMSE of e1 above 0.1 rad). Across seeds it
+reports the interquartile mean with a 95% percentile-bootstrap confidence interval
+(:mod:`baselines.benchmark.statistics`) over the episodes that did not fail; the failed
+ones are counted in the tables, never averaged in. An episode whose error never settles
+below 0.01 rad counts with a settling time of its whole duration.
 
 The policies are built for each condition from the *nominal* model: under parameter
-mismatch the controllers keep the nominal parameters while the plant changes. The
-conditions are in :data:`CONDITIONS`; the policies in :data:`POLICIES`.
+mismatch the controllers keep the nominal parameters while the plant changes.
 
-Outputs, in ``--out`` (every file written atomically): ``episodes.csv`` (one row per
-episode), ``summary.json`` and ``summary.md`` (IQM and CI per policy and condition, and the
-winner of each condition), ``bars_<metric>.png`` (a bar chart per metric) and
-``trajectories.png`` (every policy on one nominal episode).
+Outputs, in ``--out`` (every file written atomically; the names are stable, the docs quote
+them): ``episodes.csv`` (one row per episode), ``summary.json`` and ``summary.md`` (IQM
+and CI per policy and condition, the failure counts, and the winner of each condition),
+``bars_<metric>.png`` (a bar chart per metric) and ``trajectories.png`` (every policy on
+one nominal episode).
 """
 
 from __future__ import annotations
@@ -24,60 +26,34 @@ import argparse
 import csv
 import io
 import json
-import math
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
-import numpy as np
-
-import flexjoint_gym  # noqa: F401
-from baselines.benchmark.metrics import episode_metrics, rollout
+from baselines.benchmark.conditions import CONDITIONS, get_condition
+from baselines.benchmark.evaluation import LOST_TRACK_RMSE, STEADY_FROM, Episodes, evaluate
+from baselines.benchmark.statistics import summarize
+from baselines.reporting import format_interval
 from baselines.results import json_safe, write_atomic
-from flexjoint_gym.disturbances import RandomDisturbance
 
-ENV_ID = "FlexibleJoint-v0"
-MISMATCHED = ("k", "I", "J", "m")
+__all__ = [
+    "METRICS",
+    "POLICIES",
+    "STEADY_FROM",
+    "add_arguments",
+    "available_policies",
+    "episode_rows",
+    "main",
+    "markdown",
+    "policy_builder",
+    "run_suite",
+    "write_outputs",
+]
 
-
-@dataclass(frozen=True)
-class Condition:
-    """A benchmark condition: a scenario and the env keywords that change it.
-
-    ``mismatch`` draws the plant's k, I, J and m in ±mismatch (relative) each episode,
-    while every controller keeps the nominal model.
-    """
-
-    name: str
-    scenario: str
-    env_kwargs: tuple = ()
-    mismatch: float = 0.0
-    robustness: bool = False
-
-    def make_env(self, *, nominal: bool = False) -> gym.Env:
-        kwargs = dict(self.env_kwargs)
-        if self.mismatch and not nominal:
-            kwargs["param_randomization"] = {name: self.mismatch for name in MISMATCHED}
-        return gym.make(ENV_ID, scenario=self.scenario, **kwargs)
-
-
-CONDITIONS: dict[str, Condition] = {
-    c.name: c
-    for c in (
-        Condition("tracking", "tracking"),
-        Condition("paper-regulation", "paper-regulation"),
-        Condition("paper-tracking-0.5hz", "paper-tracking-0.5hz"),
-        Condition("paper-tracking-1hz", "paper-tracking-1hz"),
-        Condition("mismatch-20%", "tracking", mismatch=0.2, robustness=True),
-        Condition("mismatch-40%", "tracking", mismatch=0.4, robustness=True),
-        Condition("disturbance-x2", "tracking", (("disturbance", RandomDisturbance(bound=0.8)),), robustness=True),
-        Condition("noise", "tracking", (("observation_noise", (1e-3, 1e-2, 1e-3, 1e-2)),), robustness=True),
-        Condition("dt-20ms", "tracking", (("dt", 0.02),), robustness=True),
-        Condition("torque-40Nm", "tracking", (("max_torque", 40.0),), robustness=True),
-    )
-}
+#: The condition whose first seed is drawn in ``trajectories.png``.
+OVERLAY_CONDITION = "tracking"
+#: The columns of ``summary.md``.
+TABLE_KEYS = ("e1_rmse", "e1_rmse_after", "torque_rms", "torque_tv_rate", "saturation_fraction")
 
 
 def _smc_paper(env):
@@ -123,10 +99,10 @@ POLICIES: dict[str, Callable] = {
     "sac": _shipped("sac"),
     "td3": _shipped("td3"),
 }
-#: The metrics of the summary table and the bar charts: field, label, lower is better.
+#: The metrics of the summary and the bar charts: field and label (lower is better, but the return).
 METRICS = (
     ("e1_rmse", "RMSE e1 [rad]"),
-    ("e1_rmse_after", "steady RMSE e1, t > 5 s [rad]"),
+    ("e1_rmse_after", f"steady RMSE e1, t ≥ {STEADY_FROM:g} s [rad]"),
     ("e1_iae", "IAE [rad·s]"),
     ("e1_max", "max |e1| [rad]"),
     ("settling_time", "settling time [s]"),
@@ -138,146 +114,83 @@ METRICS = (
     ("saturation_fraction", "at torque limit [fraction]"),
     ("episode_return", "return"),
 )
-STEADY_FROM = 5.0  # s: the SMC's reaching transient lasts 3-4 s
+METRIC_KEYS = tuple(key for key, _ in METRICS)
 
 
-def iqm(values: np.ndarray) -> float:
-    """Interquartile mean: the mean of the middle 50% (25% trimmed from each end)."""
-    v = np.asarray(values, dtype=float)
-    return float(_iqm_rows(v[None, :])[0]) if v.size else math.nan
-
-
-def _iqm_rows(samples: np.ndarray) -> np.ndarray:
-    """The IQM of each row of ``samples`` ``(B, n)``."""
-    n = samples.shape[1]
-    lo, hi = int(math.floor(0.25 * n)), int(math.ceil(0.75 * n))
-    if hi <= lo:
-        lo, hi = 0, n
-    return np.sort(samples, axis=1)[:, lo:hi].mean(axis=1)
-
-
-def bootstrap_ci(values: np.ndarray, n_boot: int = 2000, seed: int = 0) -> tuple[float, float]:
-    """95% percentile-bootstrap confidence interval of the IQM over resampled seeds."""
-    v = np.asarray(values, dtype=float)
-    if v.size == 0:
-        return math.nan, math.nan
-    rng = np.random.default_rng(seed)
-    stats = _iqm_rows(v[rng.integers(0, v.size, (n_boot, v.size))])
-    return float(np.percentile(stats, 2.5)), float(np.percentile(stats, 97.5))
-
-
-def run_episode(policy: Any, env: gym.Env, seed: int) -> tuple[dict[str, Any], Any]:
-    """One scored episode: every metric of :func:`episode_metrics`, plus the return."""
-    traj = rollout(env, policy, seed)
-    row = episode_metrics(traj, transient_time=STEADY_FROM).to_dict()
-    row["episode_return"] = float(np.sum(traj.reward))
-    row["diverged"] = bool(traj.terminated)
-    return row, traj
-
-
-def evaluate(
-    policies: Sequence[str],
-    conditions: Sequence[str],
-    seeds: Sequence[int],
-    progress: bool = True,
-) -> tuple[list[dict[str, Any]], dict[str, Any]]:
-    """Run the suite; returns the per-episode rows and one recorded trajectory per policy."""
-    rows, overlays = [], {}
-    jobs = [(p, c) for c in conditions for p in policies]
-    bar = _progress(len(jobs) * len(seeds), progress)
-    for cond_name, pol_name in ((c, p) for p, c in jobs):
-        cond = CONDITIONS[cond_name]
-        policy = policy_builder(pol_name)(cond.make_env(nominal=True))
-        env = cond.make_env()
-        for seed in seeds:
-            row, traj = run_episode(policy, env, seed)
-            rows.append({"policy": pol_name, "condition": cond_name, "seed": seed, **row})
-            if cond_name == "tracking" and seed == seeds[0]:
-                overlays[pol_name] = traj
-            bar.update(1)
-        env.close()
+def run_suite(
+    policies: Sequence[str], conditions: Sequence[str], seeds: Sequence[int], progress: bool = True
+) -> tuple[dict[str, dict[str, Episodes]], dict[str, Any]]:
+    """Every policy on every condition: ``{condition: {policy: Episodes}}``, and the trajectory
+    of each policy on the first seed of :data:`OVERLAY_CONDITION`."""
+    results: dict[str, dict[str, Episodes]] = {}
+    overlays: dict[str, Any] = {}
+    bar = _progress(len(policies) * len(conditions) * len(seeds), progress)
+    for cond_name in conditions:
+        record = cond_name == OVERLAY_CONDITION
+        results[cond_name] = {}
+        for pol_name in policies:
+            episodes = evaluate(
+                policy_builder(pol_name), get_condition(cond_name), seeds, record=record, progress=bar.update
+            )
+            results[cond_name][pol_name] = episodes
+            if record:
+                overlays[pol_name] = episodes[0].trajectory
     bar.close()
-    return rows, overlays
+    return results, overlays
 
 
-def summarize(rows: list[dict[str, Any]]) -> dict[str, Any]:
-    """IQM and CI per (condition, policy, metric) over the episodes that did not diverge."""
-    out: dict[str, Any] = {}
-    for cond in dict.fromkeys(r["condition"] for r in rows):
-        out[cond] = {}
-        for pol in dict.fromkeys(r["policy"] for r in rows if r["condition"] == cond):
-            eps = [r for r in rows if r["condition"] == cond and r["policy"] == pol]
-            ok = [r for r in eps if not r["diverged"]]
-            entry = {"episodes": len(eps), "diverged": len(eps) - len(ok)}
-            for key, _ in METRICS:
-                if key == "settling_time":  # never settled: counts as the whole episode, not as missing
-                    vals = np.array([r["duration"] if r[key] is None else r[key] for r in ok], dtype=float)
-                else:
-                    vals = np.array([r[key] for r in ok if r[key] is not None], dtype=float)
-                vals = vals[np.isfinite(vals)]
-                entry[key] = {"iqm": iqm(vals), "ci95": bootstrap_ci(vals), "n": int(vals.size)}
-            out[cond][pol] = entry
-        out[cond]["_winner"] = _winner(out[cond])
-    return out
+def episode_rows(results: Mapping[str, Mapping[str, Episodes]]) -> list[dict[str, Any]]:
+    """One flat row per episode (``episodes.csv``): policy, condition, then :meth:`Episode.to_row`."""
+    return [
+        {"policy": pol, "condition": cond, **episode.to_row()}
+        for cond, per_policy in results.items()
+        for pol, episodes in per_policy.items()
+        for episode in episodes
+    ]
 
 
-def _winner(per_policy: dict[str, Any], key: str = "e1_rmse") -> dict[str, Any]:
-    """The policy with the lowest IQM of ``key`` among those that never diverged, and whether
-    its CI separates it from the runner-up."""
-    cands = [(p, e) for p, e in per_policy.items() if not p.startswith("_") and e["diverged"] == 0 and e[key]["n"]]
-    if not cands:
-        return {"policy": None}
-    cands.sort(key=lambda pe: pe[1][key]["iqm"])
-    best, entry = cands[0]
-    clear = len(cands) == 1 or entry[key]["ci95"][1] < cands[1][1][key]["ci95"][0]
-    return {"policy": best, "metric": key, "clear": bool(clear), "runner_up": cands[1][0] if len(cands) > 1 else None}
+def _winner_note(win: Mapping[str, Any]) -> str:
+    if win["policy"] is None:
+        return ""
+    overlap = "" if win["clear"] else f" (CI overlaps {win['runner_up']})"
+    return f" — lowest RMSE e1: **{win['policy']}**{overlap}"
 
 
-def _fmt(entry: dict[str, Any], key: str) -> str:
-    m = entry[key]
-    if not m["n"] or not math.isfinite(m["iqm"]):
-        return "—"
-    lo, hi = m["ci95"]
-    return f"{m['iqm']:.3g} [{lo:.3g}, {hi:.3g}]"
-
-
-def markdown(
-    summary: dict[str, Any],
-    keys: Sequence[str] = ("e1_rmse", "e1_rmse_after", "torque_rms", "torque_tv_rate", "saturation_fraction"),
-) -> str:
+def markdown(summary: Mapping[str, Any], keys: Sequence[str] = TABLE_KEYS) -> str:
+    """The tables of ``summary.md``: one per condition, a row per policy with its failure counts."""
     labels = dict(METRICS)
     lines = []
     for cond, per in summary.items():
-        win = per["_winner"]
-        note = (
-            ""
-            if win["policy"] is None
-            else f" — lowest RMSE e1: **{win['policy']}**"
-            + ("" if win["clear"] else f" (CI overlaps {win['runner_up']})")
-        )
         lines += [
-            f"\n### {cond}{note}\n",
-            "| policy | diverged | " + " | ".join(labels[k] for k in keys) + " |",
-            "|---|---:|" + "---:|" * len(keys),
+            f"\n### {cond}{_winner_note(per['_winner'])}\n",
+            "| policy | episodes | diverged | lost track | " + " | ".join(labels[k] for k in keys) + " |",
+            "|---|---:|---:|---:|" + "---:|" * len(keys),
         ]
-        for pol, entry in per.items():
+        for pol, e in per.items():
             if pol.startswith("_"):
                 continue
-            lines.append(
-                f"| {pol} | {entry['diverged']}/{entry['episodes']} | "
-                + " | ".join(_fmt(entry, k) for k in keys)
-                + " |"
-            )
-    return (
-        "\n".join(lines)
-        + "\n\nIQM over seeds [95% bootstrap CI]; diverged episodes are excluded from the statistics.\n"
+            cells = [str(e["episodes"]), str(e["diverged"]), str(e["lost_track"])]
+            cells += [format_interval(e[k]["iqm"], *e[k]["ci95"]) for k in keys]
+            lines.append(f"| {pol} | " + " | ".join(cells) + " |")
+    note = (
+        "\n\nIQM over seeds [95% bootstrap CI] of the episodes that did not fail. An episode fails if it "
+        f"diverged (the state ran away) or lost track (steady RMSE e1 over t ≥ {STEADY_FROM:g} s above "
+        f"{LOST_TRACK_RMSE:g} rad); failed episodes are counted and excluded from the statistics.\n"
     )
+    return "\n".join(lines) + note
 
 
 def write_outputs(
-    out: Path, rows: list[dict[str, Any]], summary: dict[str, Any], overlays: dict[str, Any], plots: bool = True
+    out: Path,
+    results: Mapping[str, Mapping[str, Episodes]],
+    summary: Mapping[str, Any],
+    overlays: Mapping[str, Any],
+    plots: bool = True,
 ) -> None:
+    """``episodes.csv``, ``summary.json``, ``summary.md`` and (with ``plots``) the figures, in ``out``."""
+    out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    rows = episode_rows(results)
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
     writer.writeheader()
@@ -286,7 +199,7 @@ def write_outputs(
     write_atomic(out / "summary.json", json.dumps(json_safe(summary), indent=2, allow_nan=False))
     write_atomic(out / "summary.md", markdown(summary))
     if plots:
-        from baselines.plots import bar_charts, trajectory_overlay
+        from baselines.reporting import bar_charts, trajectory_overlay
 
         bar_charts(summary, METRICS, out)
         trajectory_overlay(overlays, out / "trajectories.png")
@@ -352,6 +265,7 @@ def available_policies() -> list[str]:
 
 
 def main(args: argparse.Namespace) -> int:
+    """``flexjoint compare``: check the names, run the suite, write and print the tables."""
     policies = args.policies or available_policies()
     for p in policies:
         policy_builder(p)
@@ -361,9 +275,9 @@ def main(args: argparse.Namespace) -> int:
     if args.seeds < 1:
         raise ValueError(f"--seeds must be >= 1, got {args.seeds}")
     seeds = list(range(args.seeds))
-    rows, overlays = evaluate(policies, args.conditions, seeds, progress=not args.no_progress)
-    summary = summarize(rows)
-    write_outputs(Path(args.out), rows, summary, overlays, plots=not args.no_plots)
+    results, overlays = run_suite(policies, args.conditions, seeds, progress=not args.no_progress)
+    summary = summarize(results, METRIC_KEYS)
+    write_outputs(Path(args.out), results, summary, overlays, plots=not args.no_plots)
     print(markdown(summary))
     print(f"wrote {args.out}/episodes.csv, summary.json, summary.md" + ("" if args.no_plots else " and figures"))
     return 0

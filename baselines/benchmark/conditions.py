@@ -7,12 +7,15 @@ policies keep the nominal model while the plant changes.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
+from typing import Any
 
 import gymnasium as gym
 
 import flexjoint_gym
 from flexjoint_gym.disturbances import RandomDisturbance
+from flexjoint_gym.scenarios import Scenario
 
 __all__ = ["CONDITIONS", "MISMATCHED", "Condition", "get_condition"]
 
@@ -26,7 +29,8 @@ class Condition:
 
     Args:
         name: its label in tables.
-        scenario: a scenario name of ``FlexibleJoint-v0`` (:class:`flexjoint_gym.ScenarioName`).
+        scenario: a scenario name of ``FlexibleJoint-v0`` (:class:`flexjoint_gym.ScenarioName`) or
+            a :class:`~flexjoint_gym.scenarios.Scenario`.
         env_kwargs: further keywords of ``gym.make``, as ``(name, value)`` pairs.
         mismatch: draw the plant's k, I, J and m in ±mismatch (relative) each episode, while
             every policy keeps the nominal model.
@@ -34,7 +38,7 @@ class Condition:
     """
 
     name: str
-    scenario: str = "tracking"
+    scenario: str | Scenario = "tracking"
     env_kwargs: tuple = ()
     mismatch: float = 0.0
     robustness: bool = False
@@ -45,6 +49,15 @@ class Condition:
         if self.mismatch and not nominal:
             kwargs["param_randomization"] = {name: self.mismatch for name in MISMATCHED}
         return gym.make(flexjoint_gym.ENV_ID, scenario=self.scenario, **kwargs)
+
+    def with_env(self, name: str | None = None, **env_kwargs: Any) -> Condition:
+        """This condition with further (or replaced) keywords of ``gym.make``, e.g. ``dt=0.001``.
+
+        The new condition is called ``name``, or this one's name followed by the keywords.
+        """
+        merged = {**dict(self.env_kwargs), **env_kwargs}
+        label = name or ", ".join([self.name, *(f"{k}={v!r}" for k, v in env_kwargs.items())])
+        return dataclasses.replace(self, name=label, env_kwargs=tuple(merged.items()))
 
 
 CONDITIONS: dict[str, Condition] = {
@@ -64,11 +77,13 @@ CONDITIONS: dict[str, Condition] = {
 }
 
 
-def get_condition(condition: str | Condition) -> Condition:
-    """A :class:`Condition`, or the one of :data:`CONDITIONS` by name; a scenario name alone is
-    that scenario's nominal condition."""
+def get_condition(condition: str | Scenario | Condition) -> Condition:
+    """A :class:`Condition`, or the one of :data:`CONDITIONS` by name; a scenario (by name or as
+    a :class:`~flexjoint_gym.scenarios.Scenario`) alone is that scenario's nominal condition."""
     if isinstance(condition, Condition):
         return condition
+    if isinstance(condition, Scenario):
+        return Condition(condition.name, condition)
     if condition in CONDITIONS:
         return CONDITIONS[condition]
     try:

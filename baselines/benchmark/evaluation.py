@@ -30,12 +30,17 @@ from typing import Any
 import numpy as np
 
 from baselines.benchmark.conditions import Condition, get_condition
-from baselines.benchmark.metrics import EpisodeMetrics, Trajectory, episode_metrics, rollout
+from baselines.benchmark.metrics import (
+    STEADY_FROM,
+    EpisodeMetrics,
+    Trajectory,
+    episode_metrics,
+    rollout,
+    sliding_surface,
+)
 
 __all__ = ["LOST_TRACK_RMSE", "STEADY_FROM", "Episode", "Episodes", "evaluate", "score"]
 
-#: Start [s] of the steady-state window: ``e1_rmse_after`` is the RMSE of e1 over t ≥ 5 s.
-STEADY_FROM = 5.0
 #: An episode whose steady RMSE of e1 exceeds this [rad] has lost track: it fails.
 LOST_TRACK_RMSE = 0.1
 
@@ -47,7 +52,8 @@ class Episode:
     Attributes:
         seed: the env's reset seed.
         metrics: every metric of :func:`baselines.benchmark.metrics.episode_metrics`, with the
-            steady window at :data:`STEADY_FROM`.
+            steady window at :data:`STEADY_FROM`; the σ fields too if the policy has a sliding
+            surface (the SMC).
         episode_return: the sum of the rewards.
         trajectory: the recorded :class:`Trajectory`, if ``evaluate(..., record=True)``.
     """
@@ -151,9 +157,15 @@ def _build(policy: Any, condition: Condition) -> Any:
         env.close()
 
 
-def score(traj: Trajectory, seed: int, *, record: bool = False) -> Episode:
-    """The :class:`Episode` of a recorded trajectory, on the one steady window."""
-    metrics = episode_metrics(traj, transient_time=STEADY_FROM)
+def score(traj: Trajectory, seed: int, *, policy: Any = None, record: bool = False) -> Episode:
+    """The :class:`Episode` of a recorded trajectory, on the one steady window.
+
+    With a ``policy`` that has a sliding surface (``sliding_variable`` and ``epsilon``, as the
+    SMC), the σ fields of the metrics are filled in as well.
+    """
+    surface = None if policy is None else sliding_surface(policy, traj)
+    sigma, epsilon = (None, None) if surface is None else surface
+    metrics = episode_metrics(traj, sigma=sigma, epsilon=epsilon, transient_time=STEADY_FROM)
     return Episode(int(seed), metrics, float(np.sum(traj.reward)), traj if record else None)
 
 
@@ -170,8 +182,9 @@ def evaluate(
     Args:
         policy: an object with SB3's ``predict`` (a controller, an agent, an SB3 model), or a
             builder ``env -> policy`` that is called once with the condition's *nominal* env.
-        condition: a :class:`Condition`, a name of :data:`~baselines.benchmark.conditions.CONDITIONS`
-            or a scenario name.
+        condition: a :class:`Condition`, a name of :data:`~baselines.benchmark.conditions.CONDITIONS`,
+            a scenario name or a :class:`~flexjoint_gym.scenarios.Scenario`
+            (``get_condition("paper-regulation").with_env(dt=0.001)`` changes its env).
         seeds: the reset seed of each episode.
         record: keep each episode's :class:`Trajectory`.
         progress: called with 1 after each episode (a progress bar's ``update``).
@@ -182,7 +195,9 @@ def evaluate(
     episodes = []
     try:
         for seed in seeds:
-            episodes.append(score(rollout(env, agent, int(seed)), int(seed), record=record))
+            with np.errstate(all="ignore"):  # a run-away episode may overflow before it terminates
+                traj = rollout(env, agent, int(seed))
+            episodes.append(score(traj, int(seed), policy=agent, record=record))
             if progress is not None:
                 progress(1)
     finally:

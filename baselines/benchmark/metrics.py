@@ -1,8 +1,8 @@
 r"""Per-episode metrics, and the one rollout that produces the arrays they are computed from.
 
-This module is the single evaluation path for every controller and agent: the paper
-reproduction (``scripts/reproduce_paper.py``), the SMC tuning (``scripts/tune_smc.py``) and
-the benchmark run an episode with :func:`rollout` and score it with :func:`episode_metrics`.
+:func:`baselines.benchmark.evaluation.evaluate`, the one evaluation of a policy, runs each
+episode with :func:`rollout` and scores it with :func:`episode_metrics`; the benchmark, the
+scripts, the examples and training all go through it.
 
 Sampling conventions
 --------------------
@@ -28,7 +28,8 @@ field                        definition                                         
                              throughout; ``inf`` if the last sample is not below it
 ``steady_amplitude``         max |e1| over the last ``steady_window`` seconds               rad
 ``e1_rmse``                  √(∫ e1² dt / duration), whole episode                          rad
-``e1_rmse_after``            the same over t ≥ ``transient_time``                           rad
+``e1_rmse_after``            the same over t ≥ ``transient_time`` (the steady state,        rad
+                             t ≥ :data:`STEADY_FROM` = 5 s, unless given)
 ``e1_iae``                   ∫ |e1| dt                                                      rad·s
 ``e1_max``                   max |e1|                                                       rad
 ``e2_rmse``                  √(∫ e2² dt / duration)                                         rad/s
@@ -59,6 +60,7 @@ from typing import Any
 import numpy as np
 
 __all__ = [
+    "STEADY_FROM",
     "EpisodeMetrics",
     "Trajectory",
     "compute_metrics",
@@ -77,8 +79,11 @@ __all__ = [
 DEFAULT_THRESHOLD = 0.01
 #: Length [s] of the final window for the steady-state amplitudes.
 DEFAULT_STEADY_WINDOW = 2.0
-#: Samples with t >= this [s] enter ``e1_rmse_after``.
-DEFAULT_TRANSIENT_TIME = 2.0
+#: Start [s] of the steady-state window, the one the whole package uses: ``e1_rmse_after`` is the
+#: RMSE of e1 over t ≥ 5 s (the SMC's reaching transient lasts 3–4 s).
+STEADY_FROM = 5.0
+#: Samples with t >= this [s] enter ``e1_rmse_after``: the steady window, :data:`STEADY_FROM`.
+DEFAULT_TRANSIENT_TIME = STEADY_FROM
 #: |u| >= this fraction of max_torque counts as a step at the torque limit.
 SATURATION_LEVEL = 0.999
 
@@ -255,7 +260,7 @@ def torque_rms(t: np.ndarray, u: np.ndarray) -> float:
 
 def total_variation_rate(t: np.ndarray, u: np.ndarray) -> float:
     """Σ |u_{i+1} − u_i| / duration [N·m/s], the chattering measure."""
-    return float(np.sum(np.abs(np.diff(u)))) / (t[-1] - t[0])
+    return float(np.sum(np.abs(np.diff(u))) / (t[-1] - t[0]))
 
 
 @dataclass(frozen=True)
@@ -327,6 +332,27 @@ UNITS: dict[str, str] = {
 }
 
 
+def _sigma_fields(t: np.ndarray, sigma: Any, epsilon: float, steady_window: float) -> dict[str, Any]:
+    """The σ fields of :class:`EpisodeMetrics`: entry time, whether it stays, inside fraction, steady amplitude."""
+    sigma = np.asarray(sigma, dtype=np.float64)
+    if sigma.shape != t.shape:
+        raise ValueError(f"sigma must have shape {t.shape}, got {sigma.shape}")
+    if not (math.isfinite(epsilon) and epsilon > 0.0):
+        raise ValueError(f"epsilon must be finite and > 0, got {epsilon!r}")
+    inside = np.abs(sigma) < epsilon
+    if inside.any():
+        first = int(np.argmax(inside))
+        fields = {
+            "sigma_entry_time": float(t[first]),
+            "sigma_stays": bool(np.all(inside[first:])),
+            "sigma_inside_fraction": float(np.mean(inside[first:])),
+        }
+    else:
+        fields = {"sigma_entry_time": math.inf, "sigma_stays": False, "sigma_inside_fraction": 0.0}
+    fields["sigma_steady_amplitude"] = steady_amplitude(t, sigma, steady_window)
+    return fields
+
+
 def compute_metrics(
     t: np.ndarray,
     e1: np.ndarray,
@@ -374,24 +400,7 @@ def compute_metrics(
         raise ValueError("pass sigma and epsilon together, or neither")
     duration = float(t[-1] - t[0])
     energy = float(np.sum(u * u * np.diff(t)))
-    sigma_fields: dict[str, Any] = {}
-    if sigma is not None:
-        sigma = np.asarray(sigma, dtype=np.float64)
-        if sigma.shape != (n + 1,):
-            raise ValueError(f"sigma must have shape {(n + 1,)}, got {sigma.shape}")
-        if not (math.isfinite(epsilon) and epsilon > 0.0):
-            raise ValueError(f"epsilon must be finite and > 0, got {epsilon!r}")
-        inside = np.abs(sigma) < epsilon
-        if inside.any():
-            first = int(np.argmax(inside))
-            sigma_fields = {
-                "sigma_entry_time": float(t[first]),
-                "sigma_stays": bool(np.all(inside[first:])),
-                "sigma_inside_fraction": float(np.mean(inside[first:])),
-            }
-        else:
-            sigma_fields = {"sigma_entry_time": math.inf, "sigma_stays": False, "sigma_inside_fraction": 0.0}
-        sigma_fields["sigma_steady_amplitude"] = steady_amplitude(t, sigma, steady_window)
+    sigma_fields = {} if sigma is None else _sigma_fields(t, sigma, epsilon, steady_window)
     return EpisodeMetrics(
         duration=duration,
         n_steps=n,
