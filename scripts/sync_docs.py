@@ -191,7 +191,9 @@ def training_evaluation(manifests: list[dict[str, Any]]) -> str:
         rows.append(
             [
                 m["name"],
-                f"{seeds[0]}–{seeds[-1]}" if seeds == list(range(seeds[0], seeds[-1] + 1)) else ", ".join(map(str, seeds)),
+                f"{seeds[0]}–{seeds[-1]}"
+                if seeds == list(range(seeds[0], seeds[-1] + 1))
+                else ", ".join(map(str, seeds)),
                 f"{e['terminated']}/{len(seeds)}",
                 num(e["e1_rmse"]),
                 num(e["e1_rmse_after"]),

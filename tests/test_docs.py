@@ -117,7 +117,7 @@ def _module_file(dotted: str) -> bool:
 
 
 NUMBERS = ROOT / "docs" / "results" / "teaching" / "numbers.json"
-QUOTE = re.compile(r"(−?\d[\d,]*(?:\.\d+)?(?:·10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+)?)[^\d\[\]`]{0,12}\[`([a-z_][\w.]*)`\]")
+QUOTE = re.compile(r"(−?\d[\d,]*(?:\.\d+)?(?:·10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+)?)(%?)[^\d\[\]`]{0,12}\[`([a-z_][\w.]*)`\]")
 SUPERSCRIPT = str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789")
 
 
@@ -138,10 +138,12 @@ def test_quoted_figures_equal_their_results_file(doc):
     rounded as printed."""
     numbers = json.loads(NUMBERS.read_text(encoding="utf-8"))
     wrong = []
-    for quoted, key in QUOTE.findall(_text(doc)):
+    for quoted, percent, key in QUOTE.findall(_text(doc)):
         if key not in numbers:
             continue
         value, half_ulp = _value(quoted)
+        if percent:
+            value, half_ulp = value / 100, half_ulp / 100
         actual = numbers[key]
         if isinstance(actual, list):
             ok = any(math.isclose(abs(a), abs(value), abs_tol=half_ulp * 1.0001) for a in actual)
