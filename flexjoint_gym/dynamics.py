@@ -26,26 +26,40 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from flexjoint_gym.params import FlexibleJointParams
+from flexjoint_gym.params import FlexibleJointParams, PlantCoefficients
 
+__all__ = [
+    "PlantCoefficients",
+    "accelerations",
+    "derivatives",
+    "energy",
+    "integrate",
+    "integrate_floats",
+    "linearize",
+    "plant_coefficients",
+    "stage_times",
+    "state_derivative",
+]
+
+#: ``math.sin`` (floats) or ``numpy.sin`` (arrays).
 Sin = Callable
 
 
-def accelerations(x1, x2, x3, x4, u, d, coeffs: tuple, sin: Sin = np.sin) -> tuple:
+def accelerations(x1, x2, x3, x4, u, d, coeffs: PlantCoefficients, sin: Sin = np.sin) -> tuple:
     """Link and motor accelerations ``(x2', x4')`` [rad/s²]; the rest of x' is ``(x2, x4)``.
 
     Args:
         x1, x2, x3, x4: the state components (floats or arrays of one shape).
         u: motor torque [N·m].
         d: disturbance on the motor acceleration [rad/s²].
-        coeffs: :func:`plant_coefficients` (or :meth:`FlexibleJointParams.coefficients`).
+        coeffs: :meth:`FlexibleJointParams.coefficients`.
         sin: ``math.sin`` for floats, ``numpy.sin`` for arrays.
     """
-    return _accelerations(x1, x2, x3, x4, coeffs[3] * u, d, coeffs, sin)
+    return _accelerations(x1, x2, x3, x4, coeffs[3] * u, d, coeffs, sin, True)
 
 
-def _accelerations(x1, x2, x3, x4, bu, d, coeffs: tuple, sin: Sin) -> tuple:
-    """:func:`accelerations` given ``bu = u / J`` (computed once per control period by :func:`integrate`)."""
+def _accelerations(x1, x2, x3, x4, bu, d, coeffs: PlantCoefficients, sin: Sin, damped: bool) -> tuple:
+    """:func:`accelerations` given ``bu = u / J``; without the damping terms unless ``damped``."""
     a, k_i, k_j, _, c_l, c_m = coeffs
     twist = x1 - x3
     # Augmented assignments update the fresh temporaries in place when they are arrays
@@ -53,27 +67,22 @@ def _accelerations(x1, x2, x3, x4, bu, d, coeffs: tuple, sin: Sin) -> tuple:
     f1 = sin(x1)
     f1 *= -a
     f1 -= k_i * twist
-    if c_l is not None:
+    if damped:
         f1 -= c_l * x2
     f2 = k_j * twist
     f2 += bu
-    if c_m is not None:
+    if damped:
         f2 -= c_m * x4
     f2 += d
     return f1, f2
 
 
-def plant_coefficients(params: FlexibleJointParams) -> tuple:
-    """:meth:`FlexibleJointParams.coefficients`, with each damping that is zero given as ``None``.
-
-    The integrator then skips the damping terms, which the paper's undamped plant does not
-    need (a sixth of the arithmetic of a step).
-    """
-    a, k_i, k_j, b, c_l, c_m = params.coefficients()
-    return a, k_i, k_j, b, (None if not np.any(c_l) else c_l), (None if not np.any(c_m) else c_m)
+def plant_coefficients(params: FlexibleJointParams) -> PlantCoefficients:
+    """:meth:`FlexibleJointParams.coefficients` (the name this module gave it before; kept for callers)."""
+    return params.coefficients()
 
 
-def derivatives(x1, x2, x3, x4, u, d, coeffs: tuple, sin: Sin = np.sin) -> tuple:
+def derivatives(x1, x2, x3, x4, u, d, coeffs: PlantCoefficients, sin: Sin = np.sin) -> tuple:
     """Time derivative of the state ``(x1', x2', x3', x4')``; arguments as :func:`accelerations`."""
     f1, f2 = accelerations(x1, x2, x3, x4, u, d, coeffs, sin)
     return x2, f1, x4, f2
@@ -85,8 +94,9 @@ def integrate(
     d_stages: Sequence,
     dt: float,
     substeps: int,
-    coeffs: tuple,
+    coeffs: PlantCoefficients,
     sin: Sin = np.sin,
+    damped: bool | None = None,
 ) -> tuple:
     """Advance the state by one control period with classical RK4, u held constant.
 
@@ -104,8 +114,10 @@ def integrate(
         d_stages: ``2 * substeps + 1`` disturbance values [rad/s²].
         dt: control period [s].
         substeps: RK4 steps per control period.
-        coeffs: :func:`plant_coefficients`.
+        coeffs: :meth:`FlexibleJointParams.coefficients`.
         sin: ``math.sin`` for floats, ``numpy.sin`` for arrays.
+        damped: ``coeffs.damped``, when the caller knows it (the environments decide it once
+            per episode); ``False`` skips the damping terms, whose coefficients must then be 0.
 
     Returns:
         The state at ``t + dt`` as a 4-tuple.
@@ -116,16 +128,18 @@ def integrate(
     h6 = h / 6.0
     # Each stage value is formed in a fresh temporary and updated in place (for arrays, one
     # allocation instead of two); the caller's state arrays are never written to.
+    if damped is None:
+        damped = bool(np.any(coeffs[4])) or bool(np.any(coeffs[5]))
     bu = coeffs[3] * u
     for i in range(substeps):
         d0, dm, d1 = d_stages[2 * i], d_stages[2 * i + 1], d_stages[2 * i + 2]
-        a2, a4 = _accelerations(x1, x2, x3, x4, bu, d0, coeffs, sin)
+        a2, a4 = _accelerations(x1, x2, x3, x4, bu, d0, coeffs, sin, damped)
         b1, b3 = _axpy(hh, a2, x2), _axpy(hh, a4, x4)
-        b2, b4 = _accelerations(_axpy(hh, x2, x1), b1, _axpy(hh, x4, x3), b3, bu, dm, coeffs, sin)
+        b2, b4 = _accelerations(_axpy(hh, x2, x1), b1, _axpy(hh, x4, x3), b3, bu, dm, coeffs, sin, damped)
         c1, c3 = _axpy(hh, b2, x2), _axpy(hh, b4, x4)
-        c2, c4 = _accelerations(_axpy(hh, b1, x1), c1, _axpy(hh, b3, x3), c3, bu, dm, coeffs, sin)
+        c2, c4 = _accelerations(_axpy(hh, b1, x1), c1, _axpy(hh, b3, x3), c3, bu, dm, coeffs, sin, damped)
         e1, e3 = _axpy(h, c2, x2), _axpy(h, c4, x4)
-        e2, e4 = _accelerations(_axpy(h, c1, x1), e1, _axpy(h, c3, x3), e3, bu, d1, coeffs, sin)
+        e2, e4 = _accelerations(_axpy(h, c1, x1), e1, _axpy(h, c3, x3), e3, bu, d1, coeffs, sin, damped)
         x1, x2, x3, x4 = (
             _rk4_sum(x1, h6, x2, b1, c1, e1),
             _rk4_sum(x2, h6, a2, b2, c2, e2),
@@ -154,21 +168,21 @@ def _rk4_sum(x, h6: float, k1, k2, k3, k4):
 
 
 def integrate_floats(
-    state: tuple, u: float, d_stages: Sequence, dt: float, substeps: int, coeffs: tuple, first: int = 0
+    state: tuple, u: float, d_stages: Sequence, dt: float, substeps: int, coeffs: PlantCoefficients, first: int = 0
 ) -> tuple:
     """:func:`integrate` for one state of Python floats: the single environment's fast path.
 
-    With both dampings zero (``plant_coefficients`` gives them as ``None``, the default
-    plant) this runs the same RK4 as :func:`integrate` with :func:`accelerations` written
-    out in line, operation for operation in the same order, so the result is bit-identical
+    With both dampings zero (the default plant) this runs the same RK4 as :func:`integrate`
+    with :func:`accelerations` written out in line, operation for operation in the same
+    order, so the result is bit-identical
     (``tests/test_dynamics.py`` checks it) at two thirds of the cost: in CPython the
     function calls are a third of a step's arithmetic. A damped plant goes through
     :func:`integrate` itself. ``d_stages[first:]`` are the disturbance values of
     :func:`integrate` (an offset, so that the env passes its per-episode table unsliced).
     """
     a, k_i, k_j, b, c_l, c_m = coeffs
-    if c_l is not None or c_m is not None:
-        return integrate(state, u, d_stages[first : first + 2 * substeps + 1], dt, substeps, coeffs, math.sin)
+    if c_l or c_m:
+        return integrate(state, u, d_stages[first : first + 2 * substeps + 1], dt, substeps, coeffs, math.sin, True)
     x1, x2, x3, x4 = state
     h = dt / substeps
     hh = 0.5 * h

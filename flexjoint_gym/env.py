@@ -10,7 +10,7 @@ import numpy as np
 from gymnasium import spaces
 
 from flexjoint_gym import core
-from flexjoint_gym.dynamics import integrate_floats, plant_coefficients
+from flexjoint_gym.dynamics import integrate_floats
 from flexjoint_gym.params import FlexibleJointParams
 from flexjoint_gym.reward import reward
 from flexjoint_gym.scenarios import Scenario, ScenarioName, resolve_scenario
@@ -219,7 +219,7 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
         if options and "initial_state" in options:
             ep = ep._replace(x0=_checked_state(options["initial_state"]))
         self._episode = ep
-        self._coeffs = plant_coefficients(ep.params)
+        self._coeffs = ep.params.coefficients()
         self._n_steps = sc.n_steps
         self._tabulate(self._n_steps)
         self._x = tuple(float(v) for v in ep.x0)

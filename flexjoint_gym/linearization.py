@@ -287,7 +287,7 @@ def to_control_nonlinear(
         n_stages = 2 * substeps + 1
 
         def updfcn(t, x, u, p):
-            coeffs = dynamics.plant_coefficients(plant(p))
+            coeffs = plant(p).coefficients()
             d = float(u[1])
             nxt = dynamics.integrate(
                 tuple(float(v) for v in x), float(u[0]), [d] * n_stages, dt, substeps, coeffs, math.sin

@@ -9,8 +9,13 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
+
+from flexjoint_gym.validation import check_real_array
+
+__all__ = ["FlexibleJointParams", "PlantCoefficients", "Scalar"]
 
 #: A scalar, or one value per environment of a batch (shape ``(N,)``).
 Scalar = float | np.ndarray
@@ -19,15 +24,30 @@ _POSITIVE_FIELDS = ("m", "k", "l", "g", "I", "J")
 _NONNEGATIVE_FIELDS = ("link_damping", "motor_damping")
 
 
-def _check(name: str, value: Scalar, *, strictly_positive: bool) -> None:
-    arr = np.asarray(value, dtype=float)
-    if arr.ndim > 1:
-        raise ValueError(f"FlexibleJointParams.{name} must be a scalar or a 1-D array, got shape {arr.shape}")
-    bad = ~np.isfinite(arr) | ((arr <= 0.0) if strictly_positive else (arr < 0.0))
-    if np.any(bad):
-        rng = "> 0 and finite" if strictly_positive else ">= 0 and finite"
-        first = arr.reshape(-1)[np.argmax(bad.reshape(-1))]
-        raise ValueError(f"FlexibleJointParams.{name} must be {rng}, got {first!r}")
+class PlantCoefficients(NamedTuple):
+    """The coefficients of the state equations (:mod:`flexjoint_gym.dynamics`), one form.
+
+    Each is a float, or an ``(N,)`` array for a batch of plants; the dampings are numbers
+    (0.0 for the paper's undamped plant), never ``None``. Computed once per episode by
+    :meth:`FlexibleJointParams.coefficients`, so that the integrator's inner loop does no
+    division.
+    """
+
+    a: Scalar  #: m g l / I [1/s²], gravity
+    k_i: Scalar  #: k / I [1/s²], the spring on the link
+    k_j: Scalar  #: k / J [1/s²], the spring on the motor
+    b: Scalar  #: 1 / J [1/(kg·m²)], the input gain
+    c_l: Scalar  #: c_l / I [1/s], the link damping
+    c_m: Scalar  #: c_m / J [1/s], the motor damping
+
+    @property
+    def damped(self) -> bool:
+        """Whether either damping is nonzero (anywhere in a batch).
+
+        The integrator skips the damping terms of an undamped plant (a sixth of the
+        arithmetic of a step); the environments decide this once per episode.
+        """
+        return bool(np.any(self.c_l)) or bool(np.any(self.c_m))
 
 
 @dataclass(frozen=True)
@@ -61,9 +81,9 @@ class FlexibleJointParams:
 
     def __post_init__(self) -> None:
         for name in _POSITIVE_FIELDS:
-            _check(name, getattr(self, name), strictly_positive=True)
+            check_real_array("FlexibleJointParams", name, getattr(self, name), low=0.0, strict=True, max_ndim=1)
         for name in _NONNEGATIVE_FIELDS:
-            _check(name, getattr(self, name), strictly_positive=False)
+            check_real_array("FlexibleJointParams", name, getattr(self, name), low=0.0, max_ndim=1)
         sizes = {np.size(getattr(self, f.name)) for f in dataclasses.fields(self)} - {1}
         if len(sizes) > 1:
             raise ValueError(
@@ -97,14 +117,14 @@ class FlexibleJointParams:
         sizes = {np.size(getattr(self, f.name)) for f in dataclasses.fields(self) if np.ndim(getattr(self, f.name))}
         return sizes.pop() if sizes else None
 
-    def coefficients(self) -> tuple:
+    def coefficients(self) -> PlantCoefficients:
         """The coefficients used by :func:`flexjoint_gym.dynamics.derivatives`.
 
-        ``(m g l / I, k / I, k / J, 1 / J, c_l / I, c_m / J)``, floats or ``(N,)`` arrays.
-        Computed once per episode so that the integrator's inner loop does no division.
+        ``PlantCoefficients(m g l / I, k / I, k / J, 1 / J, c_l / I, c_m / J)``, floats, or
+        ``(N,)`` arrays when a field is an array.
         """
         if self.batch_size is None:
-            return (
+            return PlantCoefficients(
                 float(self.gravity_coefficient),
                 float(self.link_stiffness),
                 float(self.motor_stiffness),
@@ -114,7 +134,7 @@ class FlexibleJointParams:
             )
         n = self.batch_size
         as_arr = lambda v: np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy()  # noqa: E731
-        return (
+        return PlantCoefficients(
             as_arr(self.gravity_coefficient),
             as_arr(self.link_stiffness),
             as_arr(self.motor_stiffness),

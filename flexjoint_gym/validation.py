@@ -1,49 +1,160 @@
 """Validation of user input, with one error wording.
 
-Every check raises ``ValueError`` (``TypeError`` for a value of the wrong kind) with a message
-that names the owner and the parameter, shows the value, and states the valid range::
+Every check raises ``ValueError`` (``TypeError`` for a value of the wrong kind, such as a
+string where a ``FlexibleJointParams`` is expected) with a message that names the owner and
+the parameter, states the valid range and shows the value::
 
     Sine.frequency must be >= 0.0 and finite, got -1.0
+    Scenario.substeps must be an integer >= 1 and <= 1000, got 0
+    FlexibleJointEnv.render_mode must be one of 'human', 'rgb_array' or None, got 'rgb'
+
+``owner`` is the class (or function) the value is given to, ``name`` its parameter. Each check
+returns the value in its normalized form (a float, an int, a tuple, an array, an enum member),
+so that a constructor validates and converts in one line.
 """
 
 from __future__ import annotations
 
-import math
 import numbers
+from collections.abc import Iterable
+from enum import Enum
+from typing import Any, TypeVar
 
-__all__ = ["check_count", "check_range", "check_real"]
+import numpy as np
+
+__all__ = [
+    "check_array",
+    "check_bool",
+    "check_choice",
+    "check_count",
+    "check_enum",
+    "check_instance",
+    "check_int",
+    "check_range",
+    "check_real",
+    "check_real_array",
+    "check_state",
+]
+
+_T = TypeVar("_T")
+_E = TypeVar("_E", bound=Enum)
+
+
+def _bounds_text(low: float | None, strict: bool, high: float | None, high_strict: bool = True) -> str:
+    """``">= 0.0 and < 1.0 and finite"``: the valid range, as every message states it."""
+    bounds = [f"{'>' if strict else '>='} {low}"] if low is not None else []
+    if high is not None:
+        bounds.append(f"{'<' if high_strict else '<='} {high}")
+    return " and ".join(bounds + ["finite"])
+
+
+def _outside(x: Any, low: float | None, strict: bool, high: float | None, high_strict: bool = True) -> Any:
+    """True (elementwise, for arrays) where ``x`` is not finite or outside the bounds."""
+    bad = ~np.isfinite(x)
+    if low is not None:
+        bad = bad | ((x <= low) if strict else (x < low))
+    if high is not None:
+        bad = bad | ((x >= high) if high_strict else (x > high))
+    return bad
 
 
 def check_real(
-    owner: str, name: str, value, *, low: float | None = None, strict: bool = False, high: float | None = None
+    owner: str,
+    name: str,
+    value: Any,
+    *,
+    low: float | None = None,
+    strict: bool = False,
+    high: float | None = None,
+    high_strict: bool = True,
 ) -> float:
-    """``value`` as a float, or ValueError naming ``owner.name``, the value and the valid range.
+    """``value`` as a float, or ValueError naming ``owner.name``, the valid range and the value.
 
-    The value must be finite, ``> low`` (``strict``) or ``>= low`` when ``low`` is given, and
-    ``< high`` when ``high`` is given.
+    The value must be a finite real number (not a bool), ``> low`` (``strict``) or ``>= low``
+    when ``low`` is given, and ``< high`` (``high_strict``, the default) or ``<= high`` when
+    ``high`` is given.
     """
-    bounds = ([f"{'>' if strict else '>='} {low}"] if low is not None else []) + (
-        [f"< {high}"] if high is not None else []
-    )
-    valid = " and ".join(bounds + ["finite"])
+    valid = _bounds_text(low, strict, high, high_strict)
+    if isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{owner}.{name} must be a real number ({valid}), got {value!r}")
     try:
         x = float(value)
     except (TypeError, ValueError):
         raise ValueError(f"{owner}.{name} must be a real number ({valid}), got {value!r}") from None
-    below = low is not None and (x <= low if strict else x < low)
-    if isinstance(value, bool) or not math.isfinite(x) or below or (high is not None and x >= high):
+    if _outside(x, low, strict, high, high_strict):
         raise ValueError(f"{owner}.{name} must be {valid}, got {value!r}")
     return x
 
 
-def check_count(owner: str, name: str, value) -> int:
-    """``value`` as an int ``>= 1``, or ValueError naming ``owner.name``."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
-        raise ValueError(f"{owner}.{name} must be an integer >= 1, got {value!r}")
+def check_int(owner: str, name: str, value: Any, *, low: int | None = None, high: int | None = None) -> int:
+    """``value`` as an int with ``low <= value <= high`` (each bound optional), else ValueError.
+
+    Python and numpy integers are accepted; bools, floats (even ``2.0``) and strings are not.
+    """
+    bounds = ([f">= {low}"] if low is not None else []) + ([f"<= {high}"] if high is not None else [])
+    valid = " and ".join(["an integer"] + bounds)
+    is_int = isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))
+    if not is_int or (low is not None and value < low) or (high is not None and value > high):
+        raise ValueError(f"{owner}.{name} must be {valid}, got {value!r}")
     return int(value)
 
 
-def check_range(owner: str, name: str, value, *, low: float | None = None) -> tuple[float, float]:
+def check_count(owner: str, name: str, value: Any) -> int:
+    """``value`` as an int ``>= 1`` (a count, a size, a number of steps), else ValueError."""
+    return check_int(owner, name, value, low=1)
+
+
+def check_bool(owner: str, name: str, value: Any) -> bool:
+    """``value`` if it is a bool (Python or numpy), else ValueError: ``1`` or ``"yes"`` is not a flag."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{owner}.{name} must be True or False, got {value!r}")
+    return bool(value)
+
+
+def check_instance(owner: str, name: str, value: Any, cls: type[_T]) -> _T:
+    """``value`` if it is an instance of ``cls``, else TypeError naming the type given."""
+    if not isinstance(value, cls):
+        raise TypeError(f"{owner}.{name} must be a {cls.__name__}, got {type(value).__name__}: {value!r}")
+    return value
+
+
+def check_choice(owner: str, name: str, value: Any, choices: Iterable[Any]) -> Any:
+    """``value`` if it is one of ``choices`` (``None`` may be one), else ValueError listing them.
+
+    For a mode that is an :class:`enum.Enum`, use :func:`check_enum`.
+    """
+    choices = tuple(choices)
+    if any(value is c or (c is not None and value == c) for c in choices):
+        return value
+    raise ValueError(f"{owner}.{name} must be {_one_of(choices)}, got {value!r}")
+
+
+def _one_of(choices: tuple) -> str:
+    names = [repr(c) for c in choices if c is not None]
+    text = ", ".join(names)
+    if None in choices:
+        text = f"{text} or None"
+    return f"one of {text}" if len(choices) > 1 else text
+
+
+def check_enum(owner: str | None, name: str, value: Any, enum: type[_E]) -> _E:
+    """The member of ``enum`` that ``value`` is or whose value it equals, else ValueError.
+
+    A typo raises and never picks another branch. The message lists the valid values;
+    ``owner`` may be ``None`` for a free-standing parameter (``switching must be ...``).
+    """
+    if isinstance(value, enum):
+        return value
+    for member in enum:
+        if value == member.value and not isinstance(value, (bool, np.bool_)):
+            return member
+    valid = ", ".join(repr(m.value) for m in enum)
+    article = "an" if enum.__name__[0] in "AEIOU" else "a"
+    where = name if owner is None else f"{owner}.{name}"
+    raise ValueError(f"{where} must be {article} {enum.__name__} or one of {valid}, got {value!r}")
+
+
+def check_range(owner: str, name: str, value: Any, *, low: float | None = None) -> tuple[float, float]:
     """A ``(low, high)`` pair of finite floats with ``low <= high`` (and both ``>= low``)."""
     try:
         lo, hi = value
@@ -54,3 +165,53 @@ def check_range(owner: str, name: str, value, *, low: float | None = None) -> tu
     if lo > hi:
         raise ValueError(f"{owner}.{name} must have low <= high, got {value!r}")
     return lo, hi
+
+
+def check_real_array(
+    owner: str,
+    name: str,
+    value: Any,
+    *,
+    low: float | None = None,
+    strict: bool = False,
+    high: float | None = None,
+    max_ndim: int | None = None,
+) -> np.ndarray:
+    """``value`` as a float64 array whose every entry is finite and within the bounds.
+
+    ``max_ndim`` limits the number of axes (1: a scalar or an ``(N,)`` array). The message names
+    the first offending entry.
+    """
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{owner}.{name} must be real numbers, got {value!r}") from None
+    if max_ndim is not None and arr.ndim > max_ndim:
+        kind = "a scalar" if max_ndim == 0 else f"a scalar or a {max_ndim}-D array"
+        raise ValueError(f"{owner}.{name} must be {kind}, got shape {arr.shape}")
+    bad = _outside(arr, low, strict, high)
+    if np.any(bad):
+        first = float(arr.reshape(-1)[np.argmax(np.reshape(bad, -1))])
+        raise ValueError(f"{owner}.{name} must be {_bounds_text(low, strict, high)}, got {first!r}")
+    return arr
+
+
+def check_array(owner: str, name: str, value: Any, shape: tuple[int, ...], *, what: str = "") -> np.ndarray:
+    """``value`` as a float64 array of exactly ``shape`` with finite entries, else ValueError.
+
+    ``what`` describes the entries in the message, e.g. ``"(x1, x2, x3, x4)"``.
+    """
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        arr = None
+    if arr is None or arr.shape != shape or not np.all(np.isfinite(arr)):
+        size = " x ".join(str(n) for n in shape) if len(shape) != 1 else str(shape[0])
+        detail = f" {what}" if what else ""
+        raise ValueError(f"{owner}.{name} must be {size} finite numbers{detail}, got {value!r}")
+    return arr
+
+
+def check_state(owner: str, name: str, value: Any) -> np.ndarray:
+    """A plant state: 4 finite numbers ``(x1, x2, x3, x4)`` [rad, rad/s, rad, rad/s], as a float64 array."""
+    return check_array(owner, name, value, (4,), what="(x1, x2, x3, x4)")

@@ -19,8 +19,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from flexjoint_gym import core
-from flexjoint_gym.dynamics import integrate, plant_coefficients
-from flexjoint_gym.params import FlexibleJointParams
+from flexjoint_gym.dynamics import integrate
+from flexjoint_gym.params import FlexibleJointParams, PlantCoefficients
 from flexjoint_gym.reward import reward
 from flexjoint_gym.scenarios import Scenario, ScenarioName, resolve_scenario
 
@@ -98,6 +98,13 @@ class FlexibleJointVectorEnv(VectorEnv):
         self._renderer = None
         self._x: np.ndarray | None = None
 
+    @property
+    def state(self) -> np.ndarray:
+        """The true states of the copies, a float64 ``(N, 4)`` array (a copy)."""
+        if self._x is None:
+            raise RuntimeError("call reset() before reading the state")
+        return self._x.T.copy()
+
     # -- Gymnasium API ----------------------------------------------------------------------
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
         n = self.num_envs
@@ -124,9 +131,11 @@ class FlexibleJointVectorEnv(VectorEnv):
         first_ref = sc.reference.prepare(sc.reference.sample(np.random.default_rng(0)))
         self._ref_prepared = np.zeros((n, first_ref.shape[-1]), order="F")
         self._dist_theta = np.zeros((n, sc.disturbance.n_params), order="F")
-        # Randomization is relative, so a damping that is zero stays zero (None: skipped).
-        coeffs = plant_coefficients(sc.params)
-        self._coeffs = tuple(None if c is None else np.full(n, c) for c in coeffs) if self._randomized else coeffs
+        # Randomization is relative, so a damping that is zero stays zero: whether the integrator
+        # needs the damping terms is decided here, once, for every episode of every copy.
+        coeffs = sc.params.coefficients()
+        self._damped = coeffs.damped
+        self._coeffs = PlantCoefficients(*(np.full(n, c) for c in coeffs)) if self._randomized else coeffs
         self._noise = np.zeros((n, self._n_steps + 1, 4), np.float32) if sc.has_noise else None
         self._drawn = [{} for _ in range(n)]
         self._autoreset = np.zeros(n, dtype=bool)
@@ -152,7 +161,7 @@ class FlexibleJointVectorEnv(VectorEnv):
         sc = self.scenario
         d = self._disturbance_at_stages()
         with np.errstate(invalid="ignore", over="ignore"):
-            x = integrate(tuple(self._x), u, d, self.dt, sc.substeps, self._coeffs, np.sin)
+            x = integrate(tuple(self._x), u, d, self.dt, sc.substeps, self._coeffs, np.sin, self._damped)
             self._x = np.stack(x)
             self._k += 1
             ref = self._reference()
@@ -231,10 +240,10 @@ class FlexibleJointVectorEnv(VectorEnv):
         self._ref_prepared[idx] = sc.reference.prepare(ep.reference_theta)
         self._dist_theta[idx] = ep.disturbance_theta
         if self._randomized:
+            used = len(self._coeffs) if self._damped else 4  # an undamped plant's dampings stay 0
             for i, params in zip(idx, ep.params, strict=True):
-                for c, value in zip(self._coeffs, params.coefficients(), strict=False):
-                    if c is not None:
-                        c[i] = value
+                for c, value in zip(self._coeffs[:used], params.coefficients()[:used], strict=True):
+                    c[i] = value
         if self._noise is not None:
             self._noise[idx] = ep.noise
         for i, drawn in zip(idx, ep.drawn_params, strict=True):

@@ -14,7 +14,6 @@ from flexjoint_gym.dynamics import (
     integrate,
     integrate_floats,
     linearize,
-    plant_coefficients,
     stage_times,
     state_derivative,
 )
@@ -177,6 +176,32 @@ def test_derivatives_match_the_written_out_model():
         )
 
 
+@settings(max_examples=100, deadline=None)
+@given(
+    x=st.lists(st.floats(-20, 20), min_size=4, max_size=4),
+    u=st.floats(-1e3, 1e3),
+    d=st.lists(st.floats(-5, 5), min_size=5, max_size=5),
+)
+def test_skipping_the_zero_dampings_changes_no_bit(x, u, d):
+    """integrate(damped=False), the undamped plant's fast path, is the full formula with c = 0."""
+    coeffs = FlexibleJointParams().coefficients()
+    assert not coeffs.damped
+    full = integrate(tuple(x), u, d, 0.01, 2, coeffs, math.sin, damped=True)
+    assert integrate(tuple(x), u, d, 0.01, 2, coeffs, math.sin, damped=False) == full
+    assert integrate(tuple(x), u, d, 0.01, 2, coeffs, math.sin) == full  # decided from coeffs
+    batch = integrate(tuple(np.array([x, x]).T), np.array([u, u]), np.array([d, d]).T, 0.01, 2, coeffs, np.sin)
+    np.testing.assert_array_equal(np.array(batch).T, [full, full])
+
+
+def test_plant_coefficients_is_the_params_coefficients():
+    """The former name: the one typed form, dampings as numbers (0.0, never None)."""
+    from flexjoint_gym.dynamics import plant_coefficients
+
+    for p in (FlexibleJointParams(), FlexibleJointParams(link_damping=0.2)):
+        assert plant_coefficients(p) == p.coefficients()
+        assert all(isinstance(c, float) for c in plant_coefficients(p))
+
+
 def test_stage_times_shapes():
     assert stage_times(0.5, 0.01, 2).shape == (5,)
     np.testing.assert_allclose(stage_times(0.5, 0.01, 2), 0.5 + np.arange(5) * 0.0025)
@@ -196,7 +221,7 @@ def test_stage_times_shapes():
 def test_the_float_fast_path_is_bit_identical_to_integrate(x, u, d, substeps, dt, k, damped):
     """integrate_floats (the single env's step) is integrate, operation for operation."""
     p = FlexibleJointParams(k=k, link_damping=0.3 if damped else 0.0)
-    coeffs = plant_coefficients(p)
+    coeffs = p.coefficients()
     table = [0.7] * 3 + d  # an offset into a longer table, as the env passes it
     stages = table[3 : 3 + 2 * substeps + 1]
     reference = integrate(tuple(x), u, stages, dt, substeps, coeffs, math.sin)

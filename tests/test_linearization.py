@@ -11,7 +11,7 @@ import pytest
 import flexjoint_gym  # noqa: F401
 from flexjoint_gym import FlexibleJointParams
 from flexjoint_gym.disturbances import ZeroDisturbance
-from flexjoint_gym.dynamics import integrate, plant_coefficients, state_derivative
+from flexjoint_gym.dynamics import integrate, state_derivative
 from flexjoint_gym.linearization import (
     Output,
     equilibrium,
@@ -194,7 +194,7 @@ def test_discrete_nonlinear_system_is_the_env_step():
     resp = control.input_output_response(sys, T, U, states[0])
     np.testing.assert_allclose(resp.states.T, np.array(states), atol=1e-12)
     # the same step as flexjoint_gym.dynamics.integrate
-    coeffs = plant_coefficients(params)
+    coeffs = params.coefficients()
     one = integrate(tuple(states[0]), U[0, 0], [0.0] * 5, 0.01, 2, coeffs, math.sin)
     np.testing.assert_allclose(resp.states[:, 1], one, atol=1e-15)
 

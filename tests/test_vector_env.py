@@ -164,4 +164,4 @@ def test_vector_info_arrays_cannot_be_written_into_the_env():
     for key in ("state", "reference", "disturbance"):
         with pytest.raises(ValueError, match="read-only"):
             info[key][(0,) * info[key].ndim] = 1.0
-    np.testing.assert_array_equal(vec._x.T, before)
+    np.testing.assert_array_equal(vec.state, before)
