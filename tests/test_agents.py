@@ -9,7 +9,7 @@ pytest.importorskip("stable_baselines3")
 import torch  # noqa: E402
 
 from baselines.rl.agents import SHIPPED_DIR, AgentPolicy, load_shipped, shipped  # noqa: E402
-from baselines.rl.train import evaluate_agent  # noqa: E402
+from baselines.rl.train import evaluation_record  # noqa: E402
 
 AGENTS = sorted(shipped())
 
@@ -37,9 +37,8 @@ def test_shipped_agent_reaches_its_manifest_figures(name):
     policy = load_shipped(name)
     assert isinstance(policy, AgentPolicy)
     expected = manifest["evaluation"]
-    got = evaluate_agent(policy, manifest["scenario"], len(expected["seeds"]), first_seed=expected["seeds"][0])
-    for key in ("e1_rmse", "e1_rmse_after", "torque_rms", "torque_tv_rate"):
-        assert got[key] == pytest.approx(expected[key], rel=1e-3), key
+    got = evaluation_record(policy, manifest["scenario"], len(expected["seeds"]), first_seed=expected["seeds"][0])
+    assert got == expected  # the same episodes, through the one evaluation: the same figures, exactly
     action, state = policy.predict(np.zeros(9, np.float32))
     assert action.shape == (1,) and np.all(np.abs(action) <= 1.0) and state is not None
 

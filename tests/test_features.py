@@ -20,6 +20,8 @@ pytest.importorskip("stable_baselines3")
 import flexjoint_gym  # noqa: E402, F401 - registers FlexibleJoint-v0
 from baselines.benchmark.metrics import rollout  # noqa: E402
 from baselines.rl import features as feat  # noqa: E402
+from baselines.rl.actions import ActionMap  # noqa: E402
+from baselines.rl.vec_env import FeatureVecEnv  # noqa: E402
 from baselines.rl.agents import AgentPolicy  # noqa: E402
 from flexjoint_gym.params import FlexibleJointParams  # noqa: E402
 from flexjoint_gym.sb3 import SB3VecEnv  # noqa: E402
@@ -55,9 +57,9 @@ def _policy(model: RecordingModel, dt: float = 0.01, action_map=None, feature_se
     )
 
 
-DIRECT = feat.ActionMap()
+DIRECT = ActionMap()
 # a residual above the torque limit (50 N·m), so that feedforward plus residual reaches it
-RESIDUAL = feat.ActionMap("feedforward", residual_torque=60.0)
+RESIDUAL = ActionMap("feedforward", residual_torque=60.0)
 
 
 def test_features_against_hand_computation():
@@ -120,7 +122,7 @@ def test_agent_rollout_sees_the_training_features():
     assert traj.n_steps == 40 and not traj.terminated
 
     train_model = RecordingModel()
-    venv = feat.FeatureVecEnv(SB3VecEnv(1, scenario=scenario, observation_noise=NOISE))
+    venv = FeatureVecEnv(SB3VecEnv(1, scenario=scenario, observation_noise=NOISE))
     venv.seed(3)
     obs = venv.reset()
     seen, done, actions = [], False, []
@@ -162,7 +164,7 @@ def test_batched_agent_with_episode_starts_equals_feature_vec_env(action_map, fe
     action that FeatureVecEnv sends for the learner's action."""
     n = 3
     raw = SB3VecEnv(n, scenario=SCENARIO, observation_noise=NOISE)
-    wrapped = feat.FeatureVecEnv(
+    wrapped = FeatureVecEnv(
         SB3VecEnv(n, scenario=SCENARIO, observation_noise=NOISE), action_map=action_map, feature_set=feature_set
     )
     raw.seed(11)
@@ -215,14 +217,14 @@ def test_feedforward_action_map_against_hand_computation():
     rng = np.random.default_rng(5)
     obs = rng.normal(0.0, 1.0, (6, 9)) * np.array([1, 1, 1, 1, 1, 6, 40, 250, 1500])
     a = rng.uniform(-1.2, 1.2, (6, 1))
-    am = feat.ActionMap("feedforward", residual_torque=12.0)
+    am = ActionMap("feedforward", residual_torque=12.0)
     u_ff = LQRController(params).feedforward(obs[:, 4:])
     np.testing.assert_allclose(am.torque(a, obs, coeffs, 100.0), u_ff + 12.0 * np.clip(a[:, 0], -1, 1), rtol=1e-12)
     u = am.torque(a, obs, coeffs, 100.0)
     np.testing.assert_allclose(am.applied(u, obs, coeffs, 100.0), np.clip(a[:, 0], -1, 1), atol=1e-12)
-    np.testing.assert_array_equal(feat.ActionMap().torque(a, obs, coeffs, 50.0), 50.0 * np.clip(a[:, 0], -1, 1))
+    np.testing.assert_array_equal(ActionMap().torque(a, obs, coeffs, 50.0), 50.0 * np.clip(a[:, 0], -1, 1))
     # the expo curve c(a) = (1 − e) a + e a³, and its inverse
-    curved = feat.ActionMap("feedforward", residual_torque=12.0, expo=0.8)
+    curved = ActionMap("feedforward", residual_torque=12.0, expo=0.8)
     c = np.clip(a[:, 0], -1, 1)
     u = curved.torque(a, obs, coeffs, 100.0)
     np.testing.assert_allclose(u, u_ff + 12.0 * (0.2 * c + 0.8 * c**3), rtol=1e-12)
@@ -235,28 +237,28 @@ def test_feedforward_action_map_against_hand_computation():
     np.testing.assert_allclose(smooth.torque(a, obs, coeffs, 100.0), u_ff + 12.0 * 0.4 * (0.2 * c + 0.8 * c**3))
     tiny = np.array([1e-9, -3e-7])  # the inverse near zero, where Cardano's two roots nearly cancel
     np.testing.assert_allclose(curved.applied(u_ff[:2] + 12.0 * 0.2 * tiny, obs[:2], coeffs, 100.0), tiny, atol=1e-14)
-    assert feat.ActionMap.from_config(None) == feat.ActionMap()
-    assert feat.ActionMap.from_config(am.to_config()) == am
+    assert ActionMap.from_config(None) == ActionMap()
+    assert ActionMap.from_config(am.to_config()) == am
     with pytest.raises(ValueError, match="actiondesign must be an ActionDesign or one of 'direct', 'feedforward'"):
-        feat.ActionMap("residual")
+        ActionMap("residual")
     with pytest.raises(ValueError, match=r"ActionMap.residual_torque must be > 0.0 and finite, got 0"):
-        feat.ActionMap("feedforward", residual_torque=0)
+        ActionMap("feedforward", residual_torque=0)
     with pytest.raises(ValueError, match=r"ActionMap.expo must be >= 0.0 and < 1.0 and finite, got 1.0"):
-        feat.ActionMap("feedforward", expo=1.0)
+        ActionMap("feedforward", expo=1.0)
     with pytest.raises(ValueError, match=r"ActionMap.smoothing must be >= 0.0 and < 1.0 and finite, got -0.1"):
-        feat.ActionMap("feedforward", smoothing=-0.1)
+        ActionMap("feedforward", smoothing=-0.1)
     with pytest.raises(ValueError, match="ActionMap.change_weight must be >= 0.0 and finite, got nan"):
-        feat.ActionMap(change_weight=float("nan"))
+        ActionMap(change_weight=float("nan"))
     with pytest.raises(
         ValueError, match=r"ActionMap.residual_torque must be a real number \(> 0.0 and finite\), got 'x'"
     ):
-        feat.ActionMap("feedforward", residual_torque="x")
+        ActionMap("feedforward", residual_torque="x")
 
 
 def test_change_weight_penalizes_the_change_of_the_agents_action():
     """FeatureVecEnv's reward = the env's reward − w (a − a⁻)², a⁻ = 0 at an episode's start."""
-    plain = feat.FeatureVecEnv(SB3VecEnv(2, scenario=SCENARIO), action_map=RESIDUAL)
-    penalized = feat.FeatureVecEnv(
+    plain = FeatureVecEnv(SB3VecEnv(2, scenario=SCENARIO), action_map=RESIDUAL)
+    penalized = FeatureVecEnv(
         SB3VecEnv(2, scenario=SCENARIO), action_map=dataclasses.replace(RESIDUAL, change_weight=3.0)
     )
     plain.seed(4)

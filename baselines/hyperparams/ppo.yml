@@ -1,3 +1,6 @@
+# An rl-zoo3 hyperparameter file (baselines/rl/hyperparams.py explains the keys), run by either of
+#   flexjoint train --algo ALGO --hyperparams FILE --out runs/NAME
+#   python -m rl_zoo3.train --algo ALGO --env FlexibleJoint-v0 --gym-packages flexjoint_gym -conf FILE
 # PPO on FlexibleJoint-v0, in the style of rl-baselines3-zoo's hyperparams/ppo.yml.
 # Starting point: the zoo's Pendulum-v1 block (n_steps 1024, gae_lambda 0.95, gamma 0.9,
 # n_epochs 10, ent_coef 0.0, learning_rate 1e-3, clip_range 0.2, use_sde True,
@@ -6,13 +9,13 @@
 #   an MLP critic. The features are the SMC's error coordinates, scaled, so the policy is a
 #   learned linear state feedback. MLP actors of 2 x 256 held a steady error of 4.5-20 mrad
 #   in fourteen variants; the linear one holds about 1 mrad at the SMC's torque;
-# - `select_best`: every 50k steps the deterministic policy is scored on 20 validation
+# - `SelectBest` (the `callback`): every 50k steps the deterministic policy is scored on 20 validation
 #   episodes (seeds 20000+), and the checkpoint with the lowest median steady RMSE is shipped.
 #   The steady error wanders by 10x between checkpoints while the return barely moves;
 # - observations are already scaled features (baselines/rl/features.py): no observation
-#   normalization, only the reward's;
+#   normalization, only the reward's (`normalize`);
 # - the agent commands a correction to the nominal model's flatness feedforward, not the
-#   torque (`action`): 20 N·m at full action, linear, with a small penalty (weight 1) on the
+#   torque (the wrapper's `action`): 20 N·m at full action, linear, with a small penalty (weight 1) on the
 #   change of the correction instead of the env's effort and action-change terms (which
 #   would penalize the feedforward too). Commanding the torque directly, PPO learned to bang
 #   between the limits (5.5x the SMC's RMS torque);
@@ -22,7 +25,7 @@
 #   constant one, runs past ~1M steps drifted away from their best policy.
 FlexibleJoint-v0:
   n_envs: 16
-  n_timesteps: 2.4e6
+  n_timesteps: !!float 2.4e6
   policy: MlpPolicy
   n_steps: 256
   batch_size: 512
@@ -34,11 +37,15 @@ FlexibleJoint-v0:
   clip_range: 0.2
   use_sde: true
   sde_sample_freq: 4
-  normalize_reward: true
+  normalize: {norm_obs: false, norm_reward: true}
   policy_kwargs:
     net_arch: {pi: [], vf: [256, 256]}
     log_std_init: -2.0
-  select_best: {every: 50000, episodes: 20, metric: e1_rmse_after}
-  action: {design: feedforward, residual_torque: 20.0, expo: 0.0, smoothing: 0.0, change_weight: 1.0}
+  callback:
+    - baselines.rl.callbacks.SelectBest: {every: 50000, episodes: 20, metric: e1_rmse_after}
+  env_wrapper:
+    - baselines.rl.wrappers.FeatureWrapper:
+        action: {design: feedforward, residual_torque: 20.0, expo: 0.0, smoothing: 0.0, change_weight: 1.0}
+        features: {integral: true}
   env_kwargs:
     reward_weights: {error: 100.0, abs_error: 100.0, velocity_error: 10.0, effort: 0.0, action_change: 0.0, error_clip: 1.0}

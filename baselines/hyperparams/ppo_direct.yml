@@ -1,3 +1,6 @@
+# An rl-zoo3 hyperparameter file (baselines/rl/hyperparams.py explains the keys), run by either of
+#   flexjoint train --algo ALGO --hyperparams FILE --out runs/NAME
+#   python -m rl_zoo3.train --algo ALGO --env FlexibleJoint-v0 --gym-packages flexjoint_gym -conf FILE
 # PPO on FlexibleJoint-v0 commanding the torque directly (ActionMap "direct"): the block the
 # teaching examples and exercises start from (examples/04_train_ppo.py, exercises/solutions/),
 # whose results docs/rl_on_this_plant.md and docs/exercises.md report. The shipped agent is
@@ -12,7 +15,7 @@
 # Use: flexjoint train --algo ppo --hyperparams baselines/hyperparams/ppo_direct.yml --out runs/ppo-direct
 FlexibleJoint-v0:
   n_envs: 16
-  n_timesteps: 3.0e6
+  n_timesteps: !!float 3.0e6
   policy: MlpPolicy
   n_steps: 256
   batch_size: 512
@@ -24,7 +27,11 @@ FlexibleJoint-v0:
   clip_range: 0.2
   use_sde: true
   sde_sample_freq: 4
-  normalize_reward: true
+  normalize: {norm_obs: false, norm_reward: true}
+  env_wrapper:
+    - baselines.rl.wrappers.FeatureWrapper:
+        action: {design: direct}
+        features: {integral: true}
   policy_kwargs:
     net_arch: [256, 256]
     log_std_init: -2.0

@@ -1,3 +1,6 @@
+# An rl-zoo3 hyperparameter file (baselines/rl/hyperparams.py explains the keys), run by either of
+#   flexjoint train --algo ALGO --hyperparams FILE --out runs/NAME
+#   python -m rl_zoo3.train --algo ALGO --env FlexibleJoint-v0 --gym-packages flexjoint_gym -conf FILE
 # SAC on FlexibleJoint-v0, in the style of rl-baselines3-zoo's hyperparams/sac.yml.
 # Starting point: the zoo's Pendulum-v1 block (n_timesteps 2e4, learning_rate 1e-3, defaults
 # otherwise). Changed for this plant: gamma 0.99 (100 steps of 10 ms per second of horizon),
@@ -6,7 +9,7 @@
 # action-change weight (100), which brought its torque and chattering to the SMC's level.
 FlexibleJoint-v0:
   n_envs: 1
-  n_timesteps: 3.0e5
+  n_timesteps: !!float 3.0e5
   policy: MlpPolicy
   learning_rate: 1.0e-3
   buffer_size: 300000
@@ -16,6 +19,10 @@ FlexibleJoint-v0:
   tau: 0.005
   train_freq: 1
   gradient_steps: 1
+  env_wrapper:
+    - baselines.rl.wrappers.FeatureWrapper:
+        action: {design: direct}
+        features: {integral: true}
   policy_kwargs:
     net_arch: [128, 128]
   env_kwargs:

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from baselines.rl import features as feat
+from baselines.rl.actions import ActionMap
 from flexjoint_gym.enums import ChoiceEnum
 from flexjoint_gym.params import FlexibleJointParams
 
@@ -58,7 +59,7 @@ class AgentPolicy:
         dt: the control period [s] the agent was trained at (for ∫e1 dt).
         max_torque: the torque scale [N·m] it was trained with (informational).
         name: a label for tables and plots.
-        action_map: how its actions become torque (:class:`baselines.rl.features.ActionMap`;
+        action_map: how its actions become torque (:class:`baselines.rl.actions.ActionMap`;
             direct if omitted).
         feature_set: the optional features it was trained with (:class:`baselines.rl.features.FeatureSet`;
             all of them if omitted).
@@ -71,11 +72,11 @@ class AgentPolicy:
         dt: float,
         max_torque: float = 100.0,
         name: str = "agent",
-        action_map: feat.ActionMap | None = None,
+        action_map: ActionMap | None = None,
         feature_set: feat.FeatureSet | None = None,
     ):
         self.model = model
-        self.action_map = action_map or feat.ActionMap()
+        self.action_map = action_map or ActionMap()
         self.feature_set = feature_set or feat.FeatureSet()
         self.params = params
         self.coeffs = params.coefficients()
@@ -116,7 +117,7 @@ class AgentPolicy:
         action, _ = self.model.predict(
             feat.features(obs2, memory, self.coeffs, self.feature_set), deterministic=deterministic
         )
-        if self.action_map.design is not feat.ActionDesign.DIRECT:
+        if not self.action_map.passes_through:
             env_action, applied = self.action_map.env_action(
                 action, obs2, self.coeffs, self.max_torque, self.env_max_torque, prev=memory.prev_action
             )
@@ -142,7 +143,7 @@ class AgentPolicy:
             manifest["dt"],
             manifest.get("max_torque", 100.0),
             name=manifest.get("name", algo.value),
-            action_map=feat.ActionMap.from_config(manifest.get("action")),
+            action_map=ActionMap.from_config(manifest.get("action")),
             feature_set=feat.FeatureSet.from_config(manifest.get("features")),
         )
 

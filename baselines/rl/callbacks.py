@@ -1,0 +1,173 @@
+"""Training callbacks (stable-baselines3): one every-N-steps rule, the checkpoint and the selection.
+
+:class:`EveryNSteps` is the one rule: a subclass's ``_on_every()`` runs when a rollout starts
+and at least ``every`` steps have passed since the last call (or since training started). A
+rollout start comes after the update on the steps collected so far, so a PPO checkpoint never
+counts the steps of a half-collected rollout, and an off-policy one holds every counted step in
+its replay buffer.
+
+:class:`SelectBest` is early stopping on validation episodes, usable from rl-zoo3's ``callback``
+key as well as from ``flexjoint train``::
+
+    callback:
+      - baselines.rl.callbacks.SelectBest: {every: 50000, episodes: 20, metric: e1_rmse_after}
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+try:
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.vec_env import unwrap_vec_wrapper
+except ImportError as err:  # pragma: no cover
+    raise ImportError(f"baselines.rl.callbacks needs the 'rl' extra: pip install 'flexjoint-gym[rl]' ({err})") from err
+
+from baselines.benchmark.evaluation import evaluate
+from baselines.results import replace_atomic, write_atomic
+from baselines.rl.agents import AgentPolicy
+from baselines.rl.hyperparams import Selection
+from baselines.rl.vec_env import FeatureVecEnv
+from flexjoint_gym.validation import check_count
+
+__all__ = ["VALIDATION_SEED", "Checkpoint", "EveryNSteps", "SelectBest", "agent_of"]
+
+#: first seed of the validation episodes of ``SelectBest`` (apart from the manifest's 10000+ and the benchmark's)
+VALIDATION_SEED = 20_000
+
+
+class EveryNSteps(BaseCallback):
+    """Run ``_on_every()`` at a rollout start once ``every`` steps have passed since the last run."""
+
+    def __init__(self, every: int, verbose: int = 0):
+        super().__init__(verbose)
+        self.every = check_count(type(self).__name__, "every", every)
+        self.last = 0
+
+    def _on_training_start(self) -> None:
+        self.last = self.model.num_timesteps  # a resumed run does not act at once
+
+    def _on_rollout_start(self) -> None:
+        if self.model.num_timesteps - self.last >= self.every:
+            self.last = self.model.num_timesteps
+            self._on_every()
+
+    def _on_every(self) -> None:
+        raise NotImplementedError
+
+    def _on_step(self) -> bool:
+        return True
+
+
+class Checkpoint(EveryNSteps):
+    """Every ``every`` steps, ``save(model)`` (e.g. :meth:`baselines.rl.run_folder.RunFolder.save_checkpoint`)."""
+
+    def __init__(self, every: int, save: Callable[[Any], None]):
+        super().__init__(every)
+        self.save = save
+
+    def _on_every(self) -> None:
+        self.save(self.model)
+
+
+def agent_of(model: Any, name: str = "agent") -> AgentPolicy:
+    """The model as the agent it is evaluated as: with the training env's nominal model, action
+    map and features (from its :class:`FeatureVecEnv` or :class:`~baselines.rl.wrappers.FeatureWrapper`)."""
+    env = model.get_env()
+    batched = unwrap_vec_wrapper(env, FeatureVecEnv)
+    t = batched.tracker if batched is not None else env.get_attr("tracker")[0]
+    return AgentPolicy(model, t.params, t.dt, t.max_torque, name, action_map=t.action_map, feature_set=t.feature_set)
+
+
+class SelectBest(EveryNSteps):
+    """Every ``every`` steps, score the deterministic policy on ``episodes`` validation episodes
+    (seeds 20000 + i) and keep the checkpoint with the lowest median ``metric``.
+
+    Args:
+        every, episodes, metric: the :class:`~baselines.rl.hyperparams.Selection`.
+        save_path: a folder for ``selection.json`` (the history, a log that a resumed run appends
+            to) and ``best/model.zip``; without one the best is kept in memory, and the model's
+            parameters are set to it when training ends (so rl-zoo3 saves the selected model).
+        condition: where to evaluate (the training env's scenario if omitted).
+
+    The medians follow :func:`baselines.benchmark.evaluation.evaluate`'s rule: failed
+    episodes are left out and counted; a checkpoint whose every episode failed scores +inf.
+    Evaluating does not change the training: the same seed gives the same run with or without it.
+    """
+
+    def __init__(
+        self,
+        every: int,
+        episodes: int = 10,
+        metric: str = "e1_rmse_after",
+        save_path: str | Path | None = None,
+        condition: Any = None,
+        verbose: int = 0,
+    ):
+        super().__init__(every, verbose)
+        self.selection = Selection(every, episodes, metric)
+        self.save_path = None if save_path is None else Path(save_path)
+        self.condition = condition
+        self.best_parameters: dict | None = None
+        path = self._path("selection.json")
+        self.record = json.loads(path.read_text()) if path is not None and path.is_file() else self._new_record()
+
+    def _new_record(self) -> dict[str, Any]:
+        s = self.selection
+        seeds = [VALIDATION_SEED + i for i in range(s.episodes)]
+        return {
+            "every": s.every,
+            "episodes": s.episodes,
+            "metric": s.metric,
+            "seeds": seeds,
+            "history": [],
+            "best": None,
+        }
+
+    def _path(self, name: str) -> Path | None:
+        return None if self.save_path is None else self.save_path / name
+
+    def score(self, model: Any) -> tuple[float, int]:
+        """The median metric over the validation episodes that did not fail, and how many failed."""
+        condition = self.condition or model.get_env().get_attr("scenario")[0].name
+        episodes = evaluate(agent_of(model), condition, self.record["seeds"])
+        value = episodes.median(self.selection.metric)
+        return (value if math.isfinite(value) else math.inf), episodes.n_failed
+
+    def consider(self, model: Any) -> None:
+        step, (value, failed) = int(model.num_timesteps), self.score(model)
+        stored = value if math.isfinite(value) else None  # JSON has no infinity
+        self.record["history"].append([step, stored])
+        best = self.record["best"]
+        if best is None or (stored is not None and (best["value"] is None or value < best["value"])):
+            self.record["best"] = {"step": step, "value": stored}
+            if self.save_path is None:
+                self.best_parameters = model.get_parameters()
+            else:
+                replace_atomic(self._path("best/model.zip"), model.save)
+        if self.save_path is not None:
+            write_atomic(self._path("selection.json"), json.dumps(self.record, indent=2))
+        self.logger.record("select_best/value", stored)
+        self.logger.record("select_best/failed", failed)
+
+    def _on_every(self) -> None:
+        self.consider(self.model)
+
+    def _on_training_end(self) -> None:
+        if self.save_path is None and self.best_parameters is not None:
+            self.model.set_parameters(self.best_parameters, exact_match=True)
+
+    def finish(self, model: Any, folder: Path) -> dict[str, Any]:
+        """Score the final model (unless just scored), keep it as ``final_model.zip``, ship the
+        selected one as ``model.zip``; returns the selection record."""
+        history = self.record["history"]
+        if not history or history[-1][0] != model.num_timesteps:
+            self.consider(model)
+        replace_atomic(folder / "final_model.zip", model.save)
+        replace_atomic(folder / "model.zip", lambda tmp: shutil.copyfile(self._path("best/model.zip"), tmp))
+        return self.record

@@ -1,0 +1,270 @@
+"""Hyperparameter files in rl-zoo3's format, read by ``flexjoint train`` and by the zoo alike.
+
+A file maps an env id to a block, as rl-baselines3-zoo's ``hyperparams/<algo>.yml`` do. The
+project's own settings are written with the zoo's own mechanisms, so that this runs unchanged
+on every file in ``baselines/hyperparams/``::
+
+    python -m rl_zoo3.train --algo ppo --env FlexibleJoint-v0 --gym-packages flexjoint_gym \\
+        -conf baselines/hyperparams/ppo.yml
+
+==================  ==========================================================================
+key                 meaning (as the zoo reads it)
+==================  ==========================================================================
+``env_wrapper``     ``baselines.rl.wrappers.FeatureWrapper`` with its keywords ``action`` (the
+                    :class:`~baselines.rl.actions.ActionMap`) and ``features`` (the
+                    :class:`~baselines.rl.features.FeatureSet`): what the agent sees and commands
+``callback``        ``baselines.rl.callbacks.SelectBest`` with ``every``, ``episodes``, ``metric``
+                    (:class:`Selection`): early stopping on validation episodes
+``normalize``       ``VecNormalize``'s keywords, e.g. ``{norm_obs: false, norm_reward: true}``
+                    (the algorithm's ``gamma`` is added), ``true`` for both, or absent
+``policy_kwargs``   a mapping, or the zoo's string ``"dict(activation_fn=nn.Tanh, ...)"``, which
+                    ``flexjoint train`` parses without ``eval`` (literals and ``nn.<name>`` only)
+``noise_type``      ``normal`` or ``ornstein-uhlenbeck``, with ``noise_std`` (off-policy only)
+``learning_rate``,  a number, or ``lin_<value>``: linear from the value to 0 over training
+``clip_range``
+``n_timesteps``     write ``!!float 2.4e6``: YAML reads a bare ``2.4e6`` as text
+==================  ==========================================================================
+
+``flexjoint train`` keeps its own fast path: with this package's ``FeatureWrapper`` it builds
+the batched pipeline of :func:`baselines.rl.vec_env.make_training_env` instead of the zoo's
+``DummyVecEnv`` of wrapped single envs; both run the same feature and action functions.
+This module needs no torch: it only reads and checks the blocks.
+"""
+
+from __future__ import annotations
+
+import ast
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from baselines.rl.actions import ActionMap
+from baselines.rl.features import FeatureSet
+
+__all__ = [
+    "ENV_ID",
+    "FEATURE_WRAPPER",
+    "HYPERPARAMS_DIR",
+    "SELECT_BEST",
+    "SELECT_METRICS",
+    "HyperParams",
+    "RunError",
+    "Selection",
+    "load_hyperparams",
+    "parse_kwargs_string",
+]
+
+ENV_ID = "FlexibleJoint-v0"
+HYPERPARAMS_DIR = Path(__file__).resolve().parents[1] / "hyperparams"
+FEATURE_WRAPPER = "baselines.rl.wrappers.FeatureWrapper"
+SELECT_BEST = "baselines.rl.callbacks.SelectBest"
+#: the metrics ``SelectBest`` can minimize (medians over the validation episodes that did not fail)
+SELECT_METRICS = ("e1_rmse", "e1_rmse_after", "steady_amplitude", "torque_rms", "torque_tv_rate")
+NOISE_TYPES = ("normal", "ornstein-uhlenbeck")
+#: zoo keys that ``flexjoint train`` does not carry out
+UNSUPPORTED = ("frame_stack", "vec_env_wrapper", "monitor_kwargs", "replay_buffer_class", "replay_buffer_kwargs")
+SCHEDULED = ("learning_rate", "clip_range", "clip_range_vf")
+
+
+class RunError(RuntimeError):
+    """A training request that cannot be carried out (bad input, or a run in the way)."""
+
+
+def load_hyperparams(algo: Any, path: Path | None = None, env_id: str = ENV_ID) -> dict[str, Any]:
+    """The hyperparameter block of ``env_id`` in ``path`` (default ``<algo>.yml``), as a plain copy."""
+    import yaml
+
+    path = Path(path or HYPERPARAMS_DIR / f"{getattr(algo, 'value', algo)}.yml")
+    if not path.is_file():
+        raise RunError(f"--hyperparams: no such file {path}")
+    blocks = yaml.safe_load(path.read_text())
+    if not isinstance(blocks, dict):
+        raise RunError(f"{path} must map env ids to hyperparameter blocks, got {type(blocks).__name__}")
+    if env_id not in blocks:
+        raise RunError(f"{path} has no block for {env_id}; blocks: {sorted(blocks)}")
+    return json.loads(json.dumps(blocks[env_id]))
+
+
+@dataclass(frozen=True)
+class Selection:
+    """``SelectBest``'s keywords: evaluate every ``every`` steps on ``episodes`` validation
+    episodes and keep the checkpoint with the lowest median ``metric``."""
+
+    every: int
+    episodes: int = 10
+    metric: str = "e1_rmse_after"
+
+    def __post_init__(self):
+        for name in ("every", "episodes"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
+                raise RunError(f"SelectBest.{name} must be a positive integer, got {value!r}")
+        if self.metric not in SELECT_METRICS:
+            raise RunError(f"SelectBest.metric must be one of {SELECT_METRICS}, got {self.metric!r}")
+
+    @classmethod
+    def from_config(cls, raw: Any) -> Selection:
+        if not isinstance(raw, dict):
+            raise RunError(f"SelectBest's keywords must be a mapping (every, episodes, metric), got {raw!r}")
+        try:
+            return cls(**raw)
+        except TypeError as err:
+            raise RunError(f"SelectBest: {err}") from None
+
+
+def _entries(key: str, value: Any) -> list[tuple[str, dict[str, Any]]]:
+    """The zoo's ``env_wrapper``/``callback`` value (a name, ``{name: kwargs}``, or a list of those)."""
+    out = []
+    for item in value if isinstance(value, list) else [value]:
+        if isinstance(item, str):
+            out.append((item, {}))
+        elif isinstance(item, dict) and len(item) == 1 and isinstance(next(iter(item.values())) or {}, dict):
+            name, kwargs = next(iter(item.items()))
+            out.append((name, dict(kwargs or {})))
+        else:
+            raise RunError(f"{key}: each entry must be a dotted name or {{name: {{keywords}}}}, got {item!r}")
+    return out
+
+
+def parse_kwargs_string(text: str, names: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The zoo's ``"dict(key=value, ...)"`` without ``eval``: literal values, and ``nn.<name>``
+    looked up in ``names`` (e.g. ``{"nn": torch.nn}``; any name if ``names`` is None, kept as text)."""
+    try:
+        node = ast.parse(text, mode="eval").body
+    except SyntaxError:
+        node = None
+    if not (
+        isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "dict" and not node.args
+    ):
+        raise RunError(f"expected 'dict(key=value, ...)', got {text!r}")
+    out = {}
+    for kw in node.keywords:
+        value = kw.value
+        if isinstance(value, ast.Attribute) and isinstance(value.value, ast.Name) and value.value.id in ("nn", "th.nn"):
+            out[kw.arg] = value.attr if names is None else _named(names, value.attr, text)
+            continue
+        try:
+            out[kw.arg] = ast.literal_eval(value)
+        except ValueError:
+            raise RunError(f"only literals and nn.<name> are understood in {text!r}") from None
+    return out
+
+
+def _named(names: dict[str, Any], attr: str, text: str) -> Any:
+    if not hasattr(names["nn"], attr):
+        raise RunError(f"torch.nn has no {attr!r} (in {text!r})")
+    return getattr(names["nn"], attr)
+
+
+def _check_schedule(key: str, value: Any) -> None:
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return
+    prefix, _, number = str(value).partition("_")
+    try:
+        start = float(number)
+    except ValueError:
+        start = math.nan
+    if not isinstance(value, str) or prefix != "lin" or not (math.isfinite(start) and start > 0):
+        raise RunError(f"{key} must be a number or 'lin_<positive number>' (rl-zoo3's schedule), got {value!r}")
+
+
+@dataclass(frozen=True)
+class HyperParams:
+    """One parsed block. ``model`` holds the algorithm's own keywords, as written."""
+
+    raw: dict[str, Any]
+    n_envs: int
+    n_timesteps: int
+    policy: str
+    env_kwargs: dict[str, Any]
+    normalize: dict[str, Any] | None
+    action_map: ActionMap
+    feature_set: FeatureSet
+    selection: Selection | None
+    callbacks: tuple[tuple[str, dict[str, Any]], ...]
+    noise: tuple[str, float] | None
+    model: dict[str, Any]
+
+    @classmethod
+    def parse(cls, raw: dict[str, Any]) -> HyperParams:
+        """Check a block and split it; a bad key raises :class:`RunError` naming it."""
+        if not isinstance(raw, dict):
+            raise RunError(f"a hyperparameter block must be a mapping, got {raw!r}")
+        rest = json.loads(json.dumps(raw))
+        bad = [k for k in UNSUPPORTED if k in rest]
+        if bad:
+            raise RunError(f"flexjoint train does not support {bad}; train such blocks with rl_zoo3")
+        action_map, feature_set = _wrapper(rest.pop("env_wrapper", None))
+        selection, callbacks = _callbacks(rest.pop("callback", None))
+        for key in SCHEDULED:
+            if key in rest:
+                _check_schedule(key, rest[key])
+        if isinstance(rest.get("policy_kwargs"), str):
+            parse_kwargs_string(rest["policy_kwargs"])
+        return cls(
+            raw=json.loads(json.dumps(raw)),
+            n_envs=int(rest.pop("n_envs", 1)),
+            n_timesteps=int(float(rest.pop("n_timesteps", 100_000))),
+            policy=rest.pop("policy", "MlpPolicy"),
+            env_kwargs=rest.pop("env_kwargs", {}) or {},
+            normalize=_normalize(rest.pop("normalize", False), rest.get("gamma")),
+            action_map=action_map,
+            feature_set=feature_set,
+            selection=selection,
+            callbacks=callbacks,
+            noise=_noise(rest.pop("noise_type", None), rest.pop("noise_std", None)),
+            model=rest,
+        )
+
+
+def _wrapper(value: Any) -> tuple[ActionMap, FeatureSet]:
+    if value is None:
+        raise RunError(f"flexjoint train trains on the features: the block needs env_wrapper: {FEATURE_WRAPPER}")
+    entries = _entries("env_wrapper", value)
+    if [name for name, _ in entries] != [FEATURE_WRAPPER]:
+        raise RunError(f"flexjoint train supports env_wrapper {FEATURE_WRAPPER} alone, got {[n for n, _ in entries]}")
+    kwargs = entries[0][1]
+    unknown = sorted(set(kwargs) - {"action", "features"})
+    if unknown:
+        raise RunError(f"FeatureWrapper takes the keywords action and features in a file, got {unknown}")
+    return ActionMap.from_config(kwargs.get("action")), FeatureSet.from_config(kwargs.get("features"))
+
+
+def _callbacks(value: Any) -> tuple[Selection | None, tuple]:
+    if value is None:
+        return None, ()
+    selection, others = None, []
+    for name, kwargs in _entries("callback", value):
+        if name == SELECT_BEST:
+            selection = Selection.from_config(kwargs)
+        else:
+            others.append((name, kwargs))
+    return selection, tuple(others)
+
+
+def _normalize(value: Any, gamma: Any) -> dict[str, Any] | None:
+    if value is False or value is None:
+        return None
+    if value is True:
+        kwargs = {}
+    elif isinstance(value, dict):
+        kwargs = dict(value)
+    elif isinstance(value, str):
+        kwargs = parse_kwargs_string(value)
+    else:
+        raise RunError(f"normalize must be true, false, VecNormalize's keywords or 'dict(...)', got {value!r}")
+    if gamma is not None:  # as the zoo does: the algorithm's discount
+        kwargs["gamma"] = gamma
+    return kwargs
+
+
+def _noise(kind: Any, std: Any) -> tuple[str, float] | None:
+    if kind is None:
+        if std is not None:
+            raise RunError("noise_std needs a noise_type (normal or ornstein-uhlenbeck), as in rl-zoo3")
+        return None
+    if kind not in NOISE_TYPES or std is None:
+        raise RunError(f"noise_type must be one of {NOISE_TYPES}, with a noise_std; got {kind!r}, {std!r}")
+    return kind, float(std)

@@ -1,0 +1,101 @@
+"""The training env of ``flexjoint train``: the one pipeline, batched, for stable-baselines3.
+
+:func:`make_training_env` builds it, and every trainer in this repository calls it
+(``flexjoint train``, ``examples/04_train_ppo.py``, the exercises)::
+
+    SB3VecEnv (N plants stepped as one batch) → FeatureVecEnv → VecMonitor → VecNormalize
+
+:class:`FeatureVecEnv` is the batched twin of the Gymnasium
+:class:`~baselines.rl.wrappers.FeatureWrapper` (which rl-zoo3 uses): both run one
+:class:`~baselines.rl.features.FeatureTracker`. Needs stable-baselines3 (the ``rl`` extra).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+try:
+    from stable_baselines3.common.vec_env import VecEnvWrapper, VecMonitor, VecNormalize
+except ImportError as err:  # pragma: no cover
+    raise ImportError(f"baselines.rl.vec_env needs the 'rl' extra: pip install 'flexjoint-gym[rl]' ({err})") from err
+
+from baselines.rl.actions import ActionMap
+from baselines.rl.features import FeatureSet, FeatureTracker, space
+from baselines.rl.hyperparams import HyperParams
+from flexjoint_gym.params import FlexibleJointParams
+
+__all__ = ["FeatureVecEnv", "make_training_env"]
+
+
+class FeatureVecEnv(VecEnvWrapper):
+    """An SB3 ``VecEnvWrapper`` that turns raw observations into features and maps the actions.
+
+    Args:
+        venv: an SB3 VecEnv of ``FlexibleJoint-v0`` (e.g. :class:`flexjoint_gym.sb3.SB3VecEnv`).
+        params: the nominal model (``venv.get_attr("params")[0]`` if omitted).
+        dt: the control period [s] (``venv.get_attr("dt")[0]`` if omitted).
+        action_map: how the agent's actions become the env's torque (direct if omitted).
+        feature_set: the optional features (all of them if omitted).
+
+    A finished episode's ``terminal_observation`` is its features under the memory it ended with.
+    """
+
+    def __init__(
+        self,
+        venv: Any,
+        params: FlexibleJointParams | None = None,
+        dt: float | None = None,
+        action_map: ActionMap | None = None,
+        feature_set: FeatureSet | None = None,
+    ):
+        super().__init__(venv, observation_space=space())
+        self.tracker = FeatureTracker(
+            self.num_envs,
+            params or venv.get_attr("params")[0],
+            dt if dt is not None else venv.get_attr("dt")[0],
+            venv.get_attr("max_torque")[0],
+            action_map=action_map,
+            feature_set=feature_set,
+        )
+
+    @property
+    def memory(self):
+        """The memory of each copy (:class:`~baselines.rl.features.Memory`)."""
+        return self.tracker.memory
+
+    def reset(self) -> np.ndarray:
+        return self.tracker.reset(self.venv.reset())
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self.venv.step_async(self.tracker.act(actions))
+
+    def step_wait(self):
+        obs, rewards, dones, infos = self.venv.step_wait()
+        after = obs.copy()
+        for i in np.flatnonzero(dones):
+            after[i] = infos[i]["terminal_observation"]
+        rewards, finished = self.tracker.observe(after, rewards, dones, next_obs=obs)
+        for i in np.flatnonzero(dones):
+            one = type(finished)(finished.integral[i : i + 1], finished.prev_action[i : i + 1])
+            infos[i]["terminal_observation"] = self.tracker.features(after[i], one)[0]
+        return self.tracker.features(obs), rewards, dones, infos
+
+
+def make_training_env(hp: HyperParams, scenario: Any, seed: int) -> Any:
+    """The training VecEnv of a hyperparameter block: N batched plants → features → monitor → normalization.
+
+    Args:
+        hp: the parsed block (its ``n_envs``, ``env_kwargs``, action map, feature set and ``normalize``).
+        scenario: the scenario (a name or a :class:`~flexjoint_gym.scenarios.Scenario`).
+        seed: copy i's first episode is seeded with ``seed + i``.
+    """
+    from flexjoint_gym.sb3 import SB3VecEnv
+
+    venv = SB3VecEnv(hp.n_envs, scenario=scenario, **hp.env_kwargs)
+    venv.seed(seed)
+    venv = VecMonitor(FeatureVecEnv(venv, action_map=hp.action_map, feature_set=hp.feature_set))
+    if hp.normalize is not None:
+        venv = VecNormalize(venv, **hp.normalize)
+    return venv
