@@ -141,7 +141,7 @@ def observation_space(scenario: Scenario) -> spaces.Box:
     state_high = np.array([a, v, a, v]) + noise
     ref_high = np.asarray(scenario.reference.bounds(), dtype=float)
     if ref_high.shape != (5,) or not np.all(np.isfinite(ref_high)):
-        raise ValueError(f"the reference's bounds() must be 5 finite numbers, got {ref_high!r}")
+        raise ValueError(f"Scenario.reference.bounds() must be 5 finite numbers (one per derivative), got {ref_high!r}")
     high = np.concatenate([state_high, ref_high * (1.0 + 1e-6) + 1e-6]).astype(np.float32)
     assert high.shape == (observation.SIZE,)
     return spaces.Box(-high, high, dtype=np.float32)

@@ -14,6 +14,10 @@ from flexjoint_gym.dynamics import integrate_floats
 from flexjoint_gym.params import FlexibleJointParams
 from flexjoint_gym.reward import reward
 from flexjoint_gym.scenarios import Scenario, ScenarioName, resolve_scenario
+from flexjoint_gym.validation import check_choice, check_state
+
+#: The render modes of the single environment.
+RENDER_MODES = ("human", "rgb_array")
 
 
 def action_to_unit(action: Any) -> float:
@@ -23,10 +27,10 @@ def action_to_unit(action: Any) -> float:
     else:
         arr = np.asarray(action, dtype=float)
         if arr.shape != (1,):
-            raise ValueError(f"action must have shape (1,), got shape {arr.shape}")
+            raise ValueError(f"FlexibleJointEnv.step: action must have shape (1,), got shape {arr.shape}")
         a = float(arr[0])
     if not math.isfinite(a):
-        raise ValueError(f"action must be finite, got {a!r}")
+        raise ValueError(f"FlexibleJointEnv.step: action must be finite (it is clipped to [-1, 1]), got {a!r}")
     return 1.0 if a > 1.0 else (-1.0 if a < -1.0 else a)
 
 
@@ -152,7 +156,7 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
     * v0: initial version.
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 50}
 
     def __init__(
         self,
@@ -172,9 +176,7 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
         render_mode: str | None = None,
     ):
         self.scenario: Scenario = resolve_scenario(scenario, locals())
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
-        self.render_mode = render_mode
+        self.render_mode = check_choice("FlexibleJointEnv", "render_mode", render_mode, (*RENDER_MODES, None))
         sc = self.scenario
         self.params: FlexibleJointParams = sc.params  # the nominal model
         self.dt: float = float(sc.dt)
@@ -217,7 +219,9 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
         sc = self.scenario
         ep = core.draw_episode(sc, self._gens)
         if options and "initial_state" in options:
-            ep = ep._replace(x0=_checked_state(options["initial_state"]))
+            ep = ep._replace(
+                x0=check_state("FlexibleJointEnv.reset", "options['initial_state']", options["initial_state"])
+            )
         self._episode = ep
         self._coeffs = ep.params.coefficients()
         self._n_steps = sc.n_steps
@@ -322,10 +326,3 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
         state = self.__dict__.copy()
         state["_renderer"] = None
         return state
-
-
-def _checked_state(x0: Any) -> np.ndarray:
-    x0 = np.asarray(x0, dtype=float)
-    if x0.shape != (4,) or not np.all(np.isfinite(x0)):
-        raise ValueError(f"initial_state must be 4 finite numbers, got {x0!r}")
-    return x0

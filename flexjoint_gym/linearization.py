@@ -63,6 +63,7 @@ import numpy as np
 from flexjoint_gym import dynamics
 from flexjoint_gym.enums import ChoiceEnum
 from flexjoint_gym.params import FlexibleJointParams
+from flexjoint_gym.validation import check_count, check_instance, check_real, check_state
 
 __all__ = [
     "INPUT_NAMES",
@@ -93,26 +94,12 @@ class Output(ChoiceEnum):
     STATE = "state"
 
 
-def _scalar_params(params: FlexibleJointParams) -> FlexibleJointParams:
-    if not isinstance(params, FlexibleJointParams):
-        raise TypeError(f"params must be a FlexibleJointParams, got {type(params).__name__}")
+def check_scalar_params(owner: str, params: FlexibleJointParams) -> FlexibleJointParams:
+    """``params`` if it is one plant (a :class:`FlexibleJointParams` of scalars), else TypeError or ValueError."""
+    check_instance(owner, "params", params, FlexibleJointParams)
     if params.batch_size is not None:
-        raise ValueError("linearization needs one plant: params has array fields (a batch)")
+        raise ValueError(f"{owner}.params must hold scalars (one plant), got array fields (a batch)")
     return params
-
-
-def _state(x: Sequence[float], name: str = "x_op") -> np.ndarray:
-    arr = np.asarray(x, dtype=float)
-    if arr.shape != (4,) or not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be 4 finite numbers (x1, x2, x3, x4), got {x!r}")
-    return arr
-
-
-def _finite(name: str, value: float) -> float:
-    v = float(value)
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return v
 
 
 def equilibrium(params: FlexibleJointParams, x1: float) -> tuple[np.ndarray, float]:
@@ -122,8 +109,8 @@ def equilibrium(params: FlexibleJointParams, x1: float) -> tuple[np.ndarray, flo
     rad, rad/s] and ``u_op = m g l sin x1`` [N·m]: the spring twist carries the link's weight
     and the motor holds the spring. Damping does not enter (both velocities are 0).
     """
-    p = _scalar_params(params)
-    x1 = _finite("x1", x1)
+    p = check_scalar_params("equilibrium", params)
+    x1 = check_real("equilibrium", "x1", x1)
     mgl = float(p.m * p.g * p.l)
     x_op = np.array([x1, 0.0, x1 + mgl / float(p.k) * math.sin(x1), 0.0])
     return x_op, mgl * math.sin(x1)
@@ -135,8 +122,8 @@ def equilibrium_torque(params: FlexibleJointParams, x_op: Sequence[float]) -> fl
     ``x_op`` is an equilibrium only if both velocities are 0 and the spring carries the link's
     weight, k (x3 - x1) = m g l sin x1 (see :func:`equilibrium`); then u_op = k (x3 - x1).
     """
-    p = _scalar_params(params)
-    x = _state(x_op)
+    p = check_scalar_params("equilibrium_torque", params)
+    x = check_state("equilibrium_torque", "x_op", x_op)
     u_op = float(p.k) * (x[2] - x[0])
     residual = dynamics.state_derivative(x, u_op, 0.0, p)
     scale = float(p.k) * (abs(x[2] - x[0]) + 1.0) / min(float(p.I), float(p.J))
@@ -162,9 +149,9 @@ def linearize(
     is accepted, and checked to be finite, so that the call reads like the textbook's. This is
     :func:`flexjoint_gym.dynamics.linearize`; the formulas are in the module docstring.
     """
-    p = _scalar_params(params)
-    x = _state(x_op)
-    _finite("u_op", u_op)
+    p = check_scalar_params("linearize", params)
+    x = check_state("linearize", "x_op", x_op)
+    check_real("linearize", "u_op", u_op)
     return dynamics.linearize(p, x)
 
 
@@ -211,8 +198,8 @@ def to_control_linear(
         The system's name in python-control.
     """
     control = _import_control()
-    p = _scalar_params(params)
-    out = Output.coerce(output)
+    p = check_scalar_params("to_control_linear", params)
+    out = Output.coerce(output, "to_control_linear", "output")
     u_op = equilibrium_torque(p, x_op)
     A, B = linearize(p, x_op, u_op)
     inputs = ["u"]
@@ -247,8 +234,8 @@ def to_control_nonlinear(
     simulates a plant with another stiffness, e.g. for a robustness study.
     """
     control = _import_control()
-    base = _scalar_params(params)
-    out = Output.coerce(output)
+    base = check_scalar_params("to_control_nonlinear", params)
+    out = Output.coerce(output, "to_control_nonlinear", "output")
     defaults = {f.name: float(getattr(base, f.name)) for f in dataclasses.fields(base)}
     cache: dict[tuple, FlexibleJointParams] = {}
 
@@ -258,7 +245,8 @@ def to_control_nonlinear(
             cache[key] = base.replace(**{k: v for k, v in key if k in defaults}) if key else base
             unknown = [k for k, _ in key if k not in defaults]
             if unknown:
-                raise ValueError(f"unknown parameter(s) {unknown}; the plant's parameters are {sorted(defaults)}")
+                valid = sorted(defaults)
+                raise ValueError(f"to_control_nonlinear: unknown parameter(s) {unknown}; the parameters are {valid}")
         return cache[key]
 
     if out is Output.LINK_ANGLE:
@@ -279,11 +267,8 @@ def to_control_nonlinear(
 
         time_base: Any = 0
     else:
-        dt = _finite("dt", dt)
-        if dt <= 0.0:
-            raise ValueError(f"dt must be > 0, got {dt!r}")
-        if not (isinstance(substeps, int) and substeps >= 1):
-            raise ValueError(f"substeps must be an integer >= 1, got {substeps!r}")
+        dt = check_real("to_control_nonlinear", "dt", dt, low=0.0, strict=True)
+        substeps = check_count("to_control_nonlinear", "substeps", substeps)
         n_stages = 2 * substeps + 1
 
         def updfcn(t, x, u, p):

@@ -94,9 +94,10 @@ def state_and_reference(x: np.ndarray, reference: np.ndarray) -> tuple:
     x = np.asarray(x, dtype=np.float64)
     reference = np.asarray(reference, dtype=np.float64)
     if x.ndim == 0 or x.shape[-1] != 4:
-        raise ValueError(f"x must have shape (4,) or (N, 4), got {x.shape}")
+        raise ValueError(f"state_and_reference: x must have shape (4,) or (N, 4), got shape {x.shape}")
     if reference.ndim == 0 or reference.shape[-1] != 5:
         raise ValueError(
-            f"reference must have shape (5,) or (N, 5) = (xd, xd', xd'', xd''', xd''''), got {reference.shape}"
+            "state_and_reference: reference must have shape (5,) or (N, 5) = (xd, xd', xd'', xd''', xd''''), "
+            f"got shape {reference.shape}"
         )
     return tuple(x[..., i] for i in range(4)) + tuple(reference[..., i] for i in range(5))

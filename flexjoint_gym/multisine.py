@@ -31,7 +31,7 @@ def as_theta(theta, n_params: int, owner: str) -> np.ndarray:
     """``theta`` as a float array whose last axis has length ``n_params``, else ValueError."""
     theta = np.asarray(theta, dtype=float)
     if theta.ndim == 0 or theta.shape[-1] != n_params:
-        raise ValueError(f"{owner}: theta must have shape (..., {n_params}), got shape {theta.shape}")
+        raise ValueError(f"{owner}.evaluate: theta must have shape (..., {n_params}), got shape {theta.shape}")
     return theta
 
 

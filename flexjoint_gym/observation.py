@@ -34,5 +34,5 @@ def split(obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(state, reference)`` views of an observation of shape ``(9,)`` or ``(N, 9)``."""
     obs = np.asarray(obs)
     if obs.shape[-1] != SIZE:
-        raise ValueError(f"observation must have {SIZE} entries on its last axis, got shape {obs.shape}")
+        raise ValueError(f"observation.split: obs must have {SIZE} entries on its last axis, got shape {obs.shape}")
     return obs[..., STATE], obs[..., REFERENCE]

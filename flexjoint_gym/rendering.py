@@ -26,6 +26,8 @@ import os
 import numpy as np
 from gymnasium.error import DependencyNotInstalled
 
+from flexjoint_gym.validation import check_array, check_choice, check_int, check_real
+
 RENDER_MODES = ("rgb_array", "human")
 
 BACKGROUND = (246, 244, 238)
@@ -196,18 +198,17 @@ class Renderer:
     """
 
     def __init__(self, render_mode: str | None, fps: float = 50, size: int = 500):
-        if render_mode is not None and render_mode not in RENDER_MODES:
-            raise ValueError(f"render_mode must be one of {(None, *RENDER_MODES)}, got {render_mode!r}")
-        if not fps > 0:
-            raise ValueError(f"fps must be positive, got {fps!r}")
-        if int(size) != size or size < 64:
-            raise ValueError(f"size must be an integer of at least 64 px, got {size!r}")
-        self.render_mode = render_mode
-        self.fps = fps
-        self.size = int(size)
+        self.render_mode = check_choice("Renderer", "render_mode", render_mode, (*RENDER_MODES, None))
+        self.fps = check_real("Renderer", "fps", fps, low=0.0, strict=True)
+        self.size = check_int("Renderer", "size", size, low=64)
         self._reset_handles()
         if render_mode is not None:
             _import_pygame()  # fail now, with the install hint, rather than at the first frame
+
+    @property
+    def has_text(self) -> bool:
+        """Whether frames carry the torque and time text (False until the first frame, or without ``pygame.font``)."""
+        return self._fonts is not None
 
     def _reset_handles(self) -> None:
         self._canvas = None  # supersampled drawing surface
@@ -253,11 +254,8 @@ class Renderer:
         """
         if self.render_mode is None:
             return None
-        x = np.asarray(state, dtype=float)
-        if x.shape != (4,):
-            raise ValueError(f"state must have shape (4,), got {x.shape}")
-        if not max_torque > 0:
-            raise ValueError(f"max_torque must be positive, got {max_torque!r}")
+        x = check_array("Renderer.render", "state", state, (4,), what="(x1, x2, x3, x4)")
+        max_torque = check_real("Renderer.render", "max_torque", max_torque, low=0.0, strict=True)
         pygame = _import_pygame()
         if self._canvas is None:
             self._setup(pygame)

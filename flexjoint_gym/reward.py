@@ -27,6 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flexjoint_gym.validation import check_real
+
 
 @dataclass(frozen=True)
 class RewardWeights:
@@ -56,13 +58,10 @@ class RewardWeights:
 
     def __post_init__(self) -> None:
         for name in ("error", "abs_error", "log_error", "velocity_error", "effort", "action_change"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
-                raise ValueError(f"RewardWeights.{name} must be a finite number >= 0, got {value!r}")
+            object.__setattr__(self, name, check_real("RewardWeights", name, getattr(self, name), low=0.0))
         for name in ("error_clip", "velocity_error_clip", "log_error_scale"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
-                raise ValueError(f"RewardWeights.{name} must be a finite number > 0, got {value!r}")
+            value = check_real("RewardWeights", name, getattr(self, name), low=0.0, strict=True)
+            object.__setattr__(self, name, value)
 
     @property
     def lower_bound(self) -> float:

@@ -57,7 +57,9 @@ class SB3VecEnv(VecEnv):
 
     def __init__(self, num_envs: int, **env_kwargs: Any):
         if "autoreset_mode" in env_kwargs:
-            raise TypeError("SB3VecEnv always uses SAME_STEP autoreset, as stable-baselines3 expects")
+            raise TypeError(
+                "SB3VecEnv.autoreset_mode cannot be set: it is always SAME_STEP, as stable-baselines3 expects"
+            )
         self.venv = FlexibleJointVectorEnv(num_envs, autoreset_mode=AutoresetMode.SAME_STEP, **env_kwargs)
         self.render_mode = self.venv.render_mode
         super().__init__(num_envs, self.venv.single_observation_space, self.venv.single_action_space)

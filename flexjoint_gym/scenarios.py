@@ -30,26 +30,27 @@ import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from enum import Enum
 from typing import Any
 
 import numpy as np
 
 from flexjoint_gym import multisine as ms
 from flexjoint_gym.disturbances import RandomDisturbance, SineDisturbance
+from flexjoint_gym.enums import ChoiceEnum
 from flexjoint_gym.params import FlexibleJointParams
 from flexjoint_gym.references import Constant, RandomSine, Sine
 from flexjoint_gym.reward import RewardWeights
+from flexjoint_gym.validation import (
+    check_array,
+    check_choice,
+    check_enum,
+    check_instance,
+    check_int,
+    check_real,
+    check_real_array,
+)
 
 PAPER_X0 = (0.3, 0.5, 0.3, 0.5)
-
-
-def _finite_positive(owner: str, name: str, value: Any, *, allow_zero: bool = False) -> None:
-    ok = isinstance(value, (int, float, np.floating, np.integer)) and math.isfinite(value)
-    ok = ok and (value >= 0.0 if allow_zero else value > 0.0)
-    if not ok:
-        bound = ">= 0" if allow_zero else "> 0"
-        raise ValueError(f"{owner}.{name} must be a finite number {bound}, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -65,16 +66,11 @@ class InitialState:
     high: tuple[float, float, float, float]
 
     def __post_init__(self) -> None:
-        low, high = np.asarray(self.low, dtype=float), np.asarray(self.high, dtype=float)
-        if low.shape != (4,) or high.shape != (4,):
-            raise ValueError(
-                f"initial_state: low and high must have 4 entries, got shapes {low.shape} and {high.shape}"
-            )
-        if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
-            raise ValueError(f"initial_state must be finite, got low={low.tolist()} high={high.tolist()}")
+        low = check_array("InitialState", "low", self.low, (4,), what="(x1, x2, x3, x4)")
+        high = check_array("InitialState", "high", self.high, (4,), what="(x1, x2, x3, x4)")
         if np.any(low > high):
             raise ValueError(
-                f"initial_state: low must be <= high element-wise, got low={low.tolist()} high={high.tolist()}"
+                f"InitialState.high must be >= low element-wise, got low={low.tolist()} high={high.tolist()}"
             )
         object.__setattr__(self, "low", tuple(float(v) for v in low))
         object.__setattr__(self, "high", tuple(float(v) for v in high))
@@ -124,12 +120,11 @@ class ParamRandomization:
 
     def __post_init__(self) -> None:
         items = dict(self.relative)
+        checked = []
         for name, r in items.items():
-            if name not in _PARAM_FIELDS:
-                raise ValueError(f"param_randomization: unknown parameter {name!r}; valid names are {_PARAM_FIELDS}")
-            if not (isinstance(r, (int, float)) and math.isfinite(r) and 0.0 <= r < 1.0):
-                raise ValueError(f"param_randomization[{name!r}] must be a relative range in [0, 1), got {r!r}")
-        object.__setattr__(self, "relative", tuple(sorted((n, float(r)) for n, r in items.items())))
+            check_choice("ParamRandomization", "relative key", name, _PARAM_FIELDS)
+            checked.append((name, check_real("ParamRandomization", f"relative[{name!r}]", r, low=0.0, high=1.0)))
+        object.__setattr__(self, "relative", tuple(sorted(checked)))
 
     def __bool__(self) -> bool:
         return len(self.relative) > 0
@@ -180,28 +175,27 @@ class Scenario:
         for attr, needs in (("reference", ("sample", "evaluate", "bounds")), ("disturbance", ("sample", "evaluate"))):
             obj = getattr(self, attr)
             if not all(hasattr(obj, n) for n in needs):
-                raise ValueError(f"Scenario.{attr} must provide {needs}, got {obj!r}")
+                raise TypeError(f"Scenario.{attr} must provide {needs}, got {obj!r}")
         for attr, cls in (
             ("initial_state", InitialState),
             ("params", FlexibleJointParams),
             ("param_randomization", ParamRandomization),
             ("reward_weights", RewardWeights),
         ):
-            if not isinstance(getattr(self, attr), cls):
-                raise ValueError(f"Scenario.{attr} must be a {cls.__name__}, got {getattr(self, attr)!r}")
+            check_instance("Scenario", attr, getattr(self, attr), cls)
         if self.params.batch_size is not None:
             raise ValueError("Scenario.params must hold scalars; use param_randomization for per-episode variation")
         for attr in ("max_torque", "episode_seconds", "dt", "angle_limit", "velocity_limit"):
-            _finite_positive("Scenario", attr, getattr(self, attr))
-        if not (isinstance(self.substeps, (int, np.integer)) and 1 <= self.substeps <= 1000):
-            raise ValueError(f"Scenario.substeps must be an integer in [1, 1000], got {self.substeps!r}")
+            object.__setattr__(self, attr, check_real("Scenario", attr, getattr(self, attr), low=0.0, strict=True))
+        object.__setattr__(self, "substeps", check_int("Scenario", "substeps", self.substeps, low=1, high=1000))
         if self.dt > self.episode_seconds:
-            raise ValueError(f"Scenario.dt ({self.dt} s) must not exceed episode_seconds ({self.episode_seconds} s)")
-        noise = np.broadcast_to(np.asarray(self.observation_noise, dtype=float), (4,))
-        if not (np.all(np.isfinite(noise)) and np.all(noise >= 0.0)):
-            raise ValueError(f"Scenario.observation_noise must be finite and >= 0, got {self.observation_noise!r}")
-        object.__setattr__(self, "observation_noise", tuple(float(v) for v in noise))
-        object.__setattr__(self, "substeps", int(self.substeps))
+            raise ValueError(f"Scenario.dt must be <= episode_seconds ({self.episode_seconds} s), got {self.dt}")
+        noise = check_real_array("Scenario", "observation_noise", self.observation_noise, low=0.0, max_ndim=1)
+        if noise.shape not in ((), (4,)):
+            raise ValueError(
+                f"Scenario.observation_noise must be one number or 4 numbers, got {self.observation_noise!r}"
+            )
+        object.__setattr__(self, "observation_noise", tuple(float(v) for v in np.broadcast_to(noise, (4,))))
 
     @property
     def n_steps(self) -> int:
@@ -220,11 +214,13 @@ class Scenario:
         the dataclass, a scalar ``observation_noise`` applies to all four states.
         """
         changes = {k: v for k, v in overrides.items() if v is not None}
-        unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
-        if unknown:
-            raise TypeError(f"unknown scenario field(s) {sorted(unknown)}")
+        fields = [f.name for f in dataclasses.fields(self)]
+        for name in changes:
+            if name not in fields:
+                raise TypeError(f"Scenario.with_overrides: unknown field {name!r}; the fields are {fields}")
         if "initial_state" in changes and not isinstance(changes["initial_state"], InitialState):
-            changes["initial_state"] = InitialState.fixed(changes["initial_state"])
+            x0 = check_array("Scenario", "initial_state", changes["initial_state"], (4,), what="(x1, x2, x3, x4)")
+            changes["initial_state"] = InitialState.fixed(x0)
         if isinstance(changes.get("reward_weights"), Mapping):
             changes["reward_weights"] = RewardWeights(**changes["reward_weights"])
         if isinstance(changes.get("param_randomization"), Mapping):
@@ -236,7 +232,7 @@ class Scenario:
         return dataclasses.replace(self, **changes)
 
 
-class ScenarioName(str, Enum):
+class ScenarioName(ChoiceEnum):
     """The named scenarios."""
 
     TRACKING = "tracking"
@@ -300,7 +296,6 @@ def get_scenario(scenario: str | ScenarioName | Scenario) -> Scenario:
     if isinstance(scenario, Scenario):
         return scenario
     try:
-        return SCENARIOS[ScenarioName(scenario)]
-    except ValueError:
-        valid = [s.value for s in ScenarioName]
-        raise ValueError(f"unknown scenario {scenario!r}; valid scenarios are {valid}") from None
+        return SCENARIOS[check_enum(None, "scenario", scenario, ScenarioName)]
+    except ValueError as err:
+        raise ValueError(f"unknown scenario {scenario!r}: {err}") from None

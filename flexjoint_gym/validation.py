@@ -92,7 +92,7 @@ def check_int(owner: str, name: str, value: Any, *, low: int | None = None, high
     Python and numpy integers are accepted; bools, floats (even ``2.0``) and strings are not.
     """
     bounds = ([f">= {low}"] if low is not None else []) + ([f"<= {high}"] if high is not None else [])
-    valid = " and ".join(["an integer"] + bounds)
+    valid = " ".join(["an integer", " and ".join(bounds)]) if bounds else "an integer"
     is_int = isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))
     if not is_int or (low is not None and value < low) or (high is not None and value > high):
         raise ValueError(f"{owner}.{name} must be {valid}, got {value!r}")
@@ -208,7 +208,11 @@ def check_array(owner: str, name: str, value: Any, shape: tuple[int, ...], *, wh
     if arr is None or arr.shape != shape or not np.all(np.isfinite(arr)):
         size = " x ".join(str(n) for n in shape) if len(shape) != 1 else str(shape[0])
         detail = f" {what}" if what else ""
-        raise ValueError(f"{owner}.{name} must be {size} finite numbers{detail}, got {value!r}")
+        if arr is not None and arr.shape != shape:
+            got = f"shape {arr.shape}"
+        else:
+            got = repr(value.tolist() if isinstance(value, np.ndarray) else value)
+        raise ValueError(f"{owner}.{name} must be {size} finite numbers{detail}, got {got}")
     return arr
 
 

@@ -23,6 +23,7 @@ from flexjoint_gym.dynamics import integrate
 from flexjoint_gym.params import FlexibleJointParams, PlantCoefficients
 from flexjoint_gym.reward import reward
 from flexjoint_gym.scenarios import Scenario, ScenarioName, resolve_scenario
+from flexjoint_gym.validation import check_choice, check_count
 
 
 class FlexibleJointVectorEnv(VectorEnv):
@@ -61,22 +62,17 @@ class FlexibleJointVectorEnv(VectorEnv):
         max_episode_steps: int | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
     ):
-        if not (isinstance(num_envs, (int, np.integer)) and num_envs >= 1):
-            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        owner = "FlexibleJointVectorEnv"
+        num_envs = check_count(owner, "num_envs", num_envs)
         sc = resolve_scenario(scenario, locals())
         if max_episode_steps is not None:
-            if not (isinstance(max_episode_steps, (int, np.integer)) and max_episode_steps >= 1):
-                raise ValueError(f"max_episode_steps must be an integer >= 1, got {max_episode_steps!r}")
-            sc = sc.with_overrides(episode_seconds=max_episode_steps * sc.dt)
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
-        try:
-            self.autoreset_mode = AutoresetMode(autoreset_mode)
-        except ValueError:
-            valid = [m.value for m in AutoresetMode if m is not AutoresetMode.DISABLED]
-            raise ValueError(f"autoreset_mode must be one of {valid}, got {autoreset_mode!r}") from None
-        if self.autoreset_mode is AutoresetMode.DISABLED:
-            raise ValueError("autoreset_mode DISABLED is not supported; use NEXT_STEP or SAME_STEP")
+            steps = check_count(owner, "max_episode_steps", max_episode_steps)
+            sc = sc.with_overrides(episode_seconds=steps * sc.dt)
+        check_choice(owner, "render_mode", render_mode, ("rgb_array", None))
+        # an AutoresetMode or its value; DISABLED is not supported
+        mode = autoreset_mode.value if isinstance(autoreset_mode, AutoresetMode) else autoreset_mode
+        modes = (AutoresetMode.NEXT_STEP.value, AutoresetMode.SAME_STEP.value)
+        self.autoreset_mode = AutoresetMode(check_choice(owner, "autoreset_mode", mode, modes))
         self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
         self.scenario = sc
         self.num_envs = int(num_envs)
@@ -115,7 +111,7 @@ class FlexibleJointVectorEnv(VectorEnv):
         else:
             seeds = list(seed)
             if len(seeds) != n:
-                raise ValueError(f"reset(seed=...) needs {n} seeds, got {len(seeds)}")
+                raise ValueError(f"FlexibleJointVectorEnv.reset: seed must be an int or {n} seeds, got {len(seeds)}")
         if seed is not None:
             self._np_random, self._np_random_seed = seeding.np_random(seeds[0])
         for i, s in enumerate(seeds):
@@ -150,11 +146,12 @@ class FlexibleJointVectorEnv(VectorEnv):
         n = self.num_envs
         act = np.asarray(actions)
         if act.shape != (n, 1):
-            raise ValueError(f"actions must have shape ({n}, 1), got shape {act.shape}")
+            raise ValueError(f"FlexibleJointVectorEnv.step: actions must have shape ({n}, 1), got shape {act.shape}")
         a = act[:, 0].astype(np.float64)
         # One sum finds a NaN or an infinity (an overflow of finite values only costs the full check).
         if not math.isfinite(a.sum()) and not np.all(np.isfinite(a)):
-            raise ValueError(f"actions must be finite; got non-finite values in envs {np.flatnonzero(~np.isfinite(a))}")
+            bad = np.flatnonzero(~np.isfinite(a))
+            raise ValueError(f"FlexibleJointVectorEnv.step: actions must be finite, got non-finite ones in envs {bad}")
         np.minimum(a, 1.0, out=a)
         np.maximum(a, -1.0, out=a)
         u = self.max_torque * a

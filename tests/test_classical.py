@@ -127,19 +127,19 @@ def test_lqr_regulation_reference_is_plain_state_feedback():
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"Q": np.eye(3)}, r"4×4"),
-        ({"Q": np.diag([1.0, 1.0, 1.0, -1.0])}, r"positive semidefinite"),
-        ({"Q": np.triu(np.ones((4, 4)))}, r"symmetric"),
-        ({"Q": np.diag([1.0, 1.0, np.nan, 1.0])}, r"finite"),
-        ({"R": 0.0}, r"R must be one finite number > 0"),
-        ({"R": [1.0, 2.0]}, r"R must be one finite number > 0"),
-        ({"dt": 0.0}, r"dt must be finite and > 0"),
-        ({"params": FlexibleJointParams(k=np.array([90.0, 110.0]))}, r"scalar nominal model"),
-        ({"max_torque": -1.0}, r"max_torque"),
+        ({"Q": np.eye(3)}, r"Q must be 4 x 4 finite numbers \(a symmetric matrix\), got shape \(3, 3\)$"),
+        ({"Q": np.diag([1.0, 1.0, 1.0, -1.0])}, r"Q must be positive semidefinite, got smallest eigenvalue -1.0$"),
+        ({"Q": np.triu(np.ones((4, 4)))}, r"Q must be symmetric, got \[\[1.0, 1.0, 1.0, 1.0\], "),
+        ({"Q": np.diag([1.0, 1.0, np.nan, 1.0])}, r"Q must be 4 x 4 finite numbers \(a symmetric matrix\), got \[\["),
+        ({"R": 0.0}, r"R must be > 0.0 and finite, got 0.0$"),
+        ({"R": [1.0, 2.0]}, r"R must be one number > 0 \(one input\), got \[1.0, 2.0\]$"),
+        ({"dt": 0.0}, r"dt must be > 0.0 and finite, got 0.0$"),
+        ({"params": FlexibleJointParams(k=np.array([90.0, 110.0]))}, r"params must hold scalars \(one model"),
+        ({"max_torque": -1.0}, r"max_torque must be > 0.0 and finite, got -1.0$"),
     ],
 )
 def test_lqr_invalid_arguments_raise(kwargs, match):
-    with pytest.raises(ValueError, match=match):
+    with pytest.raises(ValueError, match="^LQRController." + match):
         LQRController(**kwargs)
 
 
@@ -228,15 +228,18 @@ def test_feedback_linearization_batched_equals_single_calls():
 @pytest.mark.parametrize(
     ("poles", "match"),
     [
-        ((-3.0, -3.0, -3.0), r"4 numbers"),
-        ((-3.0, -3.0, -3.0, 0.0), r"negative real parts"),
-        ((-3.0, -3.0, -3.0, 1.0), r"negative real parts"),
-        ((-3.0, -3.0, -3.0, math.inf), r"finite"),
-        ((-3.0, -3.0, -3 + 1j, -3 + 1j), r"conjugate pairs"),
-        ((-3.0, -3.0, -3 + 1j, -2 - 1j), r"conjugate pairs"),
-        (("a", "b", "c", "d"), r"4 numbers"),
+        (
+            (-3.0, -3.0, -3.0),
+            r"must be 4 finite numbers \(the error dynamics have order 4\), got \(-3.0, -3.0, -3.0\)$",
+        ),
+        ((-3.0, -3.0, -3.0, 0.0), r"must have real parts < 0, for the error to decay, got "),
+        ((-3.0, -3.0, -3.0, 1.0), r"must have real parts < 0, for the error to decay, got "),
+        ((-3.0, -3.0, -3.0, math.inf), r"must be 4 finite numbers"),
+        ((-3.0, -3.0, -3 + 1j, -3 + 1j), r"must come in conjugate pairs when complex \(the gains are real\), got "),
+        ((-3.0, -3.0, -3 + 1j, -2 - 1j), r"must come in conjugate pairs when complex"),
+        (("a", "b", "c", "d"), r"must be 4 finite numbers \(the error dynamics have order 4\), got \('a', "),
     ],
 )
 def test_feedback_linearization_invalid_poles_raise(poles, match):
-    with pytest.raises(ValueError, match=match):
+    with pytest.raises(ValueError, match="^FeedbackLinearizationController.poles " + match):
         FeedbackLinearizationController(poles=poles)

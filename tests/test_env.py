@@ -175,27 +175,46 @@ def test_bad_actions_raise_value_error(action, match):
         env.step(action)
 
 
-def test_unknown_keyword_and_bad_values_raise():
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"scenario": "trackin"}, "unknown scenario 'trackin': scenario must be a ScenarioName or one of 'tracking', "),
+        ({"dt": -0.01}, "Scenario.dt must be > 0.0 and finite, got -0.01"),
+        ({"max_torque": float("nan")}, "Scenario.max_torque must be > 0.0 and finite, got nan"),
+        ({"substeps": 0}, "Scenario.substeps must be an integer >= 1 and <= 1000, got 0"),
+        ({"substeps": 2.0}, "Scenario.substeps must be an integer >= 1 and <= 1000, got 2.0"),
+        ({"observation_noise": -1.0}, "Scenario.observation_noise must be >= 0.0 and finite, got -1.0"),
+        (
+            {"param_randomization": {"stiffness": 0.1}},
+            "ParamRandomization.relative key must be one of 'm', 'k', .*, got 'stiffness'",
+        ),
+        (
+            {"param_randomization": {"k": 1.5}},
+            r"ParamRandomization.relative\['k'\] must be >= 0.0 and < 1.0 and finite",
+        ),
+        (
+            {"render_mode": "ascii"},
+            "FlexibleJointEnv.render_mode must be one of 'human', 'rgb_array' or None, got 'ascii'",
+        ),
+        (
+            {"initial_state": [0.0, 0.0, np.nan, 0.0]},
+            r"Scenario.initial_state must be 4 finite numbers \(x1, x2, x3, x4\), got \[0.0, 0.0, nan, 0.0\]",
+        ),
+        ({"reward_weights": {"error": -1.0}}, "RewardWeights.error must be >= 0.0 and finite, got -1.0"),
+    ],
+)
+def test_bad_keywords_raise_naming_the_owner_and_the_valid_range(kwargs, message):
+    with pytest.raises(ValueError, match=f"^{message}"):
+        FlexibleJointEnv(**kwargs)
+
+
+def test_unknown_keyword_and_wrong_kinds_raise_type_error():
     with pytest.raises(TypeError):
         gym.make("FlexibleJoint-v0", stiffness=3.0)
-    with pytest.raises(ValueError, match="valid scenarios"):
-        FlexibleJointEnv("trackin")
-    with pytest.raises(ValueError, match="dt"):
-        FlexibleJointEnv(dt=-0.01)
-    with pytest.raises(ValueError, match="max_torque"):
-        FlexibleJointEnv(max_torque=float("nan"))
-    with pytest.raises(ValueError, match="substeps"):
-        FlexibleJointEnv(substeps=0)
-    with pytest.raises(ValueError, match="observation_noise"):
-        FlexibleJointEnv(observation_noise=-1.0)
-    with pytest.raises(ValueError, match="param_randomization"):
-        FlexibleJointEnv(param_randomization={"stiffness": 0.1})
-    with pytest.raises(ValueError, match=r"\[0, 1\)"):
-        FlexibleJointEnv(param_randomization={"k": 1.5})
-    with pytest.raises(ValueError, match="render_mode"):
-        FlexibleJointEnv(render_mode="ascii")
-    with pytest.raises(ValueError, match="initial_state"):
-        FlexibleJointEnv(initial_state=[0.0, 0.0, np.nan, 0.0])
+    with pytest.raises(TypeError, match="^Scenario.params must be a FlexibleJointParams, got dict"):
+        FlexibleJointEnv(params={"k": 100.0})
+    with pytest.raises(ValueError, match=r"^FlexibleJointEnv.reset.options\['initial_state'\] must be 4 finite"):
+        FlexibleJointEnv().reset(options={"initial_state": [0.0] * 3})
 
 
 def test_param_randomization_is_drawn_and_reported():
@@ -255,7 +274,7 @@ def test_log_error_term_and_its_bound():
     _, r, _, _, info = env.step(np.array([0.5], np.float32))
     e1 = info["state"][0] - info["reference"][0]
     assert isinstance(r, float) and r == pytest.approx(-0.7 * math.log(1.0 + abs(e1) / 0.01), rel=1e-12)
-    with pytest.raises(ValueError, match="RewardWeights.log_error_scale must be a finite number > 0"):
+    with pytest.raises(ValueError, match="^RewardWeights.log_error_scale must be > 0.0 and finite, got 0.0$"):
         FlexibleJointEnv(reward_weights={"log_error_scale": 0.0})
 
 

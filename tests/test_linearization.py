@@ -102,18 +102,25 @@ def test_non_equilibrium_is_rejected_with_the_fix():
 
 def test_bad_arguments_raise():
     p = FlexibleJointParams()
-    with pytest.raises(ValueError, match="x_op must be 4 finite"):
+    with pytest.raises(
+        ValueError, match=r"^linearize.x_op must be 4 finite numbers \(x1, x2, x3, x4\), got shape \(3,\)$"
+    ):
         linearize(p, (0.0, 0.0, 0.0))
-    with pytest.raises(ValueError, match="u_op must be finite"):
+    with pytest.raises(ValueError, match="^linearize.u_op must be finite, got nan$"):
         linearize(p, (0.0,) * 4, math.nan)
-    with pytest.raises(ValueError, match="output must be an Output or one of 'x1', 'state'"):
+    with pytest.raises(ValueError, match="^equilibrium.x1 must be finite, got inf$"):
+        equilibrium(p, math.inf)
+    message = "^to_control_linear.output must be an Output or one of 'x1', 'state', got 'y'$"
+    with pytest.raises(ValueError, match=message):
         to_control_linear(p, output="y")
-    with pytest.raises(ValueError, match="batch"):
+    with pytest.raises(ValueError, match=r"^linearize.params must hold scalars \(one plant\), got array fields"):
         linearize(FlexibleJointParams(k=np.array([90.0, 110.0])))
-    with pytest.raises(TypeError, match="FlexibleJointParams"):
+    with pytest.raises(TypeError, match="^equilibrium.params must be a FlexibleJointParams, got dict"):
         equilibrium({"k": 100.0}, 0.0)
-    with pytest.raises(ValueError, match="dt must be > 0"):
+    with pytest.raises(ValueError, match="^to_control_nonlinear.dt must be > 0.0 and finite, got -0.01$"):
         to_control_nonlinear(p, dt=-0.01)
+    with pytest.raises(ValueError, match="^to_control_nonlinear.substeps must be an integer >= 1, got 0$"):
+        to_control_nonlinear(p, dt=0.01, substeps=0)
 
 
 def test_linear_export_is_the_linearization():

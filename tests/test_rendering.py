@@ -184,7 +184,7 @@ def test_torque_arrow_length_grows_with_torque_and_saturates(renderer):
 
 def test_text_shows_time(renderer):
     frame(renderer)
-    if renderer._fonts is None:
+    if not renderer.has_text:
         pytest.skip("pygame.font is not available")
     a, b, none = (frame(renderer, 0.3, time=t) for t in (1.0, 2.0, None))
     top_left = np.s_[: SIZE // 5, : SIZE // 2]
@@ -201,7 +201,7 @@ def test_renders_without_fonts(monkeypatch):
     r = Renderer("rgb_array", size=SIZE)
     img = frame(r, 0.6, 0.2, 0.8, 30.0, 100.0, 1.25)
     assert img.shape == (SIZE, SIZE, 3)
-    assert r._fonts is None
+    assert not r.has_text
     r.close()
 
 
@@ -234,18 +234,22 @@ def test_none_mode_renders_nothing():
 
 @pytest.mark.parametrize("mode", ["ansi", "rgb", "Human", ""])
 def test_invalid_render_mode_raises_listing_valid_modes(mode):
-    with pytest.raises(ValueError, match="rgb_array.*human"):
+    with pytest.raises(
+        ValueError, match=f"^Renderer.render_mode must be one of 'rgb_array', 'human' or None, got '{mode}'$"
+    ):
         Renderer(mode)
 
 
 def test_invalid_arguments_raise(renderer):
-    with pytest.raises(ValueError, match="fps"):
+    with pytest.raises(ValueError, match=r"^Renderer.fps must be > 0.0 and finite, got 0$"):
         Renderer("rgb_array", fps=0)
-    with pytest.raises(ValueError, match="size"):
+    with pytest.raises(ValueError, match=r"^Renderer.size must be an integer >= 64, got 10$"):
         Renderer("rgb_array", size=10)
-    with pytest.raises(ValueError, match="shape"):
+    with pytest.raises(ValueError, match=r"^Renderer.size must be an integer >= 64, got 100.0$"):
+        Renderer("rgb_array", size=100.0)
+    with pytest.raises(ValueError, match=r"^Renderer.render.state must be 4 finite numbers \(x1, x2, x3, x4\)"):
         renderer.render([0.0, 0.0, 0.0], 0.0, 0.0, 1.0)
-    with pytest.raises(ValueError, match="max_torque"):
+    with pytest.raises(ValueError, match=r"^Renderer.render.max_torque must be > 0.0 and finite, got 0.0$"):
         renderer.render([0.0] * 4, 0.0, 0.0, 0.0)
 
 

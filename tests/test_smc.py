@@ -253,36 +253,44 @@ def test_sign_switching_chatters_much_more_than_sat(regulation_run):
 # ---------------------------------------------------------------------------------------------
 
 
+_HURWITZ = r"SlidingModeController.alpha must make s³ \+ α3·s² \+ α2·s \+ α1 Hurwitz"
+_ALPHA_KIND = r"SlidingModeController.alpha must be three finite real numbers \(α1, α2, α3\), got "
+
+
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"alpha": (27.0, 3.0, 9.0)}, r"α3·α2 > α1"),
-        ({"alpha": (27.0, 27.0, -9.0)}, r"every αi > 0"),
-        ({"alpha": (0.0, 27.0, 9.0)}, r"every αi > 0"),
-        ({"alpha": (27.0, 27.0)}, r"three real numbers"),
-        ({"alpha": (27.0, math.nan, 9.0)}, r"finite"),
-        ({"alpha": "abc"}, r"three real numbers"),
-        ({"epsilon": 0.0}, r"epsilon .* > 0"),
-        ({"epsilon": math.inf}, r"epsilon must be finite"),
-        ({"delta": -1.0}, r"delta .* >= 0"),
-        ({"rho": 0.0}, r"rho .* > 0"),
-        ({"disturbance_bound": -0.1}, r"disturbance_bound .* >= 0"),
-        ({"beta": -1.0}, r"beta .* > 0"),
-        ({"beta": math.nan}, r"beta must be finite"),
-        ({"max_torque": 0.0}, r"max_torque"),
-        ({"max_torque": math.inf}, r"max_torque"),
-        ({"switching": "saturation"}, r"'sat', 'sign', 'tanh'"),
+        ({"alpha": (27.0, 3.0, 9.0)}, _HURWITZ + r".*\(α3·α2 = 27.0, α1 = 27.0\)$"),
+        ({"alpha": (27.0, 27.0, -9.0)}, _HURWITZ),
+        ({"alpha": (0.0, 27.0, 9.0)}, _HURWITZ),
+        ({"alpha": (27.0, 27.0)}, _ALPHA_KIND + r"\(27.0, 27.0\)$"),
+        ({"alpha": (27.0, math.nan, 9.0)}, _ALPHA_KIND),
+        ({"alpha": "abc"}, _ALPHA_KIND + "'abc'$"),
+        ({"epsilon": 0.0}, r"SlidingModeController.epsilon must be > 0.0 and finite, got 0.0$"),
+        ({"epsilon": math.inf}, r"SlidingModeController.epsilon must be > 0.0 and finite, got inf$"),
+        ({"delta": -1.0}, r"SlidingModeController.delta must be >= 0.0 and finite, got -1.0$"),
+        ({"rho": 0.0}, r"SlidingModeController.rho must be > 0.0 and finite, got 0.0$"),
+        ({"disturbance_bound": -0.1}, r"SlidingModeController.disturbance_bound must be >= 0.0 and finite, got -0.1$"),
+        ({"beta": -1.0}, r"SlidingModeController.beta must be > 0.0 and finite, got -1.0$"),
+        ({"beta": math.nan}, r"SlidingModeController.beta must be > 0.0 and finite, got nan$"),
+        ({"beta": True}, r"SlidingModeController.beta must be a real number \(> 0.0 and finite\), got True$"),
+        ({"max_torque": 0.0}, r"SlidingModeController.max_torque must be > 0.0 and finite, got 0.0$"),
+        ({"max_torque": math.inf}, r"SlidingModeController.max_torque must be > 0.0 and finite, got inf$"),
+        (
+            {"switching": "saturation"},
+            r"SlidingModeController.switching must be a Switching or one of 'sat', 'sign', 'tanh', got 'saturation'$",
+        ),
     ],
 )
 def test_invalid_gains_raise(kwargs, match):
-    with pytest.raises(ValueError, match=match):
+    with pytest.raises(ValueError, match="^" + match):
         SlidingModeController(**kwargs)
 
 
 def test_switching_accepts_its_string_values():
     for member in Switching:
         assert SlidingModeController(switching=member.value).switching is member
-    with pytest.raises(TypeError):
+    with pytest.raises(TypeError, match="^SlidingModeController.params must be a FlexibleJointParams, got dict"):
         SlidingModeController(params={"k": 100.0})
 
 

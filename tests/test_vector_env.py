@@ -128,10 +128,18 @@ def test_bad_actions_raise(bad, match):
 
 
 def test_invalid_arguments_raise():
-    with pytest.raises(ValueError, match="num_envs"):
+    with pytest.raises(ValueError, match="^FlexibleJointVectorEnv.num_envs must be an integer >= 1, got 0$"):
         FlexibleJointVectorEnv(0)
-    with pytest.raises(ValueError, match="autoreset_mode"):
+    with pytest.raises(ValueError, match="^FlexibleJointVectorEnv.max_episode_steps must be an integer >= 1, got 1.5$"):
+        FlexibleJointVectorEnv(2, max_episode_steps=1.5)
+    message = "^FlexibleJointVectorEnv.autoreset_mode must be one of 'NextStep', 'SameStep', got "
+    with pytest.raises(ValueError, match=message + "'sometimes'$"):
         FlexibleJointVectorEnv(2, autoreset_mode="sometimes")
+    with pytest.raises(ValueError, match=message + "'Disabled'$"):
+        FlexibleJointVectorEnv(2, autoreset_mode=AutoresetMode.DISABLED)
+    with pytest.raises(ValueError, match="^FlexibleJointVectorEnv.render_mode must be one of 'rgb_array' or None"):
+        FlexibleJointVectorEnv(2, render_mode="human")
+    assert FlexibleJointVectorEnv(2, autoreset_mode="SameStep").autoreset_mode is AutoresetMode.SAME_STEP
     with pytest.raises(TypeError):
         FlexibleJointVectorEnv(2, colour="red")
 

@@ -38,24 +38,22 @@ from baselines.controllers.policy import DEFAULT_MAX_TORQUE, ObservationPolicy, 
 from flexjoint_gym.model import error_coordinates, input_gain, state_and_reference
 from flexjoint_gym.params import FlexibleJointParams
 
-__all__ = ["FeedbackLinearizationController"]
+__all__ = ["FeedbackLinearizationController", "check_poles"]
 
 
-def _check_poles(poles: Sequence[complex]) -> np.ndarray:
-    """The poles as a complex (4,) array, or ValueError naming the problem."""
+def check_poles(poles: Sequence[complex], owner: str = "FeedbackLinearizationController") -> np.ndarray:
+    """The poles as a complex (4,) array, or ValueError naming the condition they break."""
     try:
         p = np.asarray(poles, dtype=complex).reshape(-1)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"poles must be 4 numbers, got {poles!r}") from exc
-    if p.shape != (4,):
-        raise ValueError(f"poles must be 4 numbers (the error dynamics have order 4), got {p.size}: {poles!r}")
-    if not np.all(np.isfinite(p)):
-        raise ValueError(f"poles must be finite, got {poles!r}")
+    except (TypeError, ValueError):
+        p = np.zeros(0, dtype=complex)
+    if p.shape != (4,) or not np.all(np.isfinite(p)):
+        raise ValueError(f"{owner}.poles must be 4 finite numbers (the error dynamics have order 4), got {poles!r}")
     if np.any(p.real >= 0.0):
-        raise ValueError(f"poles must have negative real parts for the error to decay, got {poles!r}")
+        raise ValueError(f"{owner}.poles must have real parts < 0, for the error to decay, got {poles!r}")
     scale = max(1.0, float(np.max(np.abs(p))))
     if not np.allclose(np.sort_complex(p), np.sort_complex(p.conj()), rtol=0.0, atol=1e-12 * scale):
-        raise ValueError(f"complex poles must come in conjugate pairs (the gains are real), got {poles!r}")
+        raise ValueError(f"{owner}.poles must come in conjugate pairs when complex (the gains are real), got {poles!r}")
     return p
 
 
@@ -90,8 +88,8 @@ class FeedbackLinearizationController(ObservationPolicy):
         max_torque: float = DEFAULT_MAX_TORQUE,
     ) -> None:
         super().__init__(max_torque)
-        self._params = check_params(params)
-        self._poles = _check_poles(poles)
+        self._params = check_params(params, type(self).__name__)
+        self._poles = check_poles(poles, type(self).__name__)
         # np.poly gives [1, c3, c2, c1, c0]; conjugate pairs make it real up to rounding.
         c = np.real(np.poly(self._poles))
         self._c = (float(c[4]), float(c[3]), float(c[2]), float(c[1]))  # (c0, c1, c2, c3)
@@ -126,7 +124,7 @@ class FeedbackLinearizationController(ObservationPolicy):
         """Motor torque [N·m] for x ((4,) or (N, 4)) and reference ((5,) or (N, 5)); scalar or (N,)."""
         return self._law(*state_and_reference(x, reference), np.sin, np.cos)
 
-    def _control_values(self, values: list[float]) -> float:
+    def control_values(self, values: list[float]) -> float:
         if not self._scalar_model:
-            return super()._control_values(values)
+            return super().control_values(values)
         return self._law(*values, math.sin, math.cos)

@@ -47,8 +47,9 @@ from baselines.controllers.policy import DEFAULT_MAX_TORQUE, ObservationPolicy, 
 from flexjoint_gym.dynamics import linearize
 from flexjoint_gym.model import flat_inverse, state_and_reference
 from flexjoint_gym.params import FlexibleJointParams
+from flexjoint_gym.validation import check_array, check_real
 
-__all__ = ["DEFAULT_Q", "DEFAULT_R", "LQRController"]
+__all__ = ["DEFAULT_Q", "DEFAULT_R", "LQRController", "check_weights"]
 
 #: Default state weight: the link angle dominates (100 per rad²); motor angle and link
 #: velocity 1; motor velocity 0.1. With R = 0.01 the Table 1 closed loop has poles at
@@ -68,21 +69,21 @@ def _zoh(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarra
     return phi[:n, :n], phi[:n, n:]
 
 
-def _check_weights(Q, R) -> tuple[np.ndarray, np.ndarray]:
-    Q = np.array(DEFAULT_Q if Q is None else Q, dtype=float)
-    R = np.array(DEFAULT_R if R is None else R, dtype=float).reshape(-1)
-    if Q.shape != (4, 4):
-        raise ValueError(f"Q must be a 4×4 matrix, got shape {Q.shape}")
-    if not np.all(np.isfinite(Q)):
-        raise ValueError("Q must be finite")
+def check_weights(Q, R, owner: str = "LQRController") -> tuple[np.ndarray, np.ndarray]:
+    """``(Q, R)`` as a symmetric positive semidefinite 4×4 array and a 1×1 array > 0, else ValueError.
+
+    ``None`` gives the default (:data:`DEFAULT_Q`, :data:`DEFAULT_R`).
+    """
+    Q = check_array(owner, "Q", DEFAULT_Q if Q is None else Q, (4, 4), what="(a symmetric matrix)")
     if not np.allclose(Q, Q.T, rtol=1e-12, atol=0.0):
-        raise ValueError("Q must be symmetric")
+        raise ValueError(f"{owner}.Q must be symmetric, got {Q.tolist()}")
     eig = np.linalg.eigvalsh(Q)
     if eig[0] < -1e-12 * max(1.0, abs(eig[-1])):
-        raise ValueError(f"Q must be positive semidefinite, got smallest eigenvalue {eig[0]!r}")
-    if R.shape != (1,) or not np.isfinite(R[0]) or R[0] <= 0.0:
-        raise ValueError(f"R must be one finite number > 0 (one input), got {R.tolist()!r}")
-    return Q, R.reshape(1, 1)
+        raise ValueError(f"{owner}.Q must be positive semidefinite, got smallest eigenvalue {float(eig[0])!r}")
+    R = np.asarray(DEFAULT_R if R is None else R, dtype=float).reshape(-1)
+    if R.shape != (1,):
+        raise ValueError(f"{owner}.R must be one number > 0 (one input), got {R.tolist()!r}")
+    return Q, np.array([[check_real(owner, "R", float(R[0]), low=0.0, strict=True)]])
 
 
 class LQRController(ObservationPolicy):
@@ -130,14 +131,13 @@ class LQRController(ObservationPolicy):
         max_torque: float = DEFAULT_MAX_TORQUE,
     ) -> None:
         super().__init__(max_torque)
-        check_params(params)
+        owner = type(self).__name__
+        check_params(params, owner)
         if params.batch_size is not None:
-            raise ValueError("LQRController needs a scalar nominal model (one gain); params has array fields")
-        Q, R = _check_weights(Q, R)
+            raise ValueError(f"{owner}.params must hold scalars (one model, one gain), got array fields")
+        Q, R = check_weights(Q, R, owner)
         if dt is not None:
-            dt = float(dt)
-            if not (math.isfinite(dt) and dt > 0.0):
-                raise ValueError(f"dt must be finite and > 0, got {dt!r}")
+            dt = check_real(owner, "dt", dt, low=0.0, strict=True)
         A, B = linearize(params)
         try:
             if dt is None:
@@ -148,7 +148,7 @@ class LQRController(ObservationPolicy):
                 P = scipy.linalg.solve_discrete_are(A, B, Q, R)
                 K = np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
         except (np.linalg.LinAlgError, ValueError) as exc:
-            raise ValueError(f"no stabilizing LQR solution for Q={Q.tolist()}, R={R.item()}: {exc}") from exc
+            raise ValueError(f"{owner}: no stabilizing LQR solution for Q={Q.tolist()}, R={R.item()}: {exc}") from exc
         closed = A - B @ K
         self._params = params
         self._coeffs = params.coefficients()
@@ -210,5 +210,5 @@ class LQRController(ObservationPolicy):
         """u = u_ff - K (x - x_d) [N·m] for x ((4,) or (N, 4)) and reference ((5,) or (N, 5))."""
         return self._law(*state_and_reference(x, reference), np.sin, np.cos)
 
-    def _control_values(self, values: list[float]) -> float:
+    def control_values(self, values: list[float]) -> float:
         return self._law(*values, math.sin, math.cos)

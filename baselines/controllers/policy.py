@@ -23,15 +23,15 @@ construction, and never again.
 from __future__ import annotations
 
 import abc
-import math
 from typing import Any, TypeVar
 
 import numpy as np
 
 from flexjoint_gym import observation as layout
 from flexjoint_gym.params import FlexibleJointParams
+from flexjoint_gym.validation import check_instance, check_real
 
-__all__ = ["DEFAULT_MAX_TORQUE", "ObservationPolicy", "check_params"]
+__all__ = ["DEFAULT_MAX_TORQUE", "ObservationPolicy", "check_max_torque", "check_params"]
 
 #: Torque [N·m] that the action ±1 stands for when no ``max_torque`` is given. It must match
 #: the environment's own scale; :meth:`ObservationPolicy.for_env` takes it from the env.
@@ -40,28 +40,21 @@ DEFAULT_MAX_TORQUE = 100.0
 _P = TypeVar("_P", bound="ObservationPolicy")
 
 
-def check_max_torque(max_torque: float) -> float:
-    """``max_torque`` as a float, or ValueError if it is not finite and > 0."""
-    value = float(max_torque)
-    if not (math.isfinite(value) and value > 0.0):
-        raise ValueError(
-            f"max_torque must be finite and > 0 (it scales the normalized action [-1, 1] to N·m), got {max_torque!r}"
-        )
-    return value
+def check_max_torque(max_torque: float, owner: str = "ObservationPolicy") -> float:
+    """``max_torque`` [N·m], the torque of the action ±1, as a float; ValueError unless finite and > 0."""
+    return check_real(owner, "max_torque", max_torque, low=0.0, strict=True)
 
 
-def check_params(params: Any) -> FlexibleJointParams:
+def check_params(params: Any, owner: str = "ObservationPolicy") -> FlexibleJointParams:
     """``params`` if it is a :class:`FlexibleJointParams` (the controller's nominal model), else TypeError."""
-    if not isinstance(params, FlexibleJointParams):
-        raise TypeError(f"params must be a FlexibleJointParams, got {type(params).__name__}")
-    return params
+    return check_instance(owner, "params", params, FlexibleJointParams)
 
 
 class ObservationPolicy(abc.ABC):
     """A control law ``u = control(x, reference)`` behind SB3's ``predict`` interface.
 
     Subclasses implement :meth:`control` (arrays, with a batch axis) and may
-    override :meth:`_control_values` with a pure-Python path for a single
+    override :meth:`control_values` with a pure-Python path for a single
     observation, which is what makes ``predict`` on one observation take a few
     microseconds instead of tens.
 
@@ -73,7 +66,7 @@ class ObservationPolicy(abc.ABC):
     """
 
     def __init__(self, max_torque: float = DEFAULT_MAX_TORQUE) -> None:
-        self._max_torque = check_max_torque(max_torque)
+        self._max_torque = check_max_torque(max_torque, type(self).__name__)
 
     @property
     def max_torque(self) -> float:
@@ -88,10 +81,13 @@ class ObservationPolicy(abc.ABC):
         float64 scalar for a single state and an ``(N,)`` array for a batch. It is not clipped.
         """
 
-    def _control_values(self, values: list[float]) -> float:
-        """Torque for one observation given as 9 Python floats (the ``predict`` fast path).
+    def control_values(self, values: list[float]) -> float:
+        """Torque u [N·m] for one observation given as 9 Python floats (the ``predict`` fast path).
 
-        The default goes through :meth:`control`; subclasses override it with float arithmetic.
+        ``values = [x1, x2, x3, x4, xd, xd', xd'', xd''', xd'''']``; the result is :meth:`control`'s,
+        unclipped, as a float. The default goes through :meth:`control`; subclasses override it
+        with float arithmetic, which makes one observation take microseconds (a closed-loop
+        simulation calls it at every step).
         """
         u = np.asarray(self.control(np.array(values[:4]), np.array(values[4:])))
         if u.ndim != 0:
@@ -99,6 +95,10 @@ class ObservationPolicy(abc.ABC):
                 f"{type(self).__name__} acts on a batch of {u.size} plants; predict needs (N, 9) observations"
             )
         return float(u)
+
+    def _control_values(self, values: list[float]) -> float:
+        """The former name of :meth:`control_values` (kept for callers; override that one)."""
+        return self.control_values(values)
 
     def predict(
         self,
@@ -127,8 +127,10 @@ class ObservationPolicy(abc.ABC):
         obs = np.asarray(observation)
         if obs.ndim <= 1:
             if obs.shape != (layout.SIZE,):
-                raise ValueError(f"observation must have {layout.SIZE} entries, got shape {obs.shape}")
-            a = self._control_values(obs.tolist()) / self._max_torque
+                raise ValueError(
+                    f"{type(self).__name__}.predict: observation must have {layout.SIZE} entries, got shape {obs.shape}"
+                )
+            a = self.control_values(obs.tolist()) / self._max_torque
             # Written with comparisons so that NaN propagates, as in np.clip.
             if a > 1.0:
                 a = 1.0

@@ -52,8 +52,9 @@ from baselines.controllers.policy import DEFAULT_MAX_TORQUE, ObservationPolicy, 
 from flexjoint_gym.enums import ChoiceEnum
 from flexjoint_gym.model import error_coordinates, input_gain, state_and_reference
 from flexjoint_gym.params import FlexibleJointParams
+from flexjoint_gym.validation import check_real
 
-__all__ = ["PAPER_GAINS", "TUNED_10MS_GAINS", "SlidingModeController", "Switching"]
+__all__ = ["PAPER_GAINS", "TUNED_10MS_GAINS", "SlidingModeController", "Switching", "check_alpha"]
 
 #: The paper's gains (Section 4; ERRATA.md, "The paper's settings"): the constructor's defaults.
 PAPER_GAINS = MappingProxyType({"alpha": (27.0, 27.0, 9.0), "epsilon": 0.5, "delta": 1.0, "rho": 1.0})
@@ -111,13 +112,6 @@ _SWITCH_FLOAT: dict[Switching, Callable] = {
     Switching.TANH: math.tanh,
 }
 _SWITCH_ARRAY: dict[Switching, Callable] = {Switching.SAT: _sat_array, Switching.SIGN: np.sign, Switching.TANH: np.tanh}
-
-
-def _finite(name: str, value: float) -> float:
-    v = float(value)
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return v
 
 
 class SlidingModeController(ObservationPolicy):
@@ -195,30 +189,21 @@ class SlidingModeController(ObservationPolicy):
         max_torque: float = DEFAULT_MAX_TORQUE,
     ) -> None:
         super().__init__(max_torque)
-        self._params = check_params(params)
+        owner = type(self).__name__
+        self._params = check_params(params, owner)
         self._coeffs = params.coefficients()
         self._inv_B = 1.0 / input_gain(params)
-        self._alpha = _check_alpha(alpha)
-        self._epsilon = _finite("epsilon", epsilon)
-        if self._epsilon <= 0.0:
-            raise ValueError(f"epsilon (boundary-layer width) must be > 0, got {epsilon!r}")
+        self._alpha = check_alpha(alpha, owner)
+        self._epsilon = check_real(owner, "epsilon", epsilon, low=0.0, strict=True)  # boundary-layer width
         self._inv_epsilon = 1.0 / self._epsilon
-        self._delta = _finite("delta", delta)
-        if self._delta < 0.0:
-            raise ValueError(f"delta (proportional reaching gain) must be >= 0, got {delta!r}")
-        self._rho = _finite("rho", rho)
-        if self._rho <= 0.0:
-            raise ValueError(f"rho (reaching margin in Γ = βD + ρ) must be > 0, got {rho!r}")
-        self._D = _finite("disturbance_bound", disturbance_bound)
-        if self._D < 0.0:
-            raise ValueError(f"disturbance_bound D (|d| <= D) must be >= 0, got {disturbance_bound!r}")
+        self._delta = check_real(owner, "delta", delta, low=0.0)  # proportional reaching gain
+        self._rho = check_real(owner, "rho", rho, low=0.0, strict=True)  # reaching margin in Γ = βD + ρ
+        self._D = check_real(owner, "disturbance_bound", disturbance_bound, low=0.0)  # |d| <= D
         if beta is None:
             beta = float(np.max(params.link_stiffness)) + 0.1  # the paper's β = k/I + 0.1 (Section 4)
-        self._beta = _finite("beta", beta)
-        if self._beta <= 0.0:
-            raise ValueError(f"beta (bound on |∂f1/∂x3| = k/I) must be > 0, got {beta!r}")
+        self._beta = check_real(owner, "beta", beta, low=0.0, strict=True)  # bound on |∂f1/∂x3| = k/I
         self._gamma = self._beta * self._D + self._rho
-        self._switching = Switching.coerce(switching)
+        self._switching = Switching.coerce(switching, owner, "switching")
         self._switch_float = _SWITCH_FLOAT[self._switching]
         self._switch_array = _SWITCH_ARRAY[self._switching]
         self._scalar_model = params.batch_size is None
@@ -315,9 +300,9 @@ class SlidingModeController(ObservationPolicy):
         """
         return self._law(*state_and_reference(x, reference), np.sin, np.cos, self._switch_array)
 
-    def _control_values(self, values: list[float]) -> float:
+    def control_values(self, values: list[float]) -> float:
         if not self._scalar_model:
-            return super()._control_values(values)
+            return super().control_values(values)
         return self._law(*values, math.sin, math.cos, self._switch_float)
 
     def sliding_variable(self, x: np.ndarray, reference: np.ndarray) -> np.ndarray:
@@ -333,20 +318,16 @@ class SlidingModeController(ObservationPolicy):
         return -(a1 * e2 + a2 * e3 + a3 * e4 + w) * self._inv_B
 
 
-def _check_alpha(alpha: Sequence[float]) -> tuple[float, float, float]:
-    """α as three floats, or ValueError unless s³ + α3 s² + α2 s + α1 is Hurwitz."""
+def check_alpha(alpha: Sequence[float], owner: str = "SlidingModeController") -> tuple[float, float, float]:
+    """α as three floats, or ValueError unless s³ + α3 s² + α2 s + α1 is Hurwitz (Routh)."""
     try:
         values = tuple(float(v) for v in alpha)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"alpha must be three real numbers (α1, α2, α3), got {alpha!r}") from exc
-    if len(values) != 3:
-        raise ValueError(f"alpha must be three real numbers (α1, α2, α3), got {len(values)}: {alpha!r}")
-    if not all(math.isfinite(v) for v in values):
-        raise ValueError(f"alpha must be finite, got {alpha!r}")
+    except (TypeError, ValueError):
+        values = ()
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise ValueError(f"{owner}.alpha must be three finite real numbers (α1, α2, α3), got {alpha!r}")
     a1, a2, a3 = values
-    why = "s³ + α3·s² + α2·s + α1 must be Hurwitz so that e1 → 0 on σ = 0 (Routh: "
-    if min(values) <= 0.0:
-        raise ValueError(f"alpha={alpha!r}: {why}every αi > 0)")
-    if a3 * a2 <= a1:
-        raise ValueError(f"alpha={alpha!r}: {why}α3·α2 > α1, got α3·α2 = {a3 * a2!r} <= α1 = {a1!r})")
+    hurwitz = "s³ + α3·s² + α2·s + α1 Hurwitz, so that e1 → 0 on σ = 0 (Routh: every αi > 0 and α3·α2 > α1)"
+    if min(values) <= 0.0 or a3 * a2 <= a1:
+        raise ValueError(f"{owner}.alpha must make {hurwitz}, got {alpha!r} (α3·α2 = {a3 * a2!r}, α1 = {a1!r})")
     return values
