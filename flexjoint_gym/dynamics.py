@@ -10,7 +10,7 @@ paper's eq. (7). With a = m g l / I::
     x3' = x4
     x4' = f2 + u/J + d,     f2 = (k/J)(x1 - x3) - (c_m/J) x4
 
-The sign of f2 follows eq. (6.2) and ERRATA.md item 2; the paper's eq. (8.2)
+The sign of f2 follows eq. (6.2) and docs/ERRATA.md item 2; the paper's eq. (8.2)
 prints it with the wrong sign.
 
 Every function here is pure and works unchanged on Python floats (the single
@@ -236,7 +236,7 @@ def energy(x: np.ndarray, params: FlexibleJointParams) -> np.ndarray:
     """Total mechanical energy [J] of ``x`` (``(4,)`` or ``(N, 4)``).
 
     E = ½ I x2² + ½ J x4² + ½ k (x1 − x3)² + m g l (1 − cos x1), zero at rest hanging down.
-    It is conserved when u = d = 0 and both dampings are 0 (ERRATA.md item 2: with the
+    It is conserved when u = d = 0 and both dampings are 0 (docs/ERRATA.md item 2: with the
     paper's misprinted f2 it is not).
     """
     x = np.asarray(x, dtype=float)

@@ -59,7 +59,7 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
 
     Defaults (Table 1): m = 1 kg, k = 100 N·m/rad, l = 1 m, g = 9.8 m/s²,
     I = J = 1 kg·m², c_l = c_m = 0. The sign of the spring term in x4' is that of
-    eq. (6.2); the paper's eq. (8.2) misprints it (ERRATA.md item 2). u is held over
+    eq. (6.2); the paper's eq. (8.2) misprints it (docs/ERRATA.md item 2). u is held over
     each control period ``dt`` (10 ms) and the state is advanced by ``substeps``
     classical RK4 steps (2); d is evaluated at each RK4 stage's own time.
 
@@ -100,13 +100,17 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
 
     With e1 = x1 − xd, e2 = x2 − xd', the normalized action a and the previous one a⁻::
 
-        r = −( w_e min(|e1|, c_e)² + w_a min(|e1|, c_e) + w_v min(|e2|, c_v)²
-               + w_u a² + w_Δ (a − a⁻)² )
+        r = −( w_e min(|e1|, c_e)² + w_a min(|e1|, c_e) + w_l ln(1 + min(|e1|, c_e) / ε)
+               + w_v min(|e2|, c_v)² + w_u a² + w_Δ (a − a⁻)² )
 
-    so −(w_e c_e² + w_a c_e + w_v c_v² + w_u + 4 w_Δ) ≤ r ≤ 0. With the defaults
-    (w_e = 1, w_a = 0, w_v = 0.01, w_u = 0.01, w_Δ = 0, c_e = π rad, c_v = 10 rad/s)
-    the minimum is −10.88 and the maximum 0 (exact tracking with zero torque). The
-    weights are the ``reward_weights`` argument (:class:`~flexjoint_gym.RewardWeights`).
+    so −(w_e c_e² + w_a c_e + w_l ln(1 + c_e/ε) + w_v c_v² + w_u + 4 w_Δ) ≤ r ≤ 0. With
+    the defaults (w_e = 1, w_a = 0, w_l = 0, ε = 0.5 mrad, w_v = 0.01, w_u = 0.01,
+    w_Δ = 0, c_e = π rad, c_v = 10 rad/s) the minimum is −10.88 and the maximum 0
+    (exact tracking with zero torque). The logarithmic term, off by default, pulls
+    hardest near zero error (slope w_l / (ε + |e1|)), so that steady-state precision
+    weighs in a return as much as a fast transient. The weights are the
+    ``reward_weights`` argument (:class:`~flexjoint_gym.RewardWeights`;
+    :mod:`flexjoint_gym.reward` has the formula and the worked bounds).
 
     ## Starting State
 

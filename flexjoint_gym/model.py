@@ -9,7 +9,7 @@ a = m g l / I::
     x3' = x4
     x4' = f2 + b u + d,   f2 = (k/J)(x1 - x3) - (c_m/J) x4,   b = 1/J
 
-Error coordinates (ERRATA.md, "The controller"; items 5 and 8): e1 = x1 - xd and its first
+Error coordinates (docs/ERRATA.md, "The controller"; items 5 and 8): e1 = x1 - xd and its first
 three time derivatives along the model::
 
     e2 = x2 - xd'
@@ -52,13 +52,13 @@ def error_coordinates(
     ``w = f1'' - xd''''`` without its u and d terms.
     """
     a, k_i, _, _, c_l, _ = coeffs
-    f1, f2 = accelerations(x1, x2, x3, x4, 0.0, 0.0, coeffs, sin)  # f2: sign of eq. (6.2) (ERRATA.md item 2)
-    df1_dx1 = -a * cos(x1) - k_i  # ∂f1/∂x1; ∂f1/∂x3 = k/I is constant (ERRATA.md item 5)
+    f1, f2 = accelerations(x1, x2, x3, x4, 0.0, 0.0, coeffs, sin)  # f2: sign of eq. (6.2) (docs/ERRATA.md item 2)
+    df1_dx1 = -a * cos(x1) - k_i  # ∂f1/∂x1; ∂f1/∂x3 = k/I is constant (docs/ERRATA.md item 5)
     f1_dot = df1_dx1 * x2 - c_l * f1 + k_i * x4
     # f1'' = d/dt(∂f1/∂x1) x2 + ∂f1/∂x1 f1 - (c_l/I) f1' + (k/I) x4', with d/dt(∂f1/∂x1) = a sin(x1) x2
-    # and d/dt(∂f1/∂x3) = 0 (ERRATA.md item 5); x4' = f2 + b u + d gives the u and d terms.
+    # and d/dt(∂f1/∂x3) = 0 (docs/ERRATA.md item 5); x4' = f2 + b u + d gives the u and d terms.
     w = a * sin(x1) * x2 * x2 + df1_dx1 * f1 - c_l * f1_dot + k_i * f2 - xd4
-    # e4 subtracts xd''' (ERRATA.md item 8); the reference terms stay inside w (items 9 and 10).
+    # e4 subtracts xd''' (docs/ERRATA.md item 8); the reference terms stay inside w (items 9 and 10).
     return x1 - xd, x2 - xd1, f1 - xd2, f1_dot - xd3, w
 
 

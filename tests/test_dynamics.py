@@ -25,7 +25,7 @@ X0 = np.array([0.3, 0.5, 0.3, 0.5])
 
 
 def _rhs(params, u, disturbance):
-    """The plant of ERRATA.md, written out independently of flexjoint_gym.dynamics."""
+    """The plant of docs/ERRATA.md, written out independently of flexjoint_gym.dynamics."""
     m, k, l, g, I, J = params.m, params.k, params.l, params.g, params.I, params.J  # noqa: E741
 
     def f(t, x):

@@ -1,8 +1,8 @@
 """Tests of baselines.controllers.smc (and the ObservationPolicy interface of baselines.controllers.policy).
 
 Oracles: an independent symbolic derivation (sympy) of the plant from its Lagrangian and
-of the control law from σ' = -Γ switch(σ/ε) - δσ; the formulas of ERRATA.md written out
-by hand; and the closed-loop figures ERRATA.md reports for the paper's settings.
+of the control law from σ' = -Γ switch(σ/ε) - δσ; the formulas of docs/ERRATA.md written out
+by hand; and the closed-loop figures docs/ERRATA.md reports for the paper's settings.
 """
 
 from __future__ import annotations
@@ -154,7 +154,7 @@ def test_control_matches_symbolic_derivation():
 
 
 def _errata_law(x, ref):
-    """ERRATA.md's formulas with the paper's settings, transcribed literally (zero damping)."""
+    """docs/ERRATA.md's formulas with the paper's settings, transcribed literally (zero damping)."""
     m, k, length, g, I, J = 1.0, 100.0, 1.0, 9.8, 1.0, 1.0  # noqa: E741 - Table 1
     alpha, epsilon, delta, gamma = (27.0, 27.0, 9.0), 0.5, 1.0, 100.1 * 0.4 + 1.0
     x1, x2, x3, x4 = x
@@ -186,16 +186,16 @@ def test_zero_damping_reduces_to_errata_formulas():
 def test_paper_gains():
     ctrl = SlidingModeController()
     assert ctrl.beta == pytest.approx(100.1)
-    assert ctrl.gamma == pytest.approx(100.1 * 0.4 + 1.0)  # 41.04 (ERRATA.md)
+    assert ctrl.gamma == pytest.approx(100.1 * 0.4 + 1.0)  # 41.04 (docs/ERRATA.md)
     assert ctrl.alpha == (27.0, 27.0, 9.0)
     assert ctrl.switching is Switching.SAT
 
 
 # ---------------------------------------------------------------------------------------------
-# Closed loop (sampled data, 1 ms, d = 0.4 sin 3t), against ERRATA.md's figures
+# Closed loop (sampled data, 1 ms, d = 0.4 sin 3t), against docs/ERRATA.md's figures
 # ---------------------------------------------------------------------------------------------
 
-STEADY_AMPLITUDE = 0.0063  # rad, ERRATA.md: |σ| / |(3j + 3)³| with steady |σ| ≈ 0.48
+STEADY_AMPLITUDE = 0.0063  # rad, docs/ERRATA.md: |σ| / |(3j + 3)³| with steady |σ| ≈ 0.48
 
 
 @pytest.fixture(scope="module")
@@ -214,7 +214,7 @@ def test_regulation_steady_amplitude(regulation_run):
     _, run = regulation_run
     amplitude = np.max(np.abs(run.x[run.after(8.0), 0]))
     assert amplitude == pytest.approx(STEADY_AMPLITUDE, rel=0.10)
-    assert np.max(np.abs(run.u)) == pytest.approx(2.1, rel=0.10)  # ERRATA.md: peak |u| ≈ 2.1 N·m
+    assert np.max(np.abs(run.u)) == pytest.approx(2.1, rel=0.10)  # docs/ERRATA.md: peak |u| ≈ 2.1 N·m
 
 
 def test_sigma_enters_boundary_layer_and_stays(regulation_run):
@@ -234,7 +234,7 @@ def test_tracking_half_hertz_reaches_regulation_amplitude():
     run = simulate(ctrl.control, PAPER_X0, 10.0, reference=sine_reference(1.0, 0.5), disturbance=paper_disturbance)
     amplitude = np.max(np.abs(run.error[run.after(8.0)]))
     assert amplitude == pytest.approx(STEADY_AMPLITUDE, rel=0.10)
-    assert np.max(np.abs(run.u[run.t[:-1] >= 8.0])) == pytest.approx(11.0, rel=0.10)  # ERRATA.md: ≈ 11 N·m
+    assert np.max(np.abs(run.u[run.t[:-1] >= 8.0])) == pytest.approx(11.0, rel=0.10)  # docs/ERRATA.md: ≈ 11 N·m
 
 
 def test_sign_switching_chatters_much_more_than_sat(regulation_run):

@@ -24,7 +24,7 @@ the SMC with Γ = 0.
 References
 ----------
 M. W. Spong, "Modeling and Control of Elastic Joint Robots", J. Dyn. Sys., Meas.,
-Control 109(4), 1987; ERRATA.md ("The controller") for the error coordinates.
+Control 109(4), 1987; docs/ERRATA.md ("The controller") for the error coordinates.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
-r"""The paper's sliding mode controller (SMC), with the corrections of ERRATA.md.
+r"""The paper's sliding mode controller (SMC), with the corrections of docs/ERRATA.md.
 
-Plant (ERRATA.md, "The plant"; viscous damping added, zero in the paper), with
+Plant (docs/ERRATA.md, "The plant"; viscous damping added, zero in the paper), with
 a = m g l / I::
 
     x1' = x2
@@ -9,7 +9,7 @@ a = m g l / I::
     x4' = f2 + b u + d,   f2 = (k/J)(x1 - x3) - (c_m/J) x4,   b = 1/J,   |d| <= D
 
 Error coordinates: e1 = x1 - xd and its first three time derivatives along the
-model (ERRATA.md, "The controller"; items 5 and 8)::
+model (docs/ERRATA.md, "The controller"; items 5 and 8)::
 
     e2 = x2 - xd'
     e3 = f1 - xd''
@@ -22,21 +22,22 @@ Sliding variable and its derivative, which is affine in u and d::
     σ' = A + B u + C d,   B = k/(I J),   C = k/I
     A  = α1 e2 + α2 e3 + α3 e4 + a sin(x1) x2² + (∂f1/∂x1) f1 - (c_l/I) f1' + (k/I) f2 - xd''''
 
-Control law (eqs. (14), (16)-(19) as corrected by ERRATA.md items 2, 6, 9, 10)::
+Control law (eqs. (14), (16)-(19) as corrected by docs/ERRATA.md items 2, 6, 9, 10)::
 
     u   = u_e + u_s
     u_e = -A / B
     u_s = -(Γ switch(σ/ε) + δ σ) / B,    Γ = β D + ρ
 
-so that σ' = -Γ switch(σ/ε) - δ σ + C d (ERRATA.md item 7). With ``switch = sat``
+so that σ' = -Γ switch(σ/ε) - δ σ + C d (docs/ERRATA.md item 7). With ``switch = sat``
 and |σ| <= ε this is σ' = -(Γ/ε + δ) σ + C d: σ is driven into the boundary layer
-and stays there, and e1 stays bounded rather than going to zero (ERRATA.md item 11).
-With c_l = c_m = 0 every formula above is the one in ERRATA.md.
+and stays there, and e1 stays bounded rather than going to zero (docs/ERRATA.md item 11).
+With c_l = c_m = 0 every formula above is the one in docs/ERRATA.md.
 
 References
 ----------
-The paper in ``paper/smc_flexible_joint_paper.txt``, Sections 3.1-3.3, and
-ERRATA.md. M. W. Spong, "Modeling and Control of Elastic Joint Robots",
+"Sliding mode controller design: stability analysis and tracking control for flexible joint
+manipulator" (the paper), Sections 3.1-3.3, read with docs/ERRATA.md, which lists its misprints
+and the corrections used here. M. W. Spong, "Modeling and Control of Elastic Joint Robots",
 J. Dyn. Sys., Meas., Control 109(4), 1987.
 """
 
@@ -56,7 +57,7 @@ from flexjoint_gym.validation import check_real
 
 __all__ = ["PAPER_GAINS", "TUNED_10MS_GAINS", "SlidingModeController", "Switching", "check_alpha"]
 
-#: The paper's gains (Section 4; ERRATA.md, "The paper's settings"): the constructor's defaults.
+#: The paper's gains (Section 4; docs/ERRATA.md, "The paper's settings"): the constructor's defaults.
 PAPER_GAINS = MappingProxyType({"alpha": (27.0, 27.0, 9.0), "epsilon": 0.5, "delta": 1.0, "rho": 1.0})
 
 _TUNED_10MS_POLE = 7.32  # the surface (s + p)³, p in 1/s
@@ -67,7 +68,7 @@ _TUNED_10MS_POLE = 7.32  # the surface (s + p)³, p in 1/s
 #: paper gains, over paper-regulation, paper-tracking-0.5hz, -1hz and 3 seeds of ``tracking``,
 #: with RMS torque ≤ 1.2×, total variation of u ≤ 2× and steady RMSE ≤ 1× the paper gains' on
 #: every episode. At 10 ms it lowers the steady error about tenfold (1 Hz: amplitude 0.20 → 0.023
-#: rad). Inside the layer σ decays at K = Γ/ε + δ = 105 /s, K·Ts = 1.05 < 2 (ERRATA.md, "Sampled data").
+#: rad). Inside the layer σ decays at K = Γ/ε + δ = 105 /s, K·Ts = 1.05 < 2 (docs/ERRATA.md, "Sampled data").
 TUNED_10MS_GAINS = MappingProxyType(
     {
         "alpha": (_TUNED_10MS_POLE**3, 3.0 * _TUNED_10MS_POLE**2, 3.0 * _TUNED_10MS_POLE),
@@ -81,7 +82,7 @@ TUNED_10MS_GAINS = MappingProxyType(
 class Switching(ChoiceEnum):
     """The switching function of the reaching term, ``switch(σ/ε)``."""
 
-    #: sat(s) = s if |s| <= 1 else sign(s): the paper's boundary layer, eq. (18) (ERRATA.md item 11).
+    #: sat(s) = s if |s| <= 1 else sign(s): the paper's boundary layer, eq. (18) (docs/ERRATA.md item 11).
     SAT = "sat"
     #: sign(s): the ideal discontinuous law, for which the proof (21) is written. Chatters.
     SIGN = "sign"
@@ -115,7 +116,7 @@ _SWITCH_ARRAY: dict[Switching, Callable] = {Switching.SAT: _sat_array, Switching
 
 
 class SlidingModeController(ObservationPolicy):
-    r"""Sliding mode controller of the paper, corrected as in ERRATA.md.
+    r"""Sliding mode controller of the paper, corrected as in docs/ERRATA.md.
 
     The control law makes the sliding variable
 
@@ -161,13 +162,12 @@ class SlidingModeController(ObservationPolicy):
     -----
     With the paper's settings (α = (27, 27, 9), ε = 0.5, δ = 1, ρ = 1, D = 0.4, so
     Γ = 41.04) and d = 0.4 sin 3t, σ stays in the layer with steady |σ| ≈ 0.48 and
-    |e1| ≈ 0.48 / |(3j + 3)³| ≈ 0.0063 rad (ERRATA.md, "What the corrected law does").
+    |e1| ≈ 0.48 / |(3j + 3)³| ≈ 0.0063 rad (docs/ERRATA.md, "What the corrected law does").
 
     References
     ----------
-    Sliding mode controller design: stability analysis and tracking control for flexible
-    joint manipulator (``paper/smc_flexible_joint_paper.txt``), eqs. (11)-(27), read with
-    ERRATA.md items 2 and 5-11.
+    "Sliding mode controller design: stability analysis and tracking control for flexible
+    joint manipulator", eqs. (11)-(27), read with docs/ERRATA.md items 2 and 5-11.
 
     Examples
     --------
@@ -280,7 +280,7 @@ class SlidingModeController(ObservationPolicy):
         a1, a2, a3 = self._alpha
         sigma = a1 * e1 + a2 * e2 + a3 * e3 + e4
         drift = a1 * e2 + a2 * e3 + a3 * e4 + w  # A
-        # u = u_e + u_s = -(A + Γ switch(σ/ε) + δσ) / B (eqs. (16), (17); ERRATA.md items 6, 10, 11)
+        # u = u_e + u_s = -(A + Γ switch(σ/ε) + δσ) / B (eqs. (16), (17); docs/ERRATA.md items 6, 10, 11)
         return -(drift + self._gamma * switch(sigma * self._inv_epsilon) + self._delta * sigma) * self._inv_B
 
     def control(self, x: np.ndarray, reference: np.ndarray) -> np.ndarray:
