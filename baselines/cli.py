@@ -83,7 +83,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--hyperparams",
         type=Path,
         metavar="FILE",
-        help="a YAML file in the style of baselines/hyperparams/<algo>.yml (default: that file)",
+        help="an rl-zoo3 hyperparameter file, as baselines/hyperparams/<algo>.yml (default: that file)",
     )
     t.add_argument("--eval-seeds", type=int, default=5, help="episodes evaluated after training (0: none)")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -100,7 +100,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
-    from baselines.rl.train import RunError
+    from baselines.rl.hyperparams import RunError
 
     try:
         return args.func(args, argv)

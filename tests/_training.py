@@ -7,10 +7,12 @@ from pathlib import Path
 import yaml
 
 import baselines.rl.train as tr
+from baselines.rl.hyperparams import ENV_ID, FEATURE_WRAPPER
 
 N_ENVS = 2
 ROLLOUT = 64 * N_ENVS  # PPO's n_steps · n_envs
 ENV_KWARGS = {"episode_seconds": 1.0}  # episode ends (and terminal observations) within a short run
+WRAPPER = [{FEATURE_WRAPPER: {"action": {"design": "direct"}, "features": {"integral": True}}}]
 TINY = {
     "ppo": {  # the features of the shipped block: gSDE, squashed output, reward normalization
         "n_envs": N_ENVS,
@@ -19,9 +21,10 @@ TINY = {
         "n_epochs": 2,
         "use_sde": True,
         "sde_sample_freq": 4,
-        "normalize_reward": True,
-        "policy_kwargs": {"net_arch": [8], "log_std_init": -2.0, "squash_output": True, "activation_fn": "Tanh"},
+        "normalize": {"norm_obs": False, "norm_reward": True},
+        "policy_kwargs": "dict(net_arch=[8], log_std_init=-2.0, squash_output=True, activation_fn=nn.Tanh)",
         "env_kwargs": ENV_KWARGS,
+        "env_wrapper": WRAPPER,
     },
     "sac": {
         "n_envs": N_ENVS,
@@ -32,6 +35,7 @@ TINY = {
         "gradient_steps": 1,
         "policy_kwargs": {"net_arch": [8]},
         "env_kwargs": ENV_KWARGS,
+        "env_wrapper": WRAPPER,
     },
     "td3": {
         "n_envs": N_ENVS,
@@ -40,25 +44,27 @@ TINY = {
         "learning_starts": 100,
         "train_freq": [1, "step"],
         "gradient_steps": 1,
+        "noise_type": "normal",
         "noise_std": 0.1,
         "policy_kwargs": {"net_arch": [8]},
         "env_kwargs": ENV_KWARGS,
+        "env_wrapper": WRAPPER,
     },
 }
 
 
 def tiny_yaml(folder: Path, algo: str, **changes) -> Path:
     path = folder / f"tiny_{algo}.yml"
-    path.write_text(yaml.safe_dump({tr.ENV_ID: {**TINY[algo], **changes}}))
+    path.write_text(yaml.safe_dump({ENV_ID: {**TINY[algo], **changes}}))
     return path
 
 
 def run_tiny(folder: Path, algo: str, timesteps: int, name: str = "run", changes: dict | None = None, **kwargs) -> dict:
     """Train the tiny block of ``algo`` (with ``changes`` to its keys) into ``folder/name``."""
     kwargs.setdefault("evaluate_seeds", 0)
+    kwargs.setdefault("scenario", "paper-regulation")
     return tr.train(
         algo,
-        scenario="paper-regulation",
         timesteps=timesteps,
         out=folder / name,
         hyperparams=tiny_yaml(folder, algo, **(changes or {})),

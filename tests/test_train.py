@@ -8,6 +8,7 @@ the shipped YAML blocks are only checked to build their models.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -23,8 +24,13 @@ from stable_baselines3.common.save_util import load_from_pkl  # noqa: E402
 
 import baselines.rl.train as tr  # noqa: E402
 from baselines import cli  # noqa: E402
-from baselines.benchmark.metrics import episode_metrics, rollout  # noqa: E402
+from baselines.benchmark.evaluation import evaluate  # noqa: E402
+from baselines.benchmark.metrics import rollout  # noqa: E402
+from baselines.rl import callbacks as cb  # noqa: E402
 from baselines.rl.agents import AgentPolicy, Algo  # noqa: E402
+from baselines.rl.hyperparams import ENV_ID, HYPERPARAMS_DIR, SELECT_BEST, HyperParams, RunError  # noqa: E402
+from baselines.rl.model import build_model, model_kwargs  # noqa: E402
+from baselines.rl.vec_env import make_training_env  # noqa: E402
 
 MANIFEST_KEYS = {
     "algo",
@@ -49,32 +55,24 @@ class Interrupted(Exception):
 
 
 def instrument(monkeypatch, stop_at: int | None = None) -> dict:
-    """Wrap the checkpoint callback: count the env steps of this run, note what the model
+    """Count the env steps of this run through the checkpoint callback, note what the model
     held at its first step, and raise :class:`Interrupted` once ``stop_at`` steps are done."""
-    real = tr._checkpoint_callback
     seen = {"steps": 0}
 
-    def wrapped(run, every, started, done_before):
-        callback, save = real(run, every, started, done_before)
-        on_step = callback.on_step
+    def counting_on_step(self) -> bool:
+        model = self.model
+        if seen["steps"] == 0:
+            seen["first_num_timesteps"] = model.num_timesteps - model.n_envs
+            if getattr(model, "replay_buffer", None) is not None:
+                seen["replay_transitions"] = model.replay_buffer.size() * model.n_envs
+            if hasattr(model.get_env(), "ret_rms"):
+                seen["return_count"] = model.get_env().ret_rms.count
+        seen["steps"] += model.n_envs
+        if stop_at is not None and model.num_timesteps >= stop_at:
+            raise Interrupted
+        return True
 
-        def counting_on_step() -> bool:
-            model = callback.model
-            if seen["steps"] == 0:
-                seen["first_num_timesteps"] = model.num_timesteps - model.n_envs
-                if getattr(model, "replay_buffer", None) is not None:
-                    seen["replay_transitions"] = model.replay_buffer.size() * model.n_envs
-                if hasattr(model.get_env(), "ret_rms"):
-                    seen["return_count"] = model.get_env().ret_rms.count
-            seen["steps"] += model.n_envs
-            if stop_at is not None and model.num_timesteps >= stop_at:
-                raise Interrupted
-            return on_step()
-
-        callback.on_step = counting_on_step
-        return callback, save
-
-    monkeypatch.setattr(tr, "_checkpoint_callback", wrapped)
+    monkeypatch.setattr(cb.Checkpoint, "_on_step", counting_on_step)
     return seen
 
 
@@ -99,7 +97,7 @@ def test_short_run_writes_a_loadable_agent(tmp_path, algo):
     assert rate * (wall - 0.051) <= total <= rate * (wall + 0.051)
     assert manifest["dt"] == 0.01 and manifest["hyperparams"] == TINY[algo]
     ev = manifest["evaluation"]
-    assert ev["seeds"] == [10_000] and ev["steady_from"] == 5.0 and ev["terminated"] in (0, 1)
+    assert ev["seeds"] == [10_000] and ev["steady_from"] == 5.0 and ev["diverged"] in (0, 1)
     assert json.loads((run / "checkpoint/state.json").read_text())["num_timesteps"] == total
     config = json.loads((run / "config.json").read_text())
     assert config["timesteps"] == total and config["hyperparams"] == TINY[algo]
@@ -107,7 +105,7 @@ def test_short_run_writes_a_loadable_agent(tmp_path, algo):
     policy = AgentPolicy.load(run)
     assert isinstance(policy.model, Algo(algo).model_class) and policy.model.num_timesteps == total
     assert policy.dt == 0.01 and policy.name == algo
-    env = gym.make(tr.ENV_ID, scenario="paper-regulation", episode_seconds=0.3)
+    env = gym.make(ENV_ID, scenario="paper-regulation", episode_seconds=0.3)
     obs, _ = env.reset(seed=0)
     action, state = policy.predict(obs)
     assert action.shape == (1,) and action.dtype == np.float32 and np.all(np.abs(action) <= 1.0)
@@ -115,14 +113,12 @@ def test_short_run_writes_a_loadable_agent(tmp_path, algo):
     traj = rollout(env, policy, seed=0)
     assert traj.n_steps == 30 and np.all(np.isfinite(traj.torque)) and np.all(np.abs(traj.torque) <= 100.0)
 
-    # the saved agent, evaluated by hand, gives the manifest's evaluation figures exactly
-    by_hand = episode_metrics(
-        rollout(gym.make(tr.ENV_ID, scenario="paper-regulation"), policy, 10_000), transient_time=5.0
-    )
+    # the saved agent, evaluated through the one evaluation, gives the manifest's figures exactly
+    episodes = evaluate(policy, "paper-regulation", [10_000])
     for key in ("e1_rmse", "e1_rmse_after", "steady_amplitude", "torque_rms", "torque_tv_rate", "saturation_fraction"):
-        value = getattr(by_hand, key)
+        value = episodes.median(key)
         assert ev[key] == (value if np.isfinite(value) else None), key
-    assert ev["terminated"] == int(by_hand.terminated)
+    assert (ev["diverged"], ev["lost_track"]) == (episodes.n_diverged, episodes.n_lost_track)
 
 
 @pytest.mark.slow
@@ -145,7 +141,7 @@ def test_resume_continues_from_the_last_checkpoint(tmp_path, monkeypatch, capsys
     assert temporary_files(run) == []
 
     # an unfinished run is refused without --resume
-    with pytest.raises(tr.RunError, match="unfinished run"):
+    with pytest.raises(RunError, match="unfinished run"):
         run_tiny(tmp_path, algo, total)
 
     monkeypatch.undo()
@@ -225,12 +221,12 @@ def test_same_seed_same_run(tmp_path, algo):
     [
         ({"algo": "a2c"}, ValueError, "algo must be an Algo or one of 'ppo', 'sac', 'td3', got 'a2c'"),
         ({"scenario": "moon"}, ValueError, "unknown scenario 'moon'"),
-        ({"timesteps": 0}, tr.RunError, "--timesteps must be a positive integer"),
-        ({"timesteps": -5}, tr.RunError, "--timesteps must be a positive integer"),
-        ({"timesteps": 1.5}, tr.RunError, "--timesteps must be a positive integer"),
-        ({"checkpoint_every": 0}, tr.RunError, "--checkpoint-every must be a positive integer"),
-        ({"seed": -1}, tr.RunError, r"--seed must be an integer in \[0, 2\*\*32\)"),
-        ({"seed": 2**32}, tr.RunError, r"--seed must be an integer"),
+        ({"timesteps": 0}, RunError, "--timesteps must be a positive integer"),
+        ({"timesteps": -5}, RunError, "--timesteps must be a positive integer"),
+        ({"timesteps": 1.5}, RunError, "--timesteps must be a positive integer"),
+        ({"checkpoint_every": 0}, RunError, "--checkpoint-every must be a positive integer"),
+        ({"seed": -1}, RunError, r"--seed must be an integer in \[0, 2\*\*32\)"),
+        ({"seed": 2**32}, RunError, r"--seed must be an integer"),
     ],
 )
 def test_bad_requests_raise_before_writing_anything(tmp_path, kwargs, error, message):
@@ -243,7 +239,7 @@ def test_bad_requests_raise_before_writing_anything(tmp_path, kwargs, error, mes
 def test_a_finished_run_is_replaced_only_with_force(tmp_path):
     first = run_tiny(tmp_path, "ppo", ROLLOUT, seed=1)
     manifest = (tmp_path / "run/manifest.json").read_bytes()
-    with pytest.raises(tr.RunError, match="already holds a finished run; pass --force to replace it"):
+    with pytest.raises(RunError, match="already holds a finished run; pass --force to replace it"):
         run_tiny(tmp_path, "ppo", ROLLOUT, seed=2)
     assert (tmp_path / "run/manifest.json").read_bytes() == manifest
     (tmp_path / "run/stale.txt").write_text("from the old run")
@@ -254,44 +250,70 @@ def test_a_finished_run_is_replaced_only_with_force(tmp_path):
 
 
 def test_resume_refuses_a_missing_or_finished_run(tmp_path):
-    with pytest.raises(tr.RunError, match="holds no run"):
+    with pytest.raises(RunError, match="holds no run"):
         tr.train("", out=tmp_path / "nothing", resume=True)
     (tmp_path / "finished").mkdir()
     (tmp_path / "finished/config.json").write_text("{}")
     (tmp_path / "finished/manifest.json").write_text("{}")
-    with pytest.raises(tr.RunError, match="already finished"):
+    with pytest.raises(RunError, match="already finished"):
         tr.train("", out=tmp_path / "finished", resume=True)
 
 
 def test_hyperparams_file_errors(tmp_path):
     path = tmp_path / "other.yml"
     path.write_text(yaml.safe_dump({"Pendulum-v1": TINY["ppo"]}))
-    with pytest.raises(tr.RunError, match="no block for FlexibleJoint-v0"):
+    with pytest.raises(RunError, match="no block for FlexibleJoint-v0"):
         tr.load_hyperparams(Algo.PPO, path)
-    with pytest.raises(tr.RunError, match="activation_fn must be one of"):
-        tr._policy_kwargs({"activation_fn": "__import__('os')"})
+    with pytest.raises(RunError, match=r"expected 'dict\(key=value, ...\)'"):
+        HyperParams.parse({**TINY["ppo"], "policy_kwargs": "__import__('os')"})
+    with pytest.raises(RunError, match=r"only literals, dict\(...\) and nn.<name>"):
+        HyperParams.parse({**TINY["ppo"], "policy_kwargs": "dict(net_arch=open('x'))"})
+    hp = HyperParams.parse({**TINY["ppo"], "policy_kwargs": {"activation_fn": "Tanh"}})
+    with pytest.raises(RunError, match=r"activation_fn is a class: .*nn.Tanh"):
+        model_kwargs(hp, 1)
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"noise_std": 0.1}, "noise_std needs a noise_type"),
+        ({"noise_type": "pink", "noise_std": 0.1}, "noise_type must be one of"),
+        ({"env_wrapper": None}, "needs env_wrapper: baselines.rl.wrappers.FeatureWrapper"),
+        (
+            {"env_wrapper": "gymnasium.wrappers.ClipAction"},
+            "supports env_wrapper baselines.rl.wrappers.FeatureWrapper alone",
+        ),
+        ({"env_wrapper": [{"baselines.rl.wrappers.FeatureWrapper": {"params": 1}}]}, "keywords action and features"),
+        ({"frame_stack": 4}, r"does not support \['frame_stack'\]"),
+        ({"learning_rate": "3e-4"}, "learning_rate must be a number or 'lin_<positive number>'"),
+        ({"normalize": 3}, "normalize must be true, false"),
+    ],
+)
+def test_blocks_the_zoo_would_refuse_are_refused(change, message):
+    block = {k: v for k, v in {**TINY["sac"], **change}.items() if v is not None}
+    with pytest.raises(RunError, match=message):
+        HyperParams.parse(block)
 
 
 @pytest.mark.parametrize("algo, file", [(a.value, f"{a.value}.yml") for a in Algo] + [("ppo", "ppo_direct.yml")])
 def test_shipped_hyperparams_build_their_model(algo, file):
     """Every key of the shipped YAML blocks is understood: the model and its env build."""
-    hp = tr.load_hyperparams(Algo(algo), tr.HYPERPARAMS_DIR / file)
-    assert float(hp["n_timesteps"]) > 0
-    venv = tr.make_vec_env(hp, "tracking", 0)
+    hp = HyperParams.parse(tr.load_hyperparams(Algo(algo), HYPERPARAMS_DIR / file))
+    assert hp.n_timesteps > 0
+    venv = make_training_env(hp, "tracking", 0)
     try:
-        kwargs = tr._model_kwargs(Algo(algo), hp, venv.action_space.shape[0])
-        model = Algo(algo).model_class(tr._policy(hp.get("policy", "MlpPolicy")), venv, seed=0, device="cpu", **kwargs)
-        assert model.n_envs == int(hp.get("n_envs", 1))
+        model = build_model(Algo(algo), hp, venv, seed=0)
+        assert model.n_envs == hp.n_envs
         assert model.observation_space.shape == (12,)
     finally:
         venv.close()
 
 
 def test_hyperparams_file_must_exist_and_hold_blocks(tmp_path):
-    with pytest.raises(tr.RunError, match="--hyperparams: no such file"):
+    with pytest.raises(RunError, match="--hyperparams: no such file"):
         tr.load_hyperparams(Algo.PPO, tmp_path / "missing.yml")
     (tmp_path / "list.yml").write_text("- 1\n- 2\n")
-    with pytest.raises(tr.RunError, match="must map env ids to hyperparameter blocks, got list"):
+    with pytest.raises(RunError, match="must map env ids to hyperparameter blocks, got list"):
         tr.load_hyperparams(Algo.PPO, tmp_path / "list.yml")
 
 
@@ -307,7 +329,7 @@ def test_a_diverged_update_names_the_checkpoint_to_resume_from(tmp_path, monkeyp
         raise ValueError("Expected parameter loc ... but found invalid values: tensor([[nan]])")
 
     monkeypatch.setattr(PPO, "learn", diverging)
-    with pytest.raises(tr.RunError, match=r"training diverged at step 256: .*checkpoint.*--resume"):
+    with pytest.raises(RunError, match=r"training diverged at step 256: .*checkpoint.*--resume"):
         run_tiny(tmp_path, "ppo", 10 * ROLLOUT, checkpoint_every=ROLLOUT)
     assert not (tmp_path / "run" / "manifest.json").exists()
     monkeypatch.setattr(PPO, "learn", real_learn)
@@ -316,23 +338,25 @@ def test_a_diverged_update_names_the_checkpoint_to_resume_from(tmp_path, monkeyp
 
 
 def test_linear_schedules_in_the_zoo_style():
-    kwargs = tr._model_kwargs(Algo.PPO, {"learning_rate": "lin_3e-4", "clip_range": "lin_0.2"}, 1)
-    assert kwargs["learning_rate"](1.0) == pytest.approx(3e-4) and kwargs["learning_rate"](0.0) == 0.0
-    assert kwargs["clip_range"](0.5) == pytest.approx(0.1)
-    assert tr._model_kwargs(Algo.PPO, {"learning_rate": "3e-4"}, 1)["learning_rate"] == 3e-4  # YAML's string
+    kwargs = model_kwargs(HyperParams.parse({**TINY["ppo"], "learning_rate": "lin_3e-4", "clip_range": "lin_0.2"}), 1)
+    assert kwargs["learning_rate"](1.0) == 3e-4 and kwargs["learning_rate"](0.0) == 0.0
+    assert kwargs["clip_range"](0.5) == 0.1
+    assert model_kwargs(HyperParams.parse({**TINY["ppo"], "learning_rate": 3e-4}), 1)["learning_rate"] == 3e-4
     for bad in ("lin_", "lin_-1", "exp_3e-4"):
-        with pytest.raises(
-            tr.RunError, match=f"learning_rate must be a positive number or 'lin_<positive number>', got '{bad}'"
-        ):
-            tr._model_kwargs(Algo.PPO, {"learning_rate": bad}, 1)
+        with pytest.raises(RunError, match=f"learning_rate must be a number or 'lin_<positive number>'.*got '{bad}'"):
+            HyperParams.parse({**TINY["ppo"], "learning_rate": bad})
 
 
 def test_odd_policy_trains_saves_and_loads_an_odd_actor(tmp_path):
     """policy: OddMlpPolicy keeps the actor's biases at zero through training, so the
     loaded agent's deterministic action is odd in the features; a non-odd activation is refused."""
-    from baselines.rl.features import N_FEATURES, OddMlpPolicy
+    from baselines.rl.features import N_FEATURES
+    from baselines.rl.policies import OddMlpPolicy
 
-    odd = {"policy": "OddMlpPolicy", "policy_kwargs": {"net_arch": {"pi": [8], "vf": [8]}, "log_std_init": -2.0}}
+    odd = {
+        "policy": "baselines.rl.policies.OddMlpPolicy",
+        "policy_kwargs": {"net_arch": {"pi": [8], "vf": [8]}, "log_std_init": -2.0},
+    }
     run_tiny(tmp_path, "ppo", 4 * ROLLOUT, changes=odd)
     model = AgentPolicy.load(tmp_path / "run").model
     assert isinstance(model.policy, OddMlpPolicy)
@@ -347,19 +371,43 @@ def test_odd_policy_trains_saves_and_loads_an_odd_actor(tmp_path):
     np.testing.assert_allclose(a, -b, atol=1e-6)
     assert np.abs(a).max() > 0.0
 
-    odd["policy_kwargs"]["activation_fn"] = "ReLU"
+    odd["policy_kwargs"] = "dict(net_arch=dict(pi=[8], vf=[8]), activation_fn=nn.ReLU)"
     with pytest.raises(ValueError, match=r"OddMlpPolicy needs an odd activation_fn .*got ReLU"):
         run_tiny(tmp_path, "ppo", ROLLOUT, name="relu", changes=odd)
 
 
-def test_select_best_ships_the_best_validation_checkpoint(tmp_path):
+class _Scored:
+    """Stands for the Episodes of a validation: a median, given per training step."""
+
+    def __init__(self, value: float):
+        self.value, self.n_failed = value, int(math.isnan(value))
+
+    def median(self, key: str) -> float:
+        return self.value
+
+
+def fake_validation(monkeypatch, scores: dict[int, float]) -> list:
+    """SelectBest's evaluation, replaced by a score per training step (tiny agents fail every
+    real validation episode, whose medians would all be NaN); returns the calls' conditions and seeds."""
+    calls = []
+
+    def scored(agent, condition, seeds):
+        calls.append((condition, list(seeds)))
+        return _Scored(scores[agent.model.num_timesteps])
+
+    monkeypatch.setattr(cb, "evaluate", scored)
+    return calls
+
+
+def test_select_best_ships_the_best_validation_checkpoint(tmp_path, monkeypatch):
     """select_best scores the policy every `every` steps on validation seeds (20000 + i), keeps
     the lowest, ships it as model.zip (the final model stays as final_model.zip), records the
     history in the manifest, and leaves the training itself unchanged."""
     import zipfile
 
     total = 6 * ROLLOUT
-    select = {"select_best": {"every": 2 * ROLLOUT, "episodes": 2, "metric": "e1_rmse"}}
+    select = {"callback": [{SELECT_BEST: {"every": 2 * ROLLOUT, "episodes": 2, "metric": "e1_rmse"}}]}
+    validation = fake_validation(monkeypatch, {2 * ROLLOUT: 0.3, 4 * ROLLOUT: 0.1, 6 * ROLLOUT: math.nan})
     manifest = run_tiny(tmp_path, "ppo", total, changes=select, evaluate_seeds=1)
     run = tmp_path / "run"
     sel = manifest["selection"]
@@ -367,14 +415,14 @@ def test_select_best_ships_the_best_validation_checkpoint(tmp_path):
     assert sel["seeds"] == [20_000, 20_001] and sel["metric"] == "e1_rmse"
     steps = [step for step, _ in sel["history"]]
     assert steps == sorted(steps) and steps[-1] == total and len(steps) >= 3
-    values = [v for _, v in sel["history"]]
-    assert sel["best"]["value"] == min(values) and [sel["best"]["step"], sel["best"]["value"]] in sel["history"]
+    assert sel["history"] == [[2 * ROLLOUT, 0.3], [4 * ROLLOUT, 0.1], [6 * ROLLOUT, None]]  # all failed: None
+    assert sel["best"] == {"step": 4 * ROLLOUT, "value": 0.1}
+    assert validation == [("paper-regulation", [20_000, 20_001])] * 3
 
     # the shipped model is the selected one, and its score is the recorded one
     agent = AgentPolicy.load(run)
     assert agent.model.num_timesteps == sel["best"]["step"]
-    rescored = tr.evaluate_agent(agent, "paper-regulation", 2, tr.VALIDATION_SEED)["e1_rmse"]
-    assert rescored == sel["best"]["value"]
+    assert cb.evaluate(agent, "paper-regulation", sel["seeds"]).median("e1_rmse") == sel["best"]["value"]
     with zipfile.ZipFile(run / "model.zip") as a, zipfile.ZipFile(run / "best" / "model.zip") as b:
         assert a.read("policy.pth") == b.read("policy.pth")
     assert (run / "final_model.zip").is_file()
@@ -391,15 +439,15 @@ def test_select_best_ships_the_best_validation_checkpoint(tmp_path):
 @pytest.mark.parametrize(
     "block, message",
     [
-        ({"every": 0}, "select_best.every must be a positive integer"),
-        ({"every": 100, "metric": "return"}, "select_best.metric must be one of"),
-        ({"every": 100, "patience": 3}, "select_best: .*patience"),
-        ([100], "select_best must be a mapping"),
+        ({"every": 0}, "SelectBest.every must be a positive integer"),
+        ({"every": 100, "metric": "return"}, "SelectBest.metric must be one of"),
+        ({"every": 100, "patience": 3}, "SelectBest: .*patience"),
+        ([100], "callback: each entry must be a dotted name"),
     ],
 )
 def test_bad_select_best_blocks_fail_before_writing(tmp_path, block, message):
-    with pytest.raises(tr.RunError, match=message):
-        run_tiny(tmp_path, "ppo", ROLLOUT, changes={"select_best": block})
+    with pytest.raises(RunError, match=message):
+        run_tiny(tmp_path, "ppo", ROLLOUT, changes={"callback": [{SELECT_BEST: block}]})
     assert not (tmp_path / "run").exists()
 
 
@@ -407,7 +455,9 @@ def test_select_best_survives_an_interruption(tmp_path, monkeypatch):
     """The validation history and the best checkpoint are on disk as training goes: a resumed
     run appends to the same history and ships the best over both parts."""
     total = 8 * ROLLOUT
-    select = {"select_best": {"every": ROLLOUT, "episodes": 1, "metric": "e1_rmse"}}
+    select = {"callback": [{SELECT_BEST: {"every": ROLLOUT, "episodes": 1, "metric": "e1_rmse"}}]}
+    scores = {ROLLOUT * i: v for i, v in enumerate([0.5, 0.4, 0.6, 0.3, 0.7, 0.45, 0.2, 0.35, 0.9], start=1)}
+    fake_validation(monkeypatch, scores)
     instrument(monkeypatch, stop_at=5 * ROLLOUT + 10)
     with pytest.raises(Interrupted):
         run_tiny(tmp_path, "ppo", total, changes=select, checkpoint_every=2 * ROLLOUT)
@@ -417,6 +467,7 @@ def test_select_best_survives_an_interruption(tmp_path, monkeypatch):
     assert (run / "best" / "model.zip").is_file() and not (run / "model.zip").exists()
 
     monkeypatch.undo()
+    fake_validation(monkeypatch, scores)
     manifest = tr.train("ppo", out=run, resume=True, progress_bar=False, evaluate_seeds=0)
     history = manifest["selection"]["history"]
     assert history[: len(before)] == before and history[-1][0] == total  # appended, through the end
