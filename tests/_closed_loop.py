@@ -56,6 +56,12 @@ def paper_disturbance(t: np.ndarray) -> np.ndarray:
     return 0.4 * np.sin(3.0 * t)
 
 
+def steady_response(t: np.ndarray, gain: complex, amplitude: float = 0.4, omega: float = 3.0) -> np.ndarray:
+    """The steady-state output of a linear system with frequency response ``gain`` at ``omega``
+    to the input ``amplitude · sin(omega t)``: ``amplitude |gain| sin(omega t + arg gain)``."""
+    return amplitude * abs(gain) * np.sin(omega * t + np.angle(gain))
+
+
 def simulate(
     law: Callable[[np.ndarray, np.ndarray], float],
     x0: Sequence[float],

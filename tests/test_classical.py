@@ -14,7 +14,7 @@ import control
 import numpy as np
 import pytest
 import scipy.linalg
-from _closed_loop import PAPER_X0, paper_disturbance, simulate, sine_reference
+from _closed_loop import PAPER_X0, paper_disturbance, simulate, sine_reference, steady_response
 
 from baselines.controllers.feedback_linearization import FeedbackLinearizationController
 from baselines.controllers.lqr import DEFAULT_Q, DEFAULT_R, LQRController
@@ -210,8 +210,12 @@ def test_feedback_linearization_leaves_a_disturbance_residual_the_smc_removes():
     smc = simulate(SlidingModeController().control, PAPER_X0, 10.0, disturbance=paper_disturbance)
     fl_amplitude = np.max(np.abs(fl.x[fl.after(8.0), 0]))
     smc_amplitude = np.max(np.abs(smc.x[smc.after(8.0), 0]))
-    # e1 = C / (s + 3)⁴ · d: amplitude (k/I) · 0.4 / |3j + 3|⁴ = 40 / 324 = 0.123 rad
-    assert fl_amplitude == pytest.approx(40.0 / 324.0, rel=0.05)
+    # Oracle: e1 = C / (s + 3)⁴ · d, amplitude (k/I) · 0.4 / |3j + 3|⁴ = 40 / 324 = 0.123 rad; the
+    # residual is the 1 ms hold (0.23% of the amplitude, measured)
+    late = fl.after(8.0)
+    gain = 100.0 / (3j + 3.0) ** 4
+    np.testing.assert_allclose(fl.x[late, 0], steady_response(fl.t[late], gain), rtol=0, atol=0.005 * 40.0 / 324.0)
+    assert fl_amplitude == pytest.approx(0.12345615266067604, rel=1e-9)  # pinned
     assert fl_amplitude > 15.0 * smc_amplitude  # measured: 0.123 against 0.0063 rad
 
 

@@ -14,7 +14,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import sympy as sp
-from _closed_loop import PAPER_X0, paper_disturbance, simulate, sine_reference
+from _closed_loop import PAPER_X0, paper_disturbance, simulate, sine_reference, steady_response
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
@@ -204,17 +204,46 @@ def regulation_run():
     return ctrl, simulate(ctrl.control, PAPER_X0, 10.0, disturbance=paper_disturbance)
 
 
+def _layer_gains(ctrl: SlidingModeController) -> tuple[complex, complex]:
+    """Frequency responses at ω = 3 rad/s from d to σ and to e1 inside the boundary layer.
+
+    There σ' = -Kσ + C d with K = Γ/ε + δ and C = k/I (exactly: the law cancels the rest of
+    σ'), and e1 = σ / (s + 3)³ on the paper's surface.
+    """
+    s = 3j
+    to_sigma = 100.0 / (s + ctrl.gamma / ctrl.epsilon + ctrl.delta)
+    return to_sigma, to_sigma / (s + 3.0) ** 3
+
+
 def test_regulation_settles_below_one_centiradian(regulation_run):
     _, run = regulation_run
     assert np.all(np.abs(run.x[run.after(2.5), 0]) < 0.01)
     assert np.max(np.abs(run.x[run.t < 1.0, 0])) > 0.01  # it does start outside
 
 
-def test_regulation_steady_amplitude(regulation_run):
-    _, run = regulation_run
-    amplitude = np.max(np.abs(run.x[run.after(8.0), 0]))
-    assert amplitude == pytest.approx(STEADY_AMPLITUDE, rel=0.10)
-    assert np.max(np.abs(run.u)) == pytest.approx(2.1, rel=0.10)  # docs/ERRATA.md: peak |u| ≈ 2.1 N·m
+def test_regulation_steady_state_is_the_linear_layer_response(regulation_run):
+    """Oracle: after the transient, σ and e1 are the closed-form sinusoids of the layer's linear
+    dynamics driven by d = 0.4 sin 3t (amplitudes 0.481 and 0.0063 rad, docs/ERRATA.md). The
+    residual is the 1 ms hold, measured at 0.14% of each amplitude."""
+    ctrl, run = regulation_run
+    late = run.after(8.0)
+    to_sigma, to_e1 = _layer_gains(ctrl)
+    sigma = ctrl.sliding_variable(run.x, run.reference)[late]
+    np.testing.assert_allclose(sigma, steady_response(run.t[late], to_sigma), rtol=0, atol=0.004 * 0.4 * abs(to_sigma))
+    e1 = run.x[late, 0]
+    np.testing.assert_allclose(e1, steady_response(run.t[late], to_e1), rtol=0, atol=0.004 * 0.4 * abs(to_e1))
+    assert 0.4 * abs(to_e1) == pytest.approx(STEADY_AMPLITUDE, abs=5e-5)
+
+
+def test_regulation_golden_values(regulation_run):
+    """Pinned: the deterministic run's steady amplitude, peak torque (docs/ERRATA.md: ≈ 2.1 N·m)
+    and steady peak |σ|."""
+    ctrl, run = regulation_run
+    late = run.after(8.0)
+    assert np.max(np.abs(run.x[late, 0])) == pytest.approx(0.006301280963381385, rel=1e-9)
+    assert np.max(np.abs(run.u)) == pytest.approx(2.099390202209419, rel=1e-9)
+    sigma = ctrl.sliding_variable(run.x, run.reference)
+    assert np.max(np.abs(sigma[late])) == pytest.approx(0.481213902040853, rel=1e-9)
 
 
 def test_sigma_enters_boundary_layer_and_stays(regulation_run):
@@ -226,15 +255,21 @@ def test_sigma_enters_boundary_layer_and_stays(regulation_run):
     assert inside[first]
     assert run.t[first] < 1.0
     assert np.all(inside[first:])
-    assert np.max(np.abs(sigma[run.after(8.0)])) == pytest.approx(0.48, rel=0.05)
 
 
-def test_tracking_half_hertz_reaches_regulation_amplitude():
+def test_tracking_half_hertz_golden_values():
+    """Pinned: at 0.5 Hz the steady error has the regulation amplitude (the disturbance alone
+    drives σ); docs/ERRATA.md quotes a steady peak torque of about 11 N·m."""
     ctrl = SlidingModeController()
     run = simulate(ctrl.control, PAPER_X0, 10.0, reference=sine_reference(1.0, 0.5), disturbance=paper_disturbance)
-    amplitude = np.max(np.abs(run.error[run.after(8.0)]))
-    assert amplitude == pytest.approx(STEADY_AMPLITUDE, rel=0.10)
-    assert np.max(np.abs(run.u[run.t[:-1] >= 8.0])) == pytest.approx(11.0, rel=0.10)  # docs/ERRATA.md: ≈ 11 N·m
+    late = run.after(8.0)
+    _, to_e1 = _layer_gains(ctrl)
+    # the closed-form response, up to the 1 ms hold of a moving feedforward (4% measured)
+    np.testing.assert_allclose(
+        run.error[late], steady_response(run.t[late], to_e1), rtol=0, atol=0.05 * 0.4 * abs(to_e1)
+    )
+    assert np.max(np.abs(run.error[late])) == pytest.approx(0.006074360513977584, rel=1e-9)
+    assert np.max(np.abs(run.u[run.t[:-1] >= 8.0])) == pytest.approx(11.126340021962747, rel=1e-9)
 
 
 def test_sign_switching_chatters_much_more_than_sat(regulation_run):
