@@ -33,7 +33,7 @@ from flexjoint_gym.params import FlexibleJointParams
 __all__ = ["FeatureWrapper"]
 
 
-class FeatureWrapper(gym.Wrapper):
+class FeatureWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Features in, actions through the action map, for a single ``FlexibleJoint-v0`` env.
 
     Args:
@@ -55,7 +55,8 @@ class FeatureWrapper(gym.Wrapper):
         features: dict[str, Any] | FeatureSet | None = None,
         params: FlexibleJointParams | None = None,
     ):
-        super().__init__(env)
+        gym.utils.RecordConstructorArgs.__init__(self, action=action, features=features, params=params)
+        gym.Wrapper.__init__(self, env)
         inner = env.unwrapped
         self.tracker = FeatureTracker(
             1,
