@@ -160,7 +160,15 @@ def _predicted_error(poles, e0: np.ndarray, t: np.ndarray) -> np.ndarray:
     """e1(t) of e1'''' + c3 e1''' + c2 e1'' + c1 e1' + c0 e1 = 0 from (e1, e1', e1'', e1''')(0) = e0."""
     c = np.real(np.poly(poles))  # [1, c3, c2, c1, c0]
     companion = np.vstack([np.eye(4)[1:], -c[:0:-1]])
-    return np.array([(scipy.linalg.expm(companion * ti) @ e0)[0] for ti in t])
+    # on a uniform grid, e(t_i) = expm(C dt)^i e0: one matrix exponential, then products
+    dt = t[1] - t[0]
+    np.testing.assert_allclose(np.diff(t), dt, rtol=1e-9)
+    step = scipy.linalg.expm(companion * dt)
+    out = np.empty((len(t), 4))
+    out[0] = e0
+    for i in range(1, len(t)):
+        out[i] = step @ out[i - 1]
+    return out[:, 0]
 
 
 @pytest.mark.parametrize(

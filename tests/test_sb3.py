@@ -53,6 +53,7 @@ def test_adapter_passes_sb3_vec_env_conventions():
         SB3VecEnv(2, autoreset_mode="NextStep")
 
 
+@pytest.mark.slow
 def test_ppo_learns_from_the_adapter_without_error():
     from stable_baselines3 import PPO
 
