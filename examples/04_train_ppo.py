@@ -36,16 +36,14 @@ import json
 import time
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
 from _cli import example_parser  # noqa: E402 - examples/_cli.py, beside this script
 
 import flexjoint_gym  # noqa: F401  (registers FlexibleJoint-v0)
-from baselines.benchmark.metrics import episode_metrics, rollout
+from baselines.benchmark.evaluation import evaluate as evaluate_episodes
 from baselines.controllers.smc import TUNED_10MS_GAINS, SlidingModeController
 from baselines.rl.agents import AgentPolicy, Algo
-from baselines.rl.features import FeatureVecEnv
-from baselines.rl.train import HYPERPARAMS_DIR, load_hyperparams
+from baselines.rl.hyperparams import HYPERPARAMS_DIR, HyperParams, load_hyperparams
 
 SCENARIO = "tracking"  # random sine references, random band-limited disturbance (see flexjoint_gym/scenarios.py)
 EVAL_SEEDS_FIRST = 10_000  # held-out seeds, the same ones baselines.rl.train.evaluate_agent uses
@@ -65,23 +63,19 @@ def parse_args() -> argparse.Namespace:
 
 
 def evaluate(policy, n_episodes: int) -> dict[str, float]:
-    """Median metrics of ``policy`` over the held-out seeds, through the one rollout."""
-    env = gym.make("FlexibleJoint-v0", scenario=SCENARIO)
-    rows = [episode_metrics(rollout(env, policy, EVAL_SEEDS_FIRST + i)) for i in range(n_episodes)]
-    env.close()
+    """Median metrics of ``policy`` over the held-out seeds, through the one evaluation
+    (failed episodes are left out of the medians and counted)."""
+    episodes = evaluate_episodes(policy, SCENARIO, [EVAL_SEEDS_FIRST + i for i in range(n_episodes)])
     keys = ("e1_rmse", "e1_rmse_after", "torque_rms", "torque_tv_rate")
-    out = {k: float(np.median([getattr(r, k) for r in rows])) for k in keys}
-    out["diverged"] = int(sum(r.terminated for r in rows))
-    return out
+    return {**{k: episodes.median(k) for k in keys}, "failed": episodes.n_failed}
 
 
 def main() -> None:
     import torch
-    from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
-    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
-    from flexjoint_gym.sb3 import SB3VecEnv
+    from baselines.rl.model import build_model
+    from baselines.rl.vec_env import make_training_env
 
     args = parse_args()
     torch.set_num_threads(1)  # small networks: one thread is fastest, and leaves the other cores free
@@ -95,34 +89,15 @@ def main() -> None:
     env_kwargs = hp["env_kwargs"]  # the reward weights the agent is trained with
     print(f"reward weights: {env_kwargs.get('reward_weights')}")
 
-    # 2. The training environment: 16 plants stepped as one batch, seen through the features.
-    venv = SB3VecEnv(int(hp["n_envs"]), scenario=SCENARIO, **env_kwargs)
-    venv.seed(args.seed)
-    venv = VecMonitor(FeatureVecEnv(venv))
-    venv = VecNormalize(venv, norm_obs=False, norm_reward=True, gamma=float(hp["gamma"]))
+    # 2. The training environment, the repository's one pipeline: 16 plants stepped as one
+    #    batch (SB3VecEnv), seen through the features (FeatureVecEnv), episode statistics
+    #    (VecMonitor) and reward normalization (VecNormalize); then the model the block describes.
+    hp["policy_kwargs"] = {**hp.get("policy_kwargs", {}), "net_arch": [64, 64]}
+    block = HyperParams.parse(hp)
+    venv = make_training_env(block, SCENARIO, args.seed)
     params, dt = venv.get_attr("params")[0], float(venv.get_attr("dt")[0])
     max_torque = float(venv.get_attr("max_torque")[0])
-
-    policy_kwargs = dict(hp.get("policy_kwargs", {}))
-    policy_kwargs["net_arch"] = [64, 64]
-    model = PPO(
-        "MlpPolicy",
-        venv,
-        n_steps=int(hp["n_steps"]),
-        batch_size=int(hp["batch_size"]),
-        n_epochs=int(hp["n_epochs"]),
-        gamma=float(hp["gamma"]),
-        gae_lambda=float(hp["gae_lambda"]),
-        learning_rate=float(hp["learning_rate"]),
-        clip_range=float(hp["clip_range"]),
-        ent_coef=float(hp["ent_coef"]),
-        use_sde=bool(hp["use_sde"]),
-        sde_sample_freq=int(hp["sde_sample_freq"]),
-        policy_kwargs=policy_kwargs,
-        seed=args.seed,
-        device="cpu",
-        verbose=0,
-    )
+    model = build_model(Algo.PPO, block, venv, seed=args.seed)
 
     # 3. The lines to beat: the SMC, with the paper's gains and with the gains tuned for 10 ms,
     #    on the same held-out seeds.
@@ -221,7 +196,7 @@ def plot(curve: list[dict[str, float]], smc: dict[str, dict[str, float]], path: 
     axes[0].set(title="training return (stochastic policy)", xlabel="environment steps", ylabel="mean episode return")
     panels = (
         ("e1_rmse", "RMSE e1, whole episode [rad]"),
-        ("e1_rmse_after", "RMSE e1, t ≥ 2 s [rad]"),
+        ("e1_rmse_after", "RMSE e1, t ≥ 5 s [rad]"),
         ("torque_tv_rate", "total variation of u [N·m/s]"),
     )
     for ax, (key, label) in zip(axes[1:], panels, strict=True):

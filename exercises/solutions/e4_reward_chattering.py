@@ -26,12 +26,12 @@ import argparse
 import os
 from pathlib import Path
 
-from _training import held_out, train_ppo, train_ppo_low_pass
+from _training import held_out, train_ppo
 
 import flexjoint_gym  # noqa: F401
 from baselines.controllers.smc import SlidingModeController
 from baselines.rl.agents import Algo
-from baselines.rl.train import load_hyperparams
+from baselines.rl.hyperparams import load_hyperparams
 
 HERE = Path(__file__).resolve().parent
 BETA = 0.3
@@ -55,15 +55,16 @@ def candidates() -> dict[str, dict]:
 
 
 def evaluate(policy, seeds: range) -> dict[str, float]:
-    """Medians over held-out seeds; diverged episodes are counted and left out of the medians."""
-    ok, diverged, med = held_out(policy, seeds)
+    """Medians over held-out seeds; failed episodes (diverged or lost track) are counted and left out of the medians."""
+    episodes = held_out(policy, seeds)
+    med = episodes.median
 
     return {
         "steady RMSE e1 [rad]": med("e1_rmse_after"),
         "RMSE e1 [rad]": med("e1_rmse"),
         "RMS u [N·m]": med("torque_rms"),
         "TV of u [N·m/s]": med("torque_tv_rate"),
-        "diverged": diverged,
+        "failed": episodes.n_failed,
     }
 
 
@@ -84,10 +85,9 @@ def main() -> None:
     for i, name in enumerate(names):
         change = every[name]
         folder = args.out / f"candidate{i}"
-        if "low_pass" in change:
-            agent = train_ppo_low_pass(folder, steps, change["low_pass"])
-        else:
-            agent = train_ppo(folder, steps, reward_weights=change.get("reward"), ppo=change.get("ppo"))
+        agent = train_ppo(
+            folder, steps, reward_weights=change.get("reward"), ppo=change.get("ppo"), low_pass=change.get("low_pass")
+        )
         results[name] = evaluate(agent, seeds)
         print(f"  {name}: {change or 'unchanged'} -> {results[name]}", flush=True)
 

@@ -30,15 +30,16 @@ MISMATCH = {"k": 0.4}
 
 
 def evaluate(policy, seeds: range) -> dict[str, float]:
-    """Medians over held-out seeds on the mismatched plant (diverged episodes counted, not averaged)."""
-    ok, diverged, med = held_out(policy, seeds, param_randomization=MISMATCH)
+    """Medians over held-out seeds on the mismatched plant (failed episodes counted, not averaged)."""
+    episodes = held_out(policy, seeds, param_randomization=MISMATCH)
+    med = episodes.median
 
     return {
         "steady RMSE e1 [rad]": med("e1_rmse_after"),
         "RMSE e1 [rad]": med("e1_rmse"),
-        "worst steady RMSE [rad]": max((r.e1_rmse_after for r in ok), default=float("nan")),
+        "worst steady RMSE [rad]": max(episodes.values("e1_rmse_after"), default=float("nan")),
         "TV of u [N·m/s]": med("torque_tv_rate"),
-        "diverged": diverged,
+        "failed": episodes.n_failed,
     }
 
 
@@ -72,7 +73,7 @@ def main() -> None:
         wins = [k for k in keys[:3] if ours[k] < theirs[k]]
         print(
             f"PPO (k ±40 % in training) against {smc}: better on {wins or 'nothing'}"
-            + (f"; {smc} diverged {theirs['diverged']} times" if theirs["diverged"] else "")
+            + (f"; {smc} failed {theirs['diverged']} times" if theirs["failed"] else "")
         )
 
 
