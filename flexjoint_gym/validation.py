@@ -114,7 +114,8 @@ def check_bool(owner: str, name: str, value: Any) -> bool:
 def check_instance(owner: str, name: str, value: Any, cls: type[_T]) -> _T:
     """``value`` if it is an instance of ``cls``, else TypeError naming the type given."""
     if not isinstance(value, cls):
-        raise TypeError(f"{owner}.{name} must be a {cls.__name__}, got {type(value).__name__}: {value!r}")
+        article = "an" if cls.__name__[0] in "AEIOUaeiou" else "a"
+        raise TypeError(f"{owner}.{name} must be {article} {cls.__name__}, got {type(value).__name__}: {value!r}")
     return value
 
 

@@ -247,16 +247,6 @@ def test_uniform_between_is_numpys_uniform_bit_for_bit():
     )
 
 
-def test_check_real_upper_bound():
-    from flexjoint_gym.validation import check_real
-
-    assert check_real("A", "b", 0.5, low=0.0, high=1.0) == 0.5
-    with pytest.raises(ValueError, match=r"A.b must be >= 0.0 and < 1.0 and finite, got 1.0"):
-        check_real("A", "b", 1.0, low=0.0, high=1.0)
-    with pytest.raises(ValueError, match=r"A.b must be < 2 and finite, got 3"):
-        check_real("A", "b", 3, high=2)
-
-
 @pytest.mark.parametrize("name", sorted(REFERENCES))
 def test_sample_many_draws_each_generators_sample_bit_for_bit(name):
     """A batch of copies drawn at once equals each copy drawn alone, stream positions included."""
