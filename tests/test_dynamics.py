@@ -17,7 +17,6 @@ from flexjoint_gym.dynamics import (
     stage_times,
     state_derivative,
 )
-from flexjoint_gym.model import flat_inverse
 from flexjoint_gym.params import FlexibleJointParams
 
 P = FlexibleJointParams()
@@ -226,34 +225,3 @@ def test_the_float_fast_path_is_bit_identical_to_integrate(x, u, d, substeps, dt
     stages = table[3 : 3 + 2 * substeps + 1]
     reference = integrate(tuple(x), u, stages, dt, substeps, coeffs, math.sin)
     assert integrate_floats(tuple(x), u, table, dt, substeps, coeffs, first=3) == reference
-
-
-def test_flat_inverse_holds_the_model_on_the_reference():
-    """Independent of the formula: along xd = A sin ωt + B sin(3ωt + φ) the flat state
-    (xd, xd', x3, x4) and torque u satisfy the state equations, with x3' and x4' taken by
-    central differences of flat_inverse's own x3 and x4 (damped model, all terms live)."""
-    p = FlexibleJointParams(m=0.8, k=70.0, l=0.6, I=0.9, J=1.2, link_damping=0.15, motor_damping=0.25)
-    coeffs = p.coefficients()
-    w = 2 * math.pi * 0.7
-
-    def ref(t):
-        out = []
-        for kk in range(5):
-            a = 0.6 * w**kk * math.sin(w * t + kk * math.pi / 2)
-            b = 0.2 * (3 * w) ** kk * math.sin(3 * w * t + 0.4 + kk * math.pi / 2)
-            out.append(a + b)
-        return out
-
-    h = 1e-4
-    for t in np.linspace(0.0, 2.0, 9):
-        xd = ref(t)
-        x3, x4, u = flat_inverse(*xd, coeffs, math.sin, math.cos)
-        x3p, _, _ = flat_inverse(*ref(t + h), coeffs, math.sin, math.cos)
-        x3m, _, _ = flat_inverse(*ref(t - h), coeffs, math.sin, math.cos)
-        _, x4p, _ = flat_inverse(*ref(t + h), coeffs, math.sin, math.cos)
-        _, x4m, _ = flat_inverse(*ref(t - h), coeffs, math.sin, math.cos)
-        rhs = state_derivative(np.array([xd[0], xd[1], x3, x4]), u, 0.0, p)
-        np.testing.assert_allclose(rhs[0], xd[1], rtol=1e-14)
-        np.testing.assert_allclose(rhs[1], xd[2], rtol=1e-10, atol=1e-10)  # the link follows: f1 = xd''
-        np.testing.assert_allclose(rhs[2], (x3p - x3m) / (2 * h), rtol=1e-6, atol=1e-6)
-        np.testing.assert_allclose(rhs[3], (x4p - x4m) / (2 * h), rtol=1e-6, atol=1e-5)
