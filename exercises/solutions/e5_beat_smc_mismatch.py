@@ -73,7 +73,7 @@ def main() -> None:
         wins = [k for k in keys[:3] if ours[k] < theirs[k]]
         print(
             f"PPO (k ±40 % in training) against {smc}: better on {wins or 'nothing'}"
-            + (f"; {smc} failed {theirs['diverged']} times" if theirs["failed"] else "")
+            + (f"; {smc} failed {theirs['failed']} times" if theirs["failed"] else "")
         )
 
 
