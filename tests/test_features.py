@@ -21,8 +21,8 @@ import flexjoint_gym  # noqa: E402, F401 - registers FlexibleJoint-v0
 from baselines.benchmark.metrics import rollout  # noqa: E402
 from baselines.rl import features as feat  # noqa: E402
 from baselines.rl.actions import ActionMap  # noqa: E402
-from baselines.rl.vec_env import FeatureVecEnv  # noqa: E402
 from baselines.rl.agents import AgentPolicy  # noqa: E402
+from baselines.rl.vec_env import FeatureVecEnv  # noqa: E402
 from flexjoint_gym.params import FlexibleJointParams  # noqa: E402
 from flexjoint_gym.sb3 import SB3VecEnv  # noqa: E402
 from flexjoint_gym.scenarios import get_scenario  # noqa: E402

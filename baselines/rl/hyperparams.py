@@ -129,26 +129,34 @@ def _entries(key: str, value: Any) -> list[tuple[str, dict[str, Any]]]:
 
 
 def parse_kwargs_string(text: str, names: dict[str, Any] | None = None) -> dict[str, Any]:
-    """The zoo's ``"dict(key=value, ...)"`` without ``eval``: literal values, and ``nn.<name>``
-    looked up in ``names`` (e.g. ``{"nn": torch.nn}``; any name if ``names`` is None, kept as text)."""
+    """The zoo's ``"dict(key=value, ...)"`` without ``eval``: literal values, nested ``dict(...)``,
+    and ``nn.<name>`` looked up in ``names`` (e.g. ``{"nn": torch.nn}``; kept as text if None)."""
     try:
         node = ast.parse(text, mode="eval").body
     except SyntaxError:
         node = None
-    if not (
-        isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "dict" and not node.args
-    ):
+    if not _is_dict_call(node):
         raise RunError(f"expected 'dict(key=value, ...)', got {text!r}")
+    return _dict_call(node, names, text)
+
+
+def _is_dict_call(node: Any) -> bool:
+    return isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "dict" and not node.args
+
+
+def _dict_call(node: ast.Call, names: dict[str, Any] | None, text: str) -> dict[str, Any]:
     out = {}
     for kw in node.keywords:
         value = kw.value
-        if isinstance(value, ast.Attribute) and isinstance(value.value, ast.Name) and value.value.id in ("nn", "th.nn"):
+        if _is_dict_call(value):
+            out[kw.arg] = _dict_call(value, names, text)
+        elif isinstance(value, ast.Attribute) and isinstance(value.value, ast.Name) and value.value.id == "nn":
             out[kw.arg] = value.attr if names is None else _named(names, value.attr, text)
-            continue
-        try:
-            out[kw.arg] = ast.literal_eval(value)
-        except ValueError:
-            raise RunError(f"only literals and nn.<name> are understood in {text!r}") from None
+        else:
+            try:
+                out[kw.arg] = ast.literal_eval(value)
+            except ValueError:
+                raise RunError(f"only literals, dict(...) and nn.<name> are understood in {text!r}") from None
     return out
 
 
