@@ -45,11 +45,10 @@ def test_predict_a_batch_equals_one_at_a_time():
     np.testing.assert_allclose(actions[:, 0], np.clip(37.0 * (obs[:, 4] - obs[:, 0]) / 50.0, -1, 1), rtol=1e-6)
 
 
-def test_control_values_defaults_to_control_and_the_former_name_still_works():
+def test_control_values_defaults_to_control():
     policy = Linear()
     values = [0.25, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0]
     assert policy.control_values(values) == 7.5
-    assert policy._control_values(values) == 7.5  # the former name, for callers
     batch = Linear(params=None)
     batch.control = lambda x, reference: np.zeros(3)  # a law for a batch of 3 plants
     with pytest.raises(ValueError, match=r"acts on a batch of 3 plants; predict needs \(N, 9\) observations"):
