@@ -43,10 +43,9 @@ def parse_args() -> argparse.Namespace:
 def main() -> None:
     args = parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
-    import matplotlib
+    from baselines.reporting import pyplot, save_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     # 1. Make the environment. The default scenario is "tracking" (a random sine to follow);
     #    "paper-regulation" is the paper's: bring the link to 0 from x0 = [0.3, 0.5, 0.3, 0.5].
@@ -88,8 +87,7 @@ def main() -> None:
         title="zero torque: two modes, 0.35 Hz (together) and 2.28 Hz (against each other)",
     )
     ax.legend()
-    fig.savefig(args.out / "free_motion.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, args.out / "free_motion.png")
 
     # 3. Rendering: frames as arrays (no window). "human" would open a pygame window instead.
     try:

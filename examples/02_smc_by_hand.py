@@ -30,8 +30,10 @@ import numpy as np
 from _cli import example_parser  # noqa: E402 - examples/_cli.py, beside this script
 
 import flexjoint_gym  # noqa: F401  (registers FlexibleJoint-v0)
-from baselines.benchmark.metrics import episode_metrics, rollout, sliding_surface
+from baselines.benchmark.conditions import get_condition
+from baselines.benchmark.evaluation import evaluate
 from baselines.controllers.smc import SlidingModeController
+from baselines.reporting import pyplot, save_figure
 from flexjoint_gym import FlexibleJointParams
 
 
@@ -98,10 +100,9 @@ def main() -> None:
         u.append(info["torque"])
     t, x1, sig = np.array(t), np.array(x1), np.array(sig)
 
-    # 3. The same episode through the library's rollout and metrics.
-    traj = rollout(env, smc, seed=0)
-    sigma, eps = sliding_surface(smc, traj)
-    m = episode_metrics(traj, sigma=sigma, epsilon=eps)
+    # 3. The same episode through the library's one evaluation (the rollout and the metrics, σ included).
+    episode = evaluate(smc, get_condition("paper-regulation").with_env(dt=dt), [0], record=True)[0]
+    traj, m = episode.trajectory, episode.metrics
     print(f"max |x1(hand) − x1(library)| = {np.max(np.abs(x1 - traj.state[:, 0])):.1e} rad")
     k_layer = smc.gamma / smc.epsilon + smc.delta  # σ' = −K σ + C d inside the layer
     sigma_pred = (params.k / params.I) * D / abs(complex(k_layer, 3.0))  # d = 0.4 sin 3t
@@ -113,11 +114,7 @@ def main() -> None:
     print(f"steady |e1| = {m.steady_amplitude:.4f} rad (predicted |σ|/|(3j + 3)³| = {e1_pred:.4f} rad)")
     print(f"settling time (|e1| < 0.01 rad) {m.settling_time:.2f} s, peak |u| {m.torque_peak:.2f} N·m")
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True, constrained_layout=True)
     axes[0].plot(t, x1)
     axes[0].set(ylabel="x1 [rad]", title=f"SMC by hand, paper regulation, dt = {dt * 1e3:g} ms")
@@ -127,8 +124,7 @@ def main() -> None:
     axes[1].legend(loc="lower right")
     axes[2].step(t[:-1], u, where="post")
     axes[2].set(ylabel="u [N·m]", xlabel="t [s]")
-    fig.savefig(args.out / "smc_by_hand.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, args.out / "smc_by_hand.png")
     print(f"wrote {args.out}/smc_by_hand.png")
 
 

@@ -29,13 +29,13 @@ from __future__ import annotations
 
 import argparse
 
-import gymnasium as gym
 import numpy as np
 from _cli import example_parser  # noqa: E402 - examples/_cli.py, beside this script
 
-import flexjoint_gym  # noqa: F401  (registers FlexibleJoint-v0)
-from baselines.benchmark.metrics import episode_metrics, rollout, sliding_surface
+from baselines.benchmark.conditions import get_condition
+from baselines.benchmark.evaluation import evaluate
 from baselines.controllers.smc import PAPER_GAINS, TUNED_10MS_GAINS, SlidingModeController
+from baselines.reporting import pyplot, save_figure
 
 OMEGA_D, D = 3.0, 0.4  # the paper's disturbance d = 0.4 sin 3t [rad/s²]
 
@@ -46,12 +46,10 @@ def parse_args() -> argparse.Namespace:
 
 
 def run(scenario: str, dt: float, seconds: float, **gains):
-    """Metrics (with σ) of one episode of the SMC with the given gains."""
-    env = gym.make("FlexibleJoint-v0", scenario=scenario, dt=dt, episode_seconds=seconds)
-    smc = SlidingModeController.for_env(env, **gains)
-    traj = rollout(env, smc, seed=0)
-    sigma, eps = sliding_surface(smc, traj)
-    return smc, episode_metrics(traj, sigma=sigma, epsilon=eps)
+    """The SMC with the given gains and the metrics (σ included) of its episode, seed 0."""
+    condition = get_condition(scenario).with_env(dt=dt, episode_seconds=seconds)
+    episodes = evaluate(lambda env: SlidingModeController.for_env(env, **gains), condition, [0])
+    return episodes.policy, episodes[0].metrics
 
 
 def main() -> None:
@@ -108,11 +106,7 @@ def main() -> None:
             f"σ in the layer {m.sigma_inside_fraction:.0%} of the time, RMS u = {m.torque_rms:.1f} N·m"
         )
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
     p, pred, meas = np.array(rows_a).T
     ax_a.semilogy(p, pred, "k--", label="predicted: |σ| / (ω² + p²)$^{3/2}$, ω = 3 rad/s")
@@ -139,8 +133,7 @@ def main() -> None:
     ax_tv.set_ylim(0.5, 1000)
     handles = ax_b.get_legend_handles_labels()[0] + ax_tv.get_legend_handles_labels()[0]
     ax_tv.legend(handles=handles, loc="upper center", fontsize=8)
-    fig.savefig(args.out / "tune_smc.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, args.out / "tune_smc.png")
     print(f"\nwrote {args.out}/tune_smc.png")
 
 

@@ -3,11 +3,12 @@
 What this teaches
 -----------------
 * A fair comparison runs every policy through the *same* rollout on the *same* seeds and
-  scores it with the *same* metrics: ``baselines.benchmark.compare.run_episode`` (which calls
-  ``baselines.benchmark.metrics.rollout`` and ``episode_metrics``), as ``flexjoint compare`` does.
+  scores it with the *same* metrics: ``baselines.benchmark.evaluation.evaluate``, the one
+  evaluation ``flexjoint compare`` uses too.
 * Statistics across seeds: the interquartile mean (IQM) and a 95% bootstrap confidence
-  interval (``baselines.benchmark.compare.summarize``). An episode that runs away is counted as
-  *diverged* and kept out of the averages, never averaged in.
+  interval (``baselines.benchmark.statistics.summarize``). An episode *fails* if it runs away
+  (diverged) or loses track (steady RMSE of e1 above 0.1 rad); failed episodes are counted in
+  the table and kept out of the statistics, never averaged in.
 * What to look at besides the error: the RMS torque, and the total variation of the
   torque per second (chattering). An agent can win on error and lose on smoothness.
 * A model-based controller needs the right control period: the SMC with the paper's gains
@@ -33,9 +34,12 @@ from pathlib import Path
 import numpy as np
 from _cli import example_parser  # noqa: E402 - examples/_cli.py, beside this script
 
-import flexjoint_gym  # noqa: F401  (registers FlexibleJoint-v0)
-from baselines.benchmark.compare import CONDITIONS, POLICIES, markdown, run_episode, summarize
-from baselines.plots import trajectory_overlay
+from baselines.benchmark.compare import METRIC_KEYS, POLICIES, markdown
+from baselines.benchmark.conditions import CONDITIONS
+from baselines.benchmark.evaluation import evaluate
+from baselines.benchmark.statistics import summarize
+from baselines.reporting import trajectory_overlay
+from baselines.results import write_atomic
 from baselines.rl.agents import AgentPolicy
 
 EXAMPLES = Path(__file__).resolve().parent
@@ -65,25 +69,21 @@ def main() -> None:
     else:
         print(f"no agent in {args.agent}: run examples/04_train_ppo.py first to add one")
 
-    rows, overlays = [], {}
+    results = {}
     for cond_name in conditions:
-        cond = CONDITIONS[cond_name]
-        for pol_name, build in builders.items():
-            policy = build(cond.make_env(nominal=True))
-            env = cond.make_env()
-            # The paper's scenarios are deterministic (fixed x0, reference and disturbance): one seed is enough.
-            for seed in range(n_seeds) if cond.scenario == "tracking" else [0]:
-                row, traj = run_episode(policy, env, seed)
-                rows.append({"policy": pol_name, "condition": cond_name, "seed": seed, **row})
-                if cond_name == "tracking" and seed == 0:
-                    overlays[pol_name] = traj
-            env.close()
+        # The paper's scenarios are deterministic (fixed x0, reference and disturbance): one seed is enough.
+        seeds = range(n_seeds) if CONDITIONS[cond_name].scenario == "tracking" else [0]
+        record = cond_name == "tracking"
+        results[cond_name] = {
+            name: evaluate(build, cond_name, seeds, record=record) for name, build in builders.items()
+        }
         print(f"{cond_name}: {len(builders)} policies done")
 
-    summary = summarize(rows)
+    summary = summarize(results, METRIC_KEYS)
     table = markdown(summary)
     print(table)
-    (args.out / "summary.md").write_text(table)
+    write_atomic(args.out / "summary.md", table)
+    overlays = {name: episodes[0].trajectory for name, episodes in results["tracking"].items()}
     trajectory_overlay(overlays, args.out / "trajectories.png")
 
     # What the table says, in words, for the tracking condition.

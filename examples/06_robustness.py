@@ -11,8 +11,10 @@ What this teaches
   (k/I) x4 and e3 contains (k/I)(x1 − x3), so noise on the angles is amplified by k/I = 100
   and by α. Noise on the observation shows up as torque chattering (total variation of u).
 * How to run such a study: build each controller once from the nominal env, then run it on
-  perturbed envs (``gym.make(..., params=...)`` or ``observation_noise=...``), through the
-  same rollout and metrics.
+  perturbed envs (a :class:`~baselines.benchmark.conditions.Condition` with ``params=...`` or
+  ``observation_noise=...``) through the one evaluation, ``evaluate``. Each point is the
+  median over the episodes that did not fail; the failed ones (diverged, or lost track:
+  steady RMSE above 0.1 rad) are counted, and a point where every episode failed is marked.
 
 The agent of example 04 joins the study if it exists (``--agent``).
 
@@ -28,16 +30,16 @@ RMSE and torque variation against the noise level) and ``robustness.csv``.
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
 from _cli import example_parser  # noqa: E402 - examples/_cli.py, beside this script
 
-import flexjoint_gym  # noqa: F401  (registers FlexibleJoint-v0)
 from baselines.benchmark.compare import POLICIES
-from baselines.benchmark.metrics import episode_metrics, rollout
+from baselines.benchmark.conditions import Condition
+from baselines.benchmark.evaluation import evaluate
+from baselines.reporting import pyplot, save_figure
+from baselines.results import write_atomic
 from baselines.rl.agents import AgentPolicy
 from flexjoint_gym import FlexibleJointParams
 
@@ -54,15 +56,20 @@ def parse_args() -> argparse.Namespace:
     return p.parse_args()
 
 
-def score(policy, env_kwargs: dict, seeds: range) -> dict[str, float]:
-    """Median steady RMSE, RMSE and TV of u over ``seeds`` on the tracking scenario; NaN if any diverged."""
-    env = gym.make("FlexibleJoint-v0", scenario="tracking", **env_kwargs)
-    rows = [episode_metrics(rollout(env, policy, seed), transient_time=5.0) for seed in seeds]
-    env.close()
-    diverged = sum(r.terminated for r in rows)  # a run-away episode fails the whole point
-    keys = ("e1_rmse_after", "e1_rmse", "torque_tv_rate")
-    med = {k: math.nan if diverged else float(np.median([getattr(r, k) for r in rows])) for k in keys}
-    return {**med, "diverged": diverged}
+def score(policy, name: str, env_kwargs: dict, seeds: range) -> dict[str, float]:
+    """Medians of the steady RMSE, the RMSE and the TV of u on ``tracking`` over the episodes that
+    did not fail (NaN if all did), and the failure counts."""
+    episodes = evaluate(policy, Condition(name, "tracking", tuple(env_kwargs.items())), seeds)
+    med = {k: episodes.median(k) for k in ("e1_rmse_after", "e1_rmse", "torque_tv_rate")}
+    return {**med, "episodes": len(episodes), "diverged": episodes.n_diverged, "lost_track": episodes.n_lost_track}
+
+
+def cell(s: dict, text: str, width: int) -> str:
+    """``text``, or "div"/"lost" when every episode diverged or lost track; "*" marks some failed."""
+    failed = s["diverged"] + s["lost_track"]
+    if failed == s["episodes"]:
+        return f"{'div' if s['diverged'] else 'lost':>{width}}"
+    return f"{text + ('*' if failed else ''):>{width}}"
 
 
 def main() -> None:
@@ -72,7 +79,7 @@ def main() -> None:
     k_factors = (0.6, 1.4) if args.fast else (0.6, 0.7, 0.8, 0.9, 1.0, 1.2, 1.4)
     noise_levels = (1e-3,) if args.fast else (0.0, 1e-4, 3e-4, 1e-3, 3e-3)
 
-    nominal_env = gym.make("FlexibleJoint-v0", scenario="tracking")  # the controllers read it once
+    nominal_env = Condition("nominal").make_env()  # the controllers read it once
     policies = {name: POLICIES[name](nominal_env) for name in ("smc-paper", "smc-tuned", "lqr", "feedback-lin")}
     if (args.agent / "manifest.json").is_file():
         policies["ppo (example 04)"] = AgentPolicy.load(args.agent)
@@ -83,14 +90,14 @@ def main() -> None:
     print(
         f"{'policy':>18} "
         + " ".join(f"{f:>9g}" for f in k_factors)
-        + "   (steady RMSE e1 [rad], t > 5 s; 'div' = ran away)"
+        + "   (steady RMSE e1 [rad], t ≥ 5 s; 'div' = ran away, 'lost' = lost track, * = some did)"
     )
     for name, policy in policies.items():
         cells = []
         for f in k_factors:
-            s = score(policy, {"params": NOMINAL.scaled(k=f)}, seeds)
+            s = score(policy, f"k x {f:g}", {"params": NOMINAL.scaled(k=f)}, seeds)
             rows.append({"policy": name, "study": "k_factor", "value": f, **s})
-            cells.append(f"{'div':>9}" if s["diverged"] else f"{s['e1_rmse_after']:>9.2e}")
+            cells.append(cell(s, f"{s['e1_rmse_after']:.2e}", 9))
         print(f"{name:>18} " + " ".join(cells), flush=True)
 
     print("\nobservation noise: std σ_n on x1, x3 [rad] and 10 σ_n on x2, x4 [rad/s]")
@@ -100,26 +107,20 @@ def main() -> None:
     for name, policy in policies.items():
         cells = []
         for n in noise_levels:
-            s = score(policy, {"observation_noise": (n, 10 * n, n, 10 * n)}, seeds)
+            s = score(policy, f"noise {n:g}", {"observation_noise": (n, 10 * n, n, 10 * n)}, seeds)
             rows.append({"policy": name, "study": "noise", "value": n, **s})
-            cells.append(
-                f"{'div':>17}" if s["diverged"] else f"{s['e1_rmse_after']:>8.1e} / {s['torque_tv_rate']:>6.0f}"
-            )
+            cells.append(cell(s, f"{s['e1_rmse_after']:>8.1e} / {s['torque_tv_rate']:>6.0f}", 17))
         print(f"{name:>18} " + " ".join(cells), flush=True)
 
     keys = list(rows[0])
     lines = [",".join(keys)] + [",".join(str(r[k]) for k in keys) for r in rows]
-    (args.out / "robustness.csv").write_text("\n".join(lines) + "\n")
+    write_atomic(args.out / "robustness.csv", "\n".join(lines) + "\n")
     plot(rows, list(policies), args.out / "robustness.png")
     print(f"\nwrote {args.out}/robustness.png and robustness.csv")
 
 
 def plot(rows: list[dict], names: list[str], path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(15, 4), constrained_layout=True)
     panels = (
         ("k_factor", "e1_rmse_after", "steady RMSE e1 [rad]"),
@@ -144,13 +145,15 @@ def plot(rows: list[dict], names: list[str], path: Path) -> None:
         ax.set_yscale("log")
         ax.set_ylabel(label)
         if study == "k_factor":
-            ax.set(xlabel="plant stiffness / nominal (controllers keep the nominal)", title="mismatch (× = ran away)")
+            ax.set(
+                xlabel="plant stiffness / nominal (controllers keep the nominal)",
+                title="mismatch (× = every episode failed)",
+            )
         else:
             ax.set_xscale("log")
             ax.set(xlabel="noise std on the angles [rad] (0 drawn at 3e-5)", title="observation noise")
     axes[0].legend(fontsize=8)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 if __name__ == "__main__":

@@ -4,8 +4,8 @@ What this teaches
 -----------------
 * The one interface every controller and agent in this package shares: stable-baselines3's
   ``predict(observation, state=None, episode_start=None, deterministic=True) -> (action, state)``.
-  Anything with that method runs through ``baselines.benchmark.metrics.rollout``, the benchmark, and
-  SB3's own ``evaluate_policy``.
+  Anything with that method runs through ``baselines.benchmark.evaluation.evaluate`` (the one
+  evaluation the benchmark uses), and SB3's own ``evaluate_policy``.
 * Two ways to write one:
 
   1. subclass ``baselines.controllers.policy.ObservationPolicy`` and write only the control law
@@ -38,9 +38,11 @@ import numpy as np
 from _cli import example_parser  # noqa: E402 - examples/_cli.py, beside this script
 
 import flexjoint_gym  # noqa: F401  (registers FlexibleJoint-v0)
-from baselines.benchmark.metrics import episode_metrics, rollout
+from baselines.benchmark.conditions import Condition
+from baselines.benchmark.evaluation import evaluate
 from baselines.controllers.policy import ObservationPolicy
 from baselines.controllers.smc import SlidingModeController
+from baselines.reporting import pyplot, save_figure
 from flexjoint_gym import FlexibleJointParams, observation
 from flexjoint_gym.disturbances import SineDisturbance, StepDisturbance
 
@@ -103,7 +105,8 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     # The paper's 0.5 Hz tracking, plus a constant load from t = 3 s: d = 0.4 sin 3t + 2 [rad/s²] (J d = 2 N·m).
     load = SineDisturbance(amplitude=0.4, angular_frequency=3.0) + StepDisturbance(magnitude=2.0, time=3.0)
-    env = gym.make("FlexibleJoint-v0", scenario="paper-tracking-0.5hz", disturbance=load)
+    loaded = Condition("paper-tracking-0.5hz with a load", "paper-tracking-0.5hz", (("disturbance", load),))
+    env = loaded.make_env()
     params, dt, max_torque = env.unwrapped.params, env.unwrapped.dt, env.unwrapped.max_torque
     controllers = {
         "motor PD (way 1)": MotorPD(params, max_torque=max_torque),
@@ -116,12 +119,12 @@ def main() -> None:
         action, _ = ctrl.predict(obs)
         assert action.shape == (1,) and -1.0 <= float(action[0]) <= 1.0, name
 
-    # Run each through the one rollout and score it with the same metrics as the benchmark.
+    # Run each through the one evaluation, the benchmark's: the same rollout and the same metrics.
     print(f"paper-tracking-0.5hz (xd = sin πt) with d = 0.4 sin 3t + 2·step(t − 3 s), dt = {dt * 1e3:g} ms")
     trajs = {}
     for name, ctrl in controllers.items():
-        trajs[name] = traj = rollout(env, ctrl, seed=0)
-        m = episode_metrics(traj)
+        episode = evaluate(ctrl, loaded, [0], record=True)[0]
+        trajs[name], m = episode.trajectory, episode.metrics
         print(
             f"  {name:>17}: RMSE e1 {m.e1_rmse:.4f} rad, steady amplitude {m.steady_amplitude:.4f} rad, "
             f"RMS u {m.torque_rms:.2f} N·m, TV of u {m.torque_tv_rate:.1f} N·m/s"
@@ -139,11 +142,7 @@ def main() -> None:
         mean, std = evaluate_policy(ctrl, track, n_eval_episodes=n, deterministic=True)
         print(f"  evaluate_policy on 'tracking', {n} episodes: {name:>17}: return {mean:8.1f} ± {std:.1f}")
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(9, 3.6), constrained_layout=True)
     for name, traj in trajs.items():
         ax.semilogy(traj.t, np.maximum(np.abs(traj.e1), 1e-6), lw=1, label=name)
@@ -152,8 +151,7 @@ def main() -> None:
     )
     ax.axvline(3.0, color="k", lw=0.8, ls=":")
     ax.legend()
-    fig.savefig(args.out / "your_own_controller.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, args.out / "your_own_controller.png")
     print(f"wrote {args.out}/your_own_controller.png")
 
 

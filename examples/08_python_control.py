@@ -65,10 +65,10 @@ class StateFeedback(ObservationPolicy):
 
 def main() -> None:
     import control
-    import matplotlib
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from baselines.reporting import pyplot, save_figure
+
+    plt = pyplot()
 
     args = parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
@@ -93,8 +93,7 @@ def main() -> None:
         label=["x1/u (link)", "x3/u (motor)"],
         title="linearization at x = 0, damping 0.05 N·m·s/rad",
     )
-    plt.savefig(args.out / "bode.png", dpi=110)
-    plt.close("all")
+    save_figure(plt.gcf(), args.out / "bode.png")
 
     # 2. LQR and pole placement on the linear model.
     K, _, poles = control.lqr(link, Q, R)
@@ -145,8 +144,7 @@ def main() -> None:
     ax.axhline(1.0, color="k", lw=0.8, ls=":")
     ax.set(xlabel="t [s]", ylabel="x1 [rad]", title="LQR designed at the equilibrium x1 = 1 rad, from rest at x1 = 0")
     ax.legend()
-    fig.savefig(args.out / "lqr_nonlinear.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, args.out / "lqr_nonlinear.png")
     print(f"wrote {args.out}/bode.png and lqr_nonlinear.png")
 
 

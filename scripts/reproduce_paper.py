@@ -10,11 +10,15 @@ Runs the corrected SMC (baselines.controllers.smc, ERRATA.md) on the paper's sce
 each at dt = 1 ms (close to the paper's continuous time, except at 5 Hz, see below) and at
 the env's default 10 ms, with the paper's gains and with the gains tuned for 10 ms
 (``baselines.controllers.smc.TUNED_10MS_GAINS``), each with ``sat`` (the boundary layer) and ``sign``.
-Every episode is scored by baselines.benchmark.metrics, the package's single evaluation path.
+The episodes are simulated by :mod:`baselines.simulation` (``sampled``: the env through the one
+evaluation, :func:`baselines.benchmark.evaluation.evaluate`) and scored by
+:mod:`baselines.benchmark.metrics`.
 
-It also runs a continuous-time reference of the paper gains (scipy ``solve_ivp``, DOP853,
-rtol = atol = 1e-10, the law evaluated at every right-hand-side call, no hold), and sweeps the
-control period Ts to show the sampled-data effect (ERRATA.md, "Sampled data").
+It also runs a continuous-time reference of the paper gains (``baselines.simulation.continuous``:
+scipy ``solve_ivp``, DOP853, rtol = atol = 1e-10, the law evaluated at every right-hand-side
+call, no hold), and sweeps the control period Ts to show the sampled-data effect (ERRATA.md,
+"Sampled data"). This script only orchestrates: the simulation, the metrics, the number
+formatting and the figure saving are the package's.
 
 Writes into ``--out``: ``metrics.json`` and ``metrics.md`` (the tables), the figures
 ``figNN_*.png`` analogous to the paper's Figs. 2-12, and the summary figures
@@ -38,20 +42,15 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import gymnasium as gym
-import matplotlib
 import numpy as np
 from tqdm import tqdm
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+from baselines import reporting, results, simulation
+from baselines.benchmark.metrics import DEFAULT_STEADY_WINDOW, STEADY_FROM, Trajectory, episode_metrics, sliding_surface
+from baselines.controllers.smc import PAPER_GAINS, TUNED_10MS_GAINS, SlidingModeController
+from flexjoint_gym.scenarios import Scenario, get_scenario, paper_tracking
 
-import flexjoint_gym  # noqa: E402, F401 - registers FlexibleJoint-v0
-from baselines import results  # noqa: E402
-from baselines.benchmark.metrics import Trajectory, episode_metrics, rollout, sliding_surface  # noqa: E402
-from baselines.controllers.smc import PAPER_GAINS, TUNED_10MS_GAINS, SlidingModeController  # noqa: E402
-from flexjoint_gym.dynamics import derivatives  # noqa: E402
-from flexjoint_gym.scenarios import Scenario, get_scenario, paper_tracking  # noqa: E402
+plt = reporting.pyplot()
 
 GAINS = {"paper": dict(PAPER_GAINS), "tuned": dict(TUNED_10MS_GAINS)}
 DTS = (0.001, 0.01)
@@ -112,61 +111,29 @@ class Run:
         return f"{period}, {self.gains} gains, {self.switching}"
 
 
-def run_env(case: Case, dt: float, gains: str, switching: str, episode_seconds: float | None = None) -> Run:
-    env = gym.make("FlexibleJoint-v0", scenario=case.scenario, dt=dt, episode_seconds=episode_seconds)
-    ctrl = SlidingModeController.for_env(env, switching=switching, **GAINS[gains])
-    with np.errstate(all="ignore"):
-        traj = rollout(env, ctrl, seed=0)
-    env.close()
+def _run(case: Case, dt: float | None, gains: str, switching: str, traj: Trajectory, ctrl) -> Run:
     sigma, eps = sliding_surface(ctrl, traj)
     return Run(case, dt, gains, switching, traj, sigma, eps, ctrl)
 
 
-def run_continuous(case: Case, gains: str = "paper", sample: float = 1e-3) -> Run:
-    """The paper's setting: u = law(x(t)) at every instant, solved by DOP853 (rtol = atol = 1e-10).
-
-    Reference and disturbance come from the same scenario objects as the env's. The solution
-    is sampled every ``sample`` seconds; ``torque`` holds the law at those samples (for plots
-    and metrics only; it is not what drives the integration).
-    """
-    from scipy.integrate import solve_ivp
-
+def run_env(case: Case, dt: float, gains: str, switching: str, episode_seconds: float | None = None) -> Run:
+    """One sampled-data episode through the env (seed 0)."""
     sc = case.scenario
-    rng = np.random.default_rng(0)
-    ref_theta, dist_theta = sc.reference.sample(rng), sc.disturbance.sample(rng)
-    x0 = np.asarray(sc.initial_state.low, dtype=float)
+    ctrl = SlidingModeController(sc.params, max_torque=sc.max_torque, switching=switching, **GAINS[gains])
+    traj = simulation.sampled(ctrl, sc, dt, episode_seconds=episode_seconds)
+    return _run(case, dt, gains, switching, traj, ctrl)
+
+
+def run_continuous(case: Case, gains: str = "paper") -> Run:
+    """The paper's setting: u = law(x(t)) at every instant (baselines.simulation.continuous)."""
+    sc = case.scenario
     ctrl = SlidingModeController(sc.params, max_torque=sc.max_torque, **GAINS[gains])
-    coeffs = sc.params.coefficients()
-
-    def torque(t: float, x) -> float:
-        ref = sc.reference.evaluate(ref_theta, t).tolist()
-        return min(sc.max_torque, max(-sc.max_torque, ctrl._control_values(list(x) + ref)))
-
-    def rhs(t, x):
-        d = float(sc.disturbance.evaluate(dist_theta, t))
-        return derivatives(x[0], x[1], x[2], x[3], torque(t, x), d, coeffs, math.sin)
-
-    n = int(round(sc.episode_seconds / sample))
-    t = np.arange(n + 1) * sample
-    sol = solve_ivp(rhs, (0.0, t[-1]), x0, method="DOP853", rtol=1e-10, atol=1e-10, t_eval=t)
-    if sol.status != 0:
-        raise RuntimeError(f"continuous-time reference failed on {case.key}: {sol.message}")
-    x = sol.y.T
-    ref = np.asarray(sc.reference.evaluate(ref_theta, t), dtype=float)
-    u = np.array([torque(ti, xi) for ti, xi in zip(t[:-1], x[:-1], strict=True)])
-    traj = Trajectory(t, x, ref, u, np.zeros(n), sample, float(sc.max_torque))
-    sigma, eps = sliding_surface(ctrl, traj)
-    return Run(case, None, gains, "sat", traj, sigma, eps, ctrl)
+    return _run(case, None, gains, "sat", simulation.continuous(ctrl, sc), ctrl)
 
 
 # ---------------------------------------------------------------------------------------------
 # Files
 # ---------------------------------------------------------------------------------------------
-
-
-def save_figure(fig, path: Path) -> None:
-    results.save_figure(fig, path, dpi=DPI)
-    plt.close(fig)
 
 
 def run_record(r: Run) -> dict:
@@ -196,13 +163,7 @@ def run_record(r: Run) -> dict:
 
 
 def _f(v, digits: int = 3) -> str:
-    if v is None:
-        return "–"
-    if isinstance(v, bool):
-        return "yes" if v else "no"
-    if isinstance(v, float) and not math.isfinite(v):
-        return "never" if v > 0 else "–"
-    return f"{v:.{digits}g}"
+    return reporting.format_number(v, digits, infinite="never")
 
 
 def _sigma_cell(m) -> str:
@@ -229,13 +190,15 @@ def metrics_markdown(runs: list[Run], sweep: list[dict], sweep5: list[dict], com
         "(docs/results/smc_tuning.md).",
         "",
         "Columns: settling time of |e1| < 0.01 rad (the last time |e1| ≥ 0.01 rad); steady amplitude = max |e1| "
-        "over the last 2 s; RMSE of e1 over t ≥ 2 s; peak and RMS torque; ∫u² dt; TV = Σ|Δu| per second "
+        f"over the last {DEFAULT_STEADY_WINDOW:g} s; steady RMSE of e1 over t ≥ {STEADY_FROM:g} s; "
+        "peak and RMS torque; ∫u² dt; TV = Σ|Δu| per second "
         "(chattering); σ: the first time |σ| < ε, and whether σ stays in the layer after it; max |x1| "
         "(how far the link winds).",
         "",
     ]
     header = (
-        "| control period | gains | switch | settling [s] | steady amplitude [rad] | RMSE e1, t ≥ 2 s [rad] "
+        "| control period | gains | switch | settling [s] | steady amplitude [rad] "
+        f"| RMSE e1, t ≥ {STEADY_FROM:g} s [rad] "
         "| peak \\|u\\| [N·m] | RMS u [N·m] | ∫u² dt [N²·m²·s] | TV of u [N·m/s] | σ enters layer | max \\|x1\\| [rad] "
         "| end |"
     )
@@ -804,7 +767,7 @@ def main(argv: list[str] | None = None) -> int:
                     runs, f, a, n, 1
                 )
     for name, make in tqdm(figures.items(), desc="figures", unit="fig", file=sys.stderr):
-        save_figure(make(), out / name)
+        reporting.save_figure(make(), out / name, dpi=DPI)
     if args.images is not None:
         for name in ("paper_regulation.png", "paper_tracking_1hz.png", "paper_tracking_5hz.png",
                      "sampling_effect.png", "sat_vs_sign.png"):  # fmt: skip

@@ -39,46 +39,38 @@ import argparse
 import csv
 import json
 import math
-import os
 from pathlib import Path
 
 import gymnasium as gym
-import matplotlib
 import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import flexjoint_gym  # noqa: F401 - registers FlexibleJoint-v0
+from baselines import reporting, results
+from baselines.benchmark.conditions import get_condition
+from baselines.benchmark.evaluation import STEADY_FROM, evaluate
+from baselines.benchmark.metrics import DEFAULT_STEADY_WINDOW, DEFAULT_THRESHOLD, sliding_surface
+from baselines.controllers.smc import TUNED_10MS_GAINS, SlidingModeController
+from flexjoint_gym import FlexibleJointParams
+from flexjoint_gym.disturbances import ZeroDisturbance
+from flexjoint_gym.dynamics import energy, integrate, plant_coefficients
+from flexjoint_gym.linearization import equilibrium, linearize
 
-import flexjoint_gym  # noqa: E402, F401 - registers FlexibleJoint-v0
-from baselines.benchmark.metrics import (  # noqa: E402
-    DEFAULT_THRESHOLD,
-    episode_metrics,
-    rollout,
-    sliding_surface,
-)
-from baselines.controllers.smc import TUNED_10MS_GAINS, SlidingModeController  # noqa: E402
-from flexjoint_gym import FlexibleJointParams  # noqa: E402
-from flexjoint_gym.disturbances import ZeroDisturbance  # noqa: E402
-from flexjoint_gym.dynamics import energy, integrate, plant_coefficients  # noqa: E402
-from flexjoint_gym.linearization import equilibrium, linearize  # noqa: E402
+plt = reporting.pyplot()
 
 ROOT = Path(__file__).resolve().parents[1]
 P = FlexibleJointParams()
 NUMBERS: dict[str, object] = {}
 
 
-def note(key: str, value, fmt: str = ".4g") -> None:
+def note(key: str, value, digits: int = 4) -> None:
     """Record a number for numbers.json and print it."""
     NUMBERS[key] = value
-    shown = format(value, fmt) if isinstance(value, float) else value
+    shown = reporting.format_number(value, digits) if isinstance(value, float) else value
     print(f"  {key} = {shown}")
 
 
 def save(fig, path: Path) -> None:
-    tmp = path.with_name(f".{path.stem}.tmp.png")
-    fig.savefig(tmp, dpi=110)
-    os.replace(tmp, path)
-    plt.close(fig)
+    reporting.save_figure(fig, path)
     print(f"wrote {path.relative_to(ROOT) if path.is_relative_to(ROOT) else path}")
 
 
@@ -228,14 +220,17 @@ def fig_relative_degree(out: Path) -> None:
 
 
 def smc_run(dt: float, scenario: str = "paper-regulation", x0=None, **gains):
-    kwargs = {"dt": dt}
-    if x0 is not None:
-        kwargs["initial_state"] = x0
-    env = gym.make("FlexibleJoint-v0", scenario=scenario, **kwargs)
-    smc = SlidingModeController.for_env(env, **gains)
-    traj = rollout(env, smc, seed=0)
-    sigma, eps = sliding_surface(smc, traj)
-    return smc, traj, sigma, episode_metrics(traj, sigma=sigma, epsilon=eps)
+    """(controller, trajectory, σ, metrics) of the SMC on one episode (seed 0), through evaluate."""
+    kwargs = {"dt": dt} if x0 is None else {"dt": dt, "initial_state": x0}
+    episodes = evaluate(
+        lambda env: SlidingModeController.for_env(env, **gains),
+        get_condition(scenario).with_env(**kwargs),
+        [0],
+        record=True,
+    )
+    smc, episode = episodes.policy, episodes[0]
+    sigma, _ = sliding_surface(smc, episode.trajectory)
+    return smc, episode.trajectory, sigma, episode.metrics
 
 
 def fig_smc_phases(out: Path) -> None:
@@ -367,10 +362,10 @@ def fig_metrics(out: Path) -> None:
         color="C3",
     )
     t_end = traj.t[-1]
-    ax_e.axvspan(2.0, t_end, color="C1", alpha=0.08, label=f"e1_rmse_after (t ≥ 2 s) = {m.e1_rmse_after:.2g} rad")
-    ax_e.axvspan(
-        t_end - 2.0, t_end, color="C2", alpha=0.15, label=f"steady_amplitude (last 2 s) = {m.steady_amplitude:.2g} rad"
-    )
+    rmse_label = f"e1_rmse_after (t ≥ {STEADY_FROM:g} s) = {m.e1_rmse_after:.2g} rad"
+    ax_e.axvspan(STEADY_FROM, t_end, color="C1", alpha=0.08, label=rmse_label)
+    amp_label = f"steady_amplitude (last {DEFAULT_STEADY_WINDOW:g} s) = {m.steady_amplitude:.2g} rad"
+    ax_e.axvspan(t_end - DEFAULT_STEADY_WINDOW, t_end, color="C2", alpha=0.15, label=amp_label)
     ax_e.axhline(m.steady_amplitude, color="C2", lw=1)
     ax_e.axhline(m.e1_max, color="k", lw=0.8, ls=":", label=f"e1_max = {m.e1_max:.2g} rad")
     ax_e.set(
@@ -414,7 +409,7 @@ def fig_ppo(out: Path, run: Path) -> None:
         title="training return (stochastic, raw reward)", xlabel="environment steps", ylabel="mean episode return"
     )
     for ax, key, label in (
-        (axes[1], "e1_rmse_after", "RMSE e1, t ≥ 2 s [rad]"),
+        (axes[1], "e1_rmse_after", f"steady RMSE e1, t ≥ {STEADY_FROM:g} s [rad]"),
         (axes[2], "torque_tv_rate", "total variation of u [N·m/s]"),
     ):
         ax.semilogy(steps, [r[key] for r in rows], "o-", ms=3, label="PPO, deterministic, held-out seeds")
@@ -439,11 +434,10 @@ def fig_ppo(out: Path, run: Path) -> None:
         note(f"{tag}_eval_tv", score["torque_tv_rate"])
 
     agent = AgentPolicy.load(run)
-    env = gym.make("FlexibleJoint-v0", scenario="tracking")
-    smc_pol = SlidingModeController.for_env(env, **TUNED_10MS_GAINS)
+    smc_pol = SlidingModeController.for_env(get_condition("tracking").make_env(), **TUNED_10MS_GAINS)
     fig, (ax_e, ax_u) = plt.subplots(2, 1, figsize=(10, 5.5), sharex=True, constrained_layout=True)
     for name, pol in (("PPO (examples/04)", agent), ("SMC tuned for 10 ms", smc_pol)):
-        traj = rollout(env, pol, seed=10_000)
+        traj = evaluate(pol, "tracking", [10_000], record=True)[0].trajectory
         # Where the torque's power lies: the fraction above the joint's resonance (2.28 Hz), t ≥ 2 s.
         u = traj.torque[traj.t[:-1] >= 2.0]
         power = np.abs(np.fft.rfft(u - u.mean())) ** 2
@@ -482,9 +476,7 @@ def main() -> None:
         fig_ppo(args.out, args.ppo_run)
     old = json.loads(args.numbers.read_text()) if args.numbers.is_file() else {}
     merged = {**old, **NUMBERS}  # keep the RL numbers of an earlier --ppo-run
-    tmp = args.numbers.with_name(f".{args.numbers.name}.tmp")
-    tmp.write_text(json.dumps(merged, indent=2, sort_keys=True) + "\n")
-    os.replace(tmp, args.numbers)
+    results.write_atomic(args.numbers, json.dumps(merged, indent=2, sort_keys=True) + "\n")
     print(f"wrote {args.numbers.relative_to(ROOT) if args.numbers.is_relative_to(ROOT) else args.numbers}")
 
 

@@ -9,20 +9,23 @@ What is searched (the law itself is unchanged: baselines.controllers.smc.Sliding
 * p, the triple pole of the sliding surface: α = (p³, 3p², 3p), so that on σ = 0 the error
   obeys (s + p)³ e1 = 0 (the paper: p = 3);
 * ε, the boundary-layer width; δ, the proportional reaching gain; ρ, the reaching margin in
-  Γ = βD + ρ (β = k/I + 0.1, D = 0.4 as in the paper). Inside the layer σ' = −K σ + C d with
+  Γ = βD + ρ (β and D are SlidingModeController's defaults: β = k/I + 0.1, D = 0.4 as in the
+  paper). Inside the layer σ' = −K σ + C d with
   K = Γ/ε + δ; the discrete-time analysis of ERRATA.md keeps σ in the layer only while
   K·Ts < 2, so the grid spans K·Ts from ~0.1 to beyond 2.
 
 Stage 1 is a full grid; stage 2 a random search (log-uniform perturbations) around the
-best feasible grid points. Every candidate runs through the env (gym.make, dt = 10 ms) on
-paper-regulation, paper-tracking-0.5hz, paper-tracking-1hz and three seeds of the default
-``tracking`` scenario.
+best feasible grid points. Every candidate runs through the one evaluation
+(:func:`baselines.benchmark.evaluation.evaluate`, the env at dt = 10 ms) on paper-regulation,
+paper-tracking-0.5hz, paper-tracking-1hz and three seeds of the default ``tracking`` scenario.
+The paper gains are ``baselines.controllers.smc.PAPER_GAINS``.
 
 Objective (lower is better): the geometric mean over those episodes of
-RMSE(e1, t ≥ 2 s) / the same for the paper gains, the issue's "RMSE of e1 after 2 s", which
-counts the end of the transient as well as the steady error. Constraints on every episode,
-relative to the paper gains on the same episode: no termination; steady RMSE(e1, t ≥ 5 s)
-not larger (a gain set must not buy a fast transient with steady accuracy); RMS torque
+RMSE(e1, t ≥ 2 s) / the same for the paper gains. This window is the objective's own
+(:data:`OBJECTIVE_FROM`): it counts the end of the transient as well as the steady error.
+Constraints on every episode, relative to the paper gains on the same episode: no
+termination; the steady RMSE (``e1_rmse_after``, over the package's steady window
+t ≥ STEADY_FROM = 5 s) not larger (a gain set must not buy a fast transient with steady accuracy); RMS torque
 ≤ 1.2×; total variation of u per second (chattering) ≤ 2×; fraction of steps at the torque
 limit ≤ the paper's + 0.01. (Ranking by the steady RMSE alone, tried first, picks a steep
 surface, p ≈ 12, whose σ(x0) is so large that reaching takes seconds: its RMSE after 2 s is
@@ -51,18 +54,24 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
-import flexjoint_gym  # noqa: F401 - registers FlexibleJoint-v0
 from baselines import results as result_files
-from baselines.benchmark.metrics import episode_metrics, rollout, sliding_surface, time_rms
-from baselines.controllers.smc import SlidingModeController
+from baselines.benchmark.conditions import Condition
+from baselines.benchmark.evaluation import STEADY_FROM, evaluate
+from baselines.benchmark.metrics import time_rms
+from baselines.controllers.smc import PAPER_GAINS, SlidingModeController
+from baselines.reporting import format_number
 from flexjoint_gym.scenarios import paper_tracking
 
-#: The paper's gains (Section 4, as read in ERRATA.md).
-PAPER = {"p": 3.0, "epsilon": 0.5, "delta": 1.0, "rho": 1.0}
+#: The paper's gains (PAPER_GAINS) as a candidate: α = (27, 27, 9) = (s + 3)³.
+PAPER = {
+    "p": PAPER_GAINS["alpha"][2] / 3.0,
+    "epsilon": PAPER_GAINS["epsilon"],
+    "delta": PAPER_GAINS["delta"],
+    "rho": PAPER_GAINS["rho"],
+}
 
 GRID = {
     "p": [2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 12.0, 15.0],
@@ -72,8 +81,8 @@ GRID = {
 }
 QUICK_GRID = {"p": [3.0, 5.0, 7.0], "epsilon": [0.5, 2.0], "delta": [1.0, 40.0, 80.0], "rho": [1.0]}
 
-TRANSIENT_TIME = 2.0  # s: the objective is the RMSE of e1 over t >= this
-STEADY_FROM = 5.0  # s: the window of the steady RMSE (a constraint)
+#: The objective's window [s]: the RMSE of e1 over t ≥ this (the end of the transient counts).
+OBJECTIVE_FROM = 2.0
 RMS_FACTOR = 1.2
 TV_FACTOR = 2.0
 SATURATION_SLACK = 0.01
@@ -90,85 +99,89 @@ def gains_of(c: dict) -> dict:
 
 
 @dataclass(frozen=True)
-class Episode:
-    """One evaluation episode: a scenario (name or Scenario), a seed, and a label."""
+class EpisodeSpec:
+    """One tuning episode: a scenario (name or Scenario), a seed, and a label."""
 
     label: str
     scenario: object
     seed: int
 
 
-def tuning_episodes(tracking_seeds: list[int]) -> list[Episode]:
+def tuning_episodes(tracking_seeds: list[int]) -> list[EpisodeSpec]:
     eps = [
-        Episode("paper-regulation", "paper-regulation", 0),
-        Episode("paper-tracking-0.5hz", "paper-tracking-0.5hz", 0),
-        Episode("paper-tracking-1hz", "paper-tracking-1hz", 0),
+        EpisodeSpec("paper-regulation", "paper-regulation", 0),
+        EpisodeSpec("paper-tracking-0.5hz", "paper-tracking-0.5hz", 0),
+        EpisodeSpec("paper-tracking-1hz", "paper-tracking-1hz", 0),
     ]
-    return eps + [Episode(f"tracking/seed={s}", "tracking", s) for s in tracking_seeds]
+    return eps + [EpisodeSpec(f"tracking/seed={s}", "tracking", s) for s in tracking_seeds]
 
 
-def validation_episodes() -> list[Episode]:
+def validation_episodes() -> list[EpisodeSpec]:
     eps = [
-        Episode("paper-tracking-0.5hz-A0.5", paper_tracking(0.5, amplitude=0.5), 0),
-        Episode("paper-tracking-1hz-A0.5", paper_tracking(1.0, amplitude=0.5), 0),
+        EpisodeSpec("paper-tracking-0.5hz-A0.5", paper_tracking(0.5, amplitude=0.5), 0),
+        EpisodeSpec("paper-tracking-1hz-A0.5", paper_tracking(1.0, amplitude=0.5), 0),
     ]
-    return eps + [Episode(f"tracking/seed={s}", "tracking", s) for s in range(100, 120)]
+    return eps + [EpisodeSpec(f"tracking/seed={s}", "tracking", s) for s in range(100, 120)]
+
+
+def _finite_or_inf(v: float) -> float:
+    return v if math.isfinite(v) else math.inf
+
+
+def episode_row(label: str, episode) -> dict:
+    """The figures of one scored episode that the search and its report use."""
+    m, traj = episode.metrics, episode.trajectory
+    with np.errstate(all="ignore"):
+        objective_rmse = time_rms(traj.t, traj.e1, OBJECTIVE_FROM)
+    return {
+        "episode": label,
+        "e1_rmse_after": _finite_or_inf(m.e1_rmse_after),
+        "objective_rmse": _finite_or_inf(objective_rmse),
+        "steady_amplitude": m.steady_amplitude,
+        "settling_time": m.settling_time,
+        "torque_rms": m.torque_rms,
+        "torque_peak": m.torque_peak,
+        "torque_tv_rate": m.torque_tv_rate,
+        "saturation_fraction": m.saturation_fraction,
+        "terminated": episode.diverged,
+        "sigma_stays": m.sigma_stays,
+        "sigma_inside_fraction": m.sigma_inside_fraction,
+    }
 
 
 class Evaluator:
-    """Runs a candidate on a fixed list of episodes through the env, one env per scenario."""
+    """Scores a candidate on a fixed list of episodes at control period ``dt``, through evaluate."""
 
-    def __init__(self, episodes: list[Episode], dt: float):
+    def __init__(self, episodes: list[EpisodeSpec], dt: float):
         self.episodes = episodes
         self.dt = dt
-        self._envs: dict[int, gym.Env] = {}
-        for ep in episodes:
-            key = id(ep.scenario) if not isinstance(ep.scenario, str) else hash(ep.scenario)
-            if key not in self._envs:
-                self._envs[key] = gym.make("FlexibleJoint-v0", scenario=ep.scenario, dt=dt)
-        self._keys = [id(ep.scenario) if not isinstance(ep.scenario, str) else hash(ep.scenario) for ep in episodes]
+        groups: dict[int, tuple[Condition, list[int]]] = {}
+        for i, ep in enumerate(episodes):
+            key = hash(ep.scenario) if isinstance(ep.scenario, str) else id(ep.scenario)
+            if key not in groups:
+                groups[key] = (Condition(ep.label, ep.scenario).with_env(ep.label, dt=dt), [])
+            groups[key][1].append(i)
+        self._groups = list(groups.values())
 
     def run(self, candidate: dict) -> list[dict]:
-        rows = []
-        for ep, key in zip(self.episodes, self._keys, strict=True):
-            env = self._envs[key]
-            ctrl = SlidingModeController.for_env(env, **gains_of(candidate))
-            traj = rollout(env, ctrl, ep.seed)
-            sigma, eps = sliding_surface(ctrl, traj)
-            m = episode_metrics(traj, sigma=sigma, epsilon=eps, transient_time=TRANSIENT_TIME)
-            with np.errstate(all="ignore"):
-                steady = time_rms(traj.t, traj.e1, STEADY_FROM)
-            rows.append(
-                {
-                    "episode": ep.label,
-                    "steady_rmse": steady if math.isfinite(steady) else math.inf,
-                    "e1_rmse_after": m.e1_rmse_after,
-                    "steady_amplitude": m.steady_amplitude,
-                    "settling_time": m.settling_time,
-                    "torque_rms": m.torque_rms,
-                    "torque_peak": m.torque_peak,
-                    "torque_tv_rate": m.torque_tv_rate,
-                    "saturation_fraction": m.saturation_fraction,
-                    "terminated": m.terminated,
-                    "sigma_stays": m.sigma_stays,
-                    "sigma_inside_fraction": m.sigma_inside_fraction,
-                }
-            )
+        rows: list[dict | None] = [None] * len(self.episodes)
+        gains = gains_of(candidate)
+        for condition, indices in self._groups:
+            seeds = [self.episodes[i].seed for i in indices]
+            scored = evaluate(lambda env: SlidingModeController.for_env(env, **gains), condition, seeds, record=True)
+            for i, episode in zip(indices, scored, strict=True):
+                rows[i] = episode_row(self.episodes[i].label, episode)
         return rows
-
-    def close(self) -> None:
-        for env in self._envs.values():
-            env.close()
 
 
 def score(rows: list[dict], baseline: list[dict]) -> dict:
     """Objective and constraint checks of a candidate's rows against the paper gains' rows."""
     ratios, worst_rms, worst_tv, violations = [], 0.0, 0.0, []
     for r, b in zip(rows, baseline, strict=True):
-        ratio = r["e1_rmse_after"] / b["e1_rmse_after"]
+        ratio = r["objective_rmse"] / b["objective_rmse"]
         ratios.append(ratio if math.isfinite(ratio) else 1e12)
-        if not r["steady_rmse"] <= b["steady_rmse"]:
-            violations.append(f"{r['episode']}: steady RMSE ×{r['steady_rmse'] / b['steady_rmse']:.2f}")
+        if not r["e1_rmse_after"] <= b["e1_rmse_after"]:
+            violations.append(f"{r['episode']}: steady RMSE ×{r['e1_rmse_after'] / b['e1_rmse_after']:.2f}")
         rms_ratio = r["torque_rms"] / b["torque_rms"]
         tv_ratio = r["torque_tv_rate"] / b["torque_tv_rate"]
         rms_ratio = rms_ratio if math.isfinite(rms_ratio) else math.inf
@@ -194,10 +207,9 @@ def score(rows: list[dict], baseline: list[dict]) -> dict:
 
 def describe(c: dict, dt: float) -> dict:
     """The candidate with its derived gains: α, Γ, K = Γ/ε + δ and K·Ts."""
-    beta, D = 100.1, 0.4  # the defaults of SlidingModeController for Table 1
-    gamma = beta * D + c["rho"]
-    k = gamma / c["epsilon"] + c["delta"]
-    return {**c, "alpha": list(alpha_of(c["p"])), "Gamma": gamma, "K": k, "K_Ts": k * dt}
+    smc = SlidingModeController(**gains_of(c))  # β and D: the controller's defaults (Table 1)
+    k = smc.gamma / smc.epsilon + smc.delta
+    return {**c, "alpha": list(smc.alpha), "Gamma": smc.gamma, "K": k, "K_Ts": k * dt}
 
 
 def _round(c: dict) -> dict:
@@ -221,16 +233,14 @@ def random_neighbours(best: list[dict], n: int, rng: np.random.Generator) -> lis
 
 
 def _fmt(v: float, digits: int = 3) -> str:
-    if v is None or (isinstance(v, float) and not math.isfinite(v)):
-        return "∞" if v == math.inf else "–"
-    return f"{v:.{digits}g}"
+    return format_number(v, digits)
 
 
 def _summary(rows: list[dict]) -> dict:
     return {
-        "mean_rmse_after": float(np.mean([r["e1_rmse_after"] for r in rows])),
-        "mean_steady_rmse": float(np.mean([r["steady_rmse"] for r in rows])),
-        "max_steady_rmse": float(np.max([r["steady_rmse"] for r in rows])),
+        "mean_objective_rmse": float(np.mean([r["objective_rmse"] for r in rows])),
+        "mean_steady_rmse": float(np.mean([r["e1_rmse_after"] for r in rows])),
+        "max_steady_rmse": float(np.max([r["e1_rmse_after"] for r in rows])),
         "mean_torque_rms": float(np.mean([r["torque_rms"] for r in rows])),
         "mean_tv_rate": float(np.mean([r["torque_tv_rate"] for r in rows])),
         "terminated": int(sum(r["terminated"] for r in rows)),
@@ -244,12 +254,13 @@ def markdown(report: dict) -> str:
         "",
         f"Produced by `{cfg['command']}` ({cfg['n_candidates']} candidates, {cfg['seconds']:.0f} s).",
         "",
-        f"Search: α = (p³, 3p², 3p), ε, δ, ρ (Γ = βD + ρ, β = 100.1, D = 0.4); K = Γ/ε + δ is the decay rate of σ "
+        f"Search: α = (p³, 3p², 3p), ε, δ, ρ (Γ = βD + ρ, β = {cfg['beta']:g}, D = {cfg['disturbance_bound']:g}); "
+        "K = Γ/ε + δ is the decay rate of σ "
         f"inside the layer. Stage 1: the grid {cfg['grid']}; stage 2: {cfg['n_random']} random perturbations "
         f"of the best {cfg['n_seeds_for_random']} feasible grid points. Episodes (dt = {cfg['dt'] * 1e3:g} ms, through "
-        f"`gym.make`): {', '.join(cfg['episodes'])}.",
+        f"`evaluate`): {', '.join(cfg['episodes'])}.",
         "",
-        f"Objective: geometric mean over the episodes of RMSE(e1) over t ≥ {TRANSIENT_TIME:g} s relative to the "
+        f"Objective: geometric mean over the episodes of RMSE(e1) over t ≥ {OBJECTIVE_FROM:g} s relative to the "
         f"paper gains (paper = 1). Constraints on every episode: no termination, steady RMSE(e1) over "
         f"t ≥ {STEADY_FROM:g} s not above the paper gains', RMS torque ≤ {RMS_FACTOR:g}× "
         f"and TV of u per second ≤ {TV_FACTOR:g}× the paper gains', torque-limit fraction ≤ paper's + "
@@ -271,14 +282,15 @@ def markdown(report: dict) -> str:
         "",
         "## Per episode, paper gains → tuned gains (dt = 10 ms)",
         "",
-        "| episode | steady RMSE e1 [rad] | RMSE e1 t ≥ 2 s [rad] | steady amplitude [rad] | RMS torque [N·m] "
+        f"| episode | steady RMSE e1, t ≥ {STEADY_FROM:g} s [rad] | RMSE e1, t ≥ {OBJECTIVE_FROM:g} s [rad] "
+        "| steady amplitude [rad] | RMS torque [N·m] "
         "| TV of u [N·m/s] | σ stays in layer |",
         "|---|---|---|---|---|---|---|",
     ]
     for b, r in zip(report["paper"]["rows"], report["tuned"]["rows"], strict=True):
         lines.append(
-            f"| {r['episode']} | {_fmt(b['steady_rmse'])} → {_fmt(r['steady_rmse'])} "
-            f"| {_fmt(b['e1_rmse_after'])} → {_fmt(r['e1_rmse_after'])} "
+            f"| {r['episode']} | {_fmt(b['e1_rmse_after'])} → {_fmt(r['e1_rmse_after'])} "
+            f"| {_fmt(b['objective_rmse'])} → {_fmt(r['objective_rmse'])} "
             f"| {_fmt(b['steady_amplitude'])} → {_fmt(r['steady_amplitude'])} "
             f"| {_fmt(b['torque_rms'])} → {_fmt(r['torque_rms'])} "
             f"| {_fmt(b['torque_tv_rate'])} → {_fmt(r['torque_tv_rate'])} "
@@ -291,14 +303,15 @@ def markdown(report: dict) -> str:
         "Episodes not used in the search (`tracking` seeds 100-119 and the A = 0.5 rad paper references at "
         "0.5 and 1 Hz), and the same gains at a 1 ms period.",
         "",
-        "| set | gains | mean RMSE e1, t ≥ 2 s [rad] | mean steady RMSE e1 [rad] | max steady RMSE e1 [rad] "
+        f"| set | gains | mean RMSE e1, t ≥ {OBJECTIVE_FROM:g} s [rad] | mean steady RMSE e1 [rad] "
+        "| max steady RMSE e1 [rad] "
         "| mean RMS torque [N·m] | mean TV of u [N·m/s] | terminated |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for set_name, by_gains in report["validation"].items():
         for g, s in by_gains.items():
             lines.append(
-                f"| {set_name} | {g} | {_fmt(s['mean_rmse_after'])} | {_fmt(s['mean_steady_rmse'])} "
+                f"| {set_name} | {g} | {_fmt(s['mean_objective_rmse'])} | {_fmt(s['mean_steady_rmse'])} "
                 f"| {_fmt(s['max_steady_rmse'])} "
                 f"| {_fmt(s['mean_torque_rms'])} | {_fmt(s['mean_tv_rate'])} | {s['terminated']} |"
             )
@@ -367,7 +380,6 @@ def main(argv: list[str] | None = None) -> int:
     if not winner["feasible"]:
         print("no feasible candidate; the paper gains stay", file=sys.stderr)
         winner = {**describe(PAPER, args.dt), **score(baseline, baseline), "rows": baseline}
-    evaluator.close()
     tuned = {k: winner[k] for k in ("p", "epsilon", "delta", "rho")}
 
     validation: dict[str, dict] = {}
@@ -379,7 +391,6 @@ def main(argv: list[str] | None = None) -> int:
     for name, episodes, dt in tqdm(checks, desc="validation", file=sys.stderr):
         ev = Evaluator(episodes, dt)
         validation[name] = {"paper": _summary(ev.run(PAPER)), "tuned": _summary(ev.run(tuned))}
-        ev.close()
 
     seconds = time.perf_counter() - start
     command = "python scripts/tune_smc.py" + (" " + " ".join(argv if argv is not None else sys.argv[1:])).rstrip()
@@ -392,8 +403,10 @@ def main(argv: list[str] | None = None) -> int:
             "n_seeds_for_random": n_seeds_for_random,
             "random_seed": args.seed,
             "episodes": [ep.label for ep in evaluator.episodes],
-            "transient_time": TRANSIENT_TIME,
+            "objective_from": OBJECTIVE_FROM,
             "steady_from": STEADY_FROM,
+            "beta": SlidingModeController().beta,
+            "disturbance_bound": SlidingModeController().disturbance_bound,
             "constraints": {"rms_factor": RMS_FACTOR, "tv_factor": TV_FACTOR, "saturation_slack": SATURATION_SLACK},
             "n_candidates": len(results),
             "seconds": seconds,

@@ -57,6 +57,7 @@ def test_golden_values_of_the_tuned_smc():
     ]
     np.testing.assert_allclose(got, expected, rtol=1e-9)
     assert eps.n_failed == 0 and eps.condition is CONDITIONS["tracking"]
+    assert isinstance(eps.policy, SlidingModeController) and eps.policy.epsilon == TUNED_10MS_GAINS["epsilon"]
     assert eps[0].metrics.sigma_stays is False and math.isfinite(eps[0].metrics.sigma_entry_time)  # σ of the SMC
 
 

@@ -2,7 +2,8 @@
 
 Each script runs in a subprocess with ``--fast`` (and ``FLEXJOINT_FAST=1``), its outputs in a
 temporary folder; the test checks the exit code, the files and a few lines of the output.
-The RL examples 05 and 06 use the agent that example 04 trains in the same session.
+The RL examples 05 and 06 use the agent that example 04 trains in the same session. Every
+test that runs a script is marked slow (``pytest -m "not slow"`` skips them; ``.ci/run`` runs them).
 """
 
 from __future__ import annotations
@@ -54,6 +55,7 @@ def test_every_example_is_tested():
     assert {p.name for p in SOLUTIONS.glob("e[0-9]_*.py")} == solutions
 
 
+@pytest.mark.slow
 def test_01_first_steps(tmp_path):
     out = run(EXAMPLES / "01_first_steps.py", "--out", str(tmp_path))
     assert "2.186 rad/s (0.348 Hz) and 14.319 rad/s (2.279 Hz)" in out
@@ -62,6 +64,7 @@ def test_01_first_steps(tmp_path):
     assert (tmp_path / "frames.png").stat().st_size > 0  # pygame is installed in the dev environment
 
 
+@pytest.mark.slow
 def test_02_smc_by_hand(tmp_path):
     out = run(EXAMPLES / "02_smc_by_hand.py", "--out", str(tmp_path))
     assert "hand-written law == SlidingModeController.control on 100 random observations" in out
@@ -72,6 +75,7 @@ def test_02_smc_by_hand(tmp_path):
     assert (tmp_path / "smc_by_hand.png").is_file()
 
 
+@pytest.mark.slow
 def test_03_tune_smc(tmp_path):
     out = run(EXAMPLES / "03_tune_smc.py", "--out", str(tmp_path))
     # Part A: predicted and measured steady |e1| agree for each surface pole.
@@ -94,6 +98,7 @@ def agent_dir(tmp_path_factory) -> Path:
     return folder
 
 
+@pytest.mark.slow
 def test_04_train_ppo(agent_dir):
     for name in ("model.zip", "manifest.json", "learning_curve.csv", "learning_curve.png"):
         assert (agent_dir / name).is_file(), name
@@ -103,6 +108,7 @@ def test_04_train_ppo(agent_dir):
     assert manifest["algo"] == "ppo" and manifest["dt"] == 0.01 and manifest["params"]["k"] == 100.0
 
 
+@pytest.mark.slow
 def test_05_compare_with_smc(tmp_path, agent_dir):
     out = run(EXAMPLES / "05_compare_with_smc.py", "--out", str(tmp_path), "--agent", str(agent_dir))
     table = (tmp_path / "summary.md").read_text()
@@ -112,17 +118,19 @@ def test_05_compare_with_smc(tmp_path, agent_dir):
     assert (tmp_path / "trajectories.png").is_file()
 
 
+@pytest.mark.slow
 def test_06_robustness(tmp_path, agent_dir):
     out = run(EXAMPLES / "06_robustness.py", "--out", str(tmp_path), "--agent", str(agent_dir))
-    # The paper's SMC runs away at k × 0.6; the SMC tuned for 10 ms does not.
+    # At k × 0.6 the paper's SMC runs away and the SMC tuned for 10 ms loses track; at k × 1.4 it holds.
     assert re.search(r"smc-paper\s+div", out)
-    assert re.search(r"smc-tuned\s+[\d.]+e", out)
+    assert re.search(r"smc-tuned\s+lost\s+[\d.]+e", out)
     csv_lines = (tmp_path / "robustness.csv").read_text().splitlines()
-    assert csv_lines[0] == "policy,study,value,e1_rmse_after,e1_rmse,torque_tv_rate,diverged"
+    assert csv_lines[0] == "policy,study,value,e1_rmse_after,e1_rmse,torque_tv_rate,episodes,diverged,lost_track"
     assert len(csv_lines) == 1 + 5 * (2 + 1)
     assert (tmp_path / "robustness.png").is_file()
 
 
+@pytest.mark.slow
 def test_07_your_own_controller(tmp_path):
     out = run(EXAMPLES / "07_your_own_controller.py", "--out", str(tmp_path))
     steady = dict(re.findall(r"(motor PI?D) \(way \d\): RMSE e1 [\d.]+ rad, steady amplitude ([\d.]+) rad", out))
@@ -131,6 +139,7 @@ def test_07_your_own_controller(tmp_path):
     assert (tmp_path / "your_own_controller.png").is_file()
 
 
+@pytest.mark.slow
 def test_08_python_control(tmp_path):
     out = run(EXAMPLES / "08_python_control.py", "--out", str(tmp_path))
     assert "baselines.controllers.lqr.LQRController gives the same K: True" in out
@@ -141,6 +150,7 @@ def test_08_python_control(tmp_path):
     assert (tmp_path / "bode.png").is_file() and (tmp_path / "lqr_nonlinear.png").is_file()
 
 
+@pytest.mark.slow
 def test_solution_e1_faster_surface():
     out = run(SOLUTIONS / "e1_faster_surface.py")
     assert "needs p > 7.239 /s; choose p = 7.5" in out
@@ -148,12 +158,14 @@ def test_solution_e1_faster_surface():
     assert len(rows) == 2 and all(float(m) < 1e-3 and float(m) == pytest.approx(float(p), rel=0.02) for p, m in rows)
 
 
+@pytest.mark.slow
 def test_solution_e2_sampling_limit():
     out = run(SOLUTIONS / "e2_sampling_limit.py")
     assert "predicted limit 2/K = 24.1 ms" in out
     assert "20 ms: stays" in out and "26 ms: leaves" in out
 
 
+@pytest.mark.slow
 def test_solution_e3_lqr_pole_placement():
     out = run(SOLUTIONS / "e3_lqr_pole_placement.py")
     rows = re.findall(r"\]\s+([\d.e+-]+)\s+([\d.e+-]+)\s+[\d.]+$", out, flags=re.M)
@@ -162,12 +174,14 @@ def test_solution_e3_lqr_pole_placement():
         assert float(measured) == pytest.approx(float(predicted), rel=0.05)
 
 
+@pytest.mark.slow
 def test_solution_e4_reward_chattering(tmp_path):
     out = run(SOLUTIONS / "e4_reward_chattering.py", "--out", str(tmp_path))
     assert (tmp_path / "candidate0" / "model.zip").is_file() and (tmp_path / "candidate1" / "manifest.json").is_file()
     assert "TV of u" in out and "low-pass action" in out
 
 
+@pytest.mark.slow
 def test_solution_e5_beat_smc_mismatch(tmp_path):
     out = run(SOLUTIONS / "e5_beat_smc_mismatch.py", "--out", str(tmp_path))
     assert "k ~ U(60, 140) N·m/rad" in out and "PPO, k ±40 % in training" in out

@@ -2,9 +2,10 @@
 
 tests/test_smc.py checks ERRATA.md's closed-loop figures with a hand-written sampled-data
 loop (tests/_closed_loop.py). Here the same claims are checked through the environment
-(``gym.make`` at a 1 ms control period, baselines.benchmark.metrics.rollout), which is the path the
-reproduction script, the tuning script and the benchmark use. Oracles: ERRATA.md's figures,
-the discrete-time bound 2/(Γ/ε + δ), and the half-period-delay prediction B·U·Ts/2 for σ.
+(``baselines.simulation.sampled``: the env through the one evaluation, at a 1 ms control period),
+which is the path the reproduction script, the tuning script and the benchmark use. Oracles:
+ERRATA.md's figures, the discrete-time bound 2/(Γ/ε + δ), and the half-period-delay prediction
+B·U·Ts/2 for σ; the deterministic figures are also pinned as golden values.
 """
 
 from __future__ import annotations
@@ -15,15 +16,14 @@ import subprocess
 import sys
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
 import pytest
 
-import flexjoint_gym  # noqa: F401 - registers FlexibleJoint-v0
-from baselines.benchmark.metrics import episode_metrics, rollout, sliding_surface, time_rms
+from baselines.benchmark.metrics import episode_metrics, sliding_surface, time_rms
 from baselines.controllers.smc import PAPER_GAINS, TUNED_10MS_GAINS, SlidingModeController, Switching
+from baselines.simulation import sampled
 from flexjoint_gym.params import FlexibleJointParams
-from flexjoint_gym.scenarios import paper_tracking
+from flexjoint_gym.scenarios import get_scenario, paper_tracking
 
 ROOT = Path(__file__).resolve().parents[1]
 STEADY_AMPLITUDE = 0.0063  # rad, ERRATA.md
@@ -31,9 +31,9 @@ STEADY_AMPLITUDE = 0.0063  # rad, ERRATA.md
 
 def run(scenario, dt: float, gains=PAPER_GAINS, switching: str = "sat", episode_seconds: float | None = None):
     """(controller, trajectory, metrics) of one episode through the env, seed 0."""
-    env = gym.make("FlexibleJoint-v0", scenario=scenario, dt=dt, episode_seconds=episode_seconds)
-    ctrl = SlidingModeController.for_env(env, switching=switching, **gains)
-    traj = rollout(env, ctrl, seed=0)
+    sc = get_scenario(scenario)
+    ctrl = SlidingModeController(sc.params, max_torque=sc.max_torque, switching=switching, **gains)
+    traj = sampled(ctrl, sc, dt, episode_seconds=episode_seconds)
     sigma, eps = sliding_surface(ctrl, traj)
     return ctrl, traj, episode_metrics(traj, sigma=sigma, epsilon=eps)
 
@@ -57,8 +57,10 @@ def test_env_regulation_settles_by_2_5_s(regulation_1ms):
 
 def test_env_regulation_steady_amplitude(regulation_1ms):
     _, _, m = regulation_1ms
-    assert m.steady_amplitude == pytest.approx(STEADY_AMPLITUDE, rel=0.10)
-    assert m.torque_peak == pytest.approx(2.1, rel=0.10)
+    assert m.steady_amplitude == pytest.approx(STEADY_AMPLITUDE, rel=0.01)  # ERRATA.md
+    assert m.torque_peak == pytest.approx(2.1, rel=0.01)
+    golden = (m.steady_amplitude, m.torque_peak, m.e1_rmse, m.settling_time)
+    assert golden == pytest.approx((0.006301280908707898, 2.09939144551754, 0.08982771016149367, 2.094), rel=1e-9)
 
 
 def test_env_sigma_enters_the_layer_and_stays(regulation_1ms):

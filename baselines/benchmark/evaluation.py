@@ -100,11 +100,17 @@ class Episode:
 
 
 class Episodes(Sequence):
-    """The episodes of one policy in one condition, in seed order."""
+    """The episodes of one policy in one condition, in seed order.
 
-    def __init__(self, episodes: Iterable[Episode], condition: Condition):
+    Attributes:
+        condition: the :class:`Condition` they ran in.
+        policy: the policy that ran them (built by :func:`evaluate` if it was given a builder).
+    """
+
+    def __init__(self, episodes: Iterable[Episode], condition: Condition, policy: Any = None):
         self._episodes = tuple(episodes)
         self.condition = condition
+        self.policy = policy
 
     def __getitem__(self, i):
         return self._episodes[i]
@@ -202,4 +208,4 @@ def evaluate(
                 progress(1)
     finally:
         env.close()
-    return Episodes(episodes, cond)
+    return Episodes(episodes, cond, agent)

@@ -18,10 +18,8 @@ from __future__ import annotations
 import argparse
 import math
 
-import gymnasium as gym
-
-import flexjoint_gym  # noqa: F401
-from baselines.benchmark.metrics import episode_metrics, rollout, sliding_surface
+from baselines.benchmark.conditions import get_condition
+from baselines.benchmark.evaluation import evaluate
 from baselines.controllers.smc import SlidingModeController
 
 TARGET = 1e-3  # rad
@@ -29,11 +27,11 @@ OMEGA, D = 3.0, 0.4
 
 
 def measure(p: float, dt: float):
-    env = gym.make("FlexibleJoint-v0", scenario="paper-regulation", dt=dt)
-    smc = SlidingModeController.for_env(env, alpha=(p**3, 3 * p**2, 3 * p))
-    traj = rollout(env, smc, seed=0)
-    sigma, eps = sliding_surface(smc, traj)
-    return smc, episode_metrics(traj, sigma=sigma, epsilon=eps)
+    """The SMC with the surface (s + p)³ and the metrics (σ included) of paper-regulation at ``dt``."""
+    alpha = (p**3, 3 * p**2, 3 * p)
+    condition = get_condition("paper-regulation").with_env(dt=dt)
+    episodes = evaluate(lambda env: SlidingModeController.for_env(env, alpha=alpha), condition, [0])
+    return episodes.policy, episodes[0].metrics
 
 
 def main() -> None:

@@ -18,19 +18,15 @@ from __future__ import annotations
 import argparse
 import os
 
-import gymnasium as gym
-
-import flexjoint_gym  # noqa: F401
-from baselines.benchmark.metrics import episode_metrics, rollout, sliding_surface
+from baselines.benchmark.conditions import get_condition
+from baselines.benchmark.evaluation import evaluate
 from baselines.controllers.smc import PAPER_GAINS, TUNED_10MS_GAINS, SlidingModeController
 
 
 def stays(dt: float, gains) -> tuple[bool, float]:
-    env = gym.make("FlexibleJoint-v0", scenario="paper-regulation", dt=dt)
-    smc = SlidingModeController.for_env(env, **gains)
-    traj = rollout(env, smc, seed=0)
-    sigma, eps = sliding_surface(smc, traj)
-    m = episode_metrics(traj, sigma=sigma, epsilon=eps)
+    """Whether σ stays in the layer on paper-regulation at period ``dt``, and the fraction it is inside."""
+    condition = get_condition("paper-regulation").with_env(dt=dt)
+    m = evaluate(lambda env: SlidingModeController.for_env(env, **gains), condition, [0])[0].metrics
     return bool(m.sigma_stays), m.sigma_inside_fraction
 
 

@@ -19,11 +19,9 @@ from __future__ import annotations
 import argparse
 
 import control
-import gymnasium as gym
 import numpy as np
 
-import flexjoint_gym  # noqa: F401
-from baselines.benchmark.metrics import episode_metrics, rollout
+from baselines.benchmark.evaluation import evaluate
 from baselines.controllers.policy import ObservationPolicy
 from baselines.controllers.smc import TUNED_10MS_GAINS, SlidingModeController
 from flexjoint_gym import FlexibleJointParams
@@ -60,7 +58,6 @@ def main() -> None:
         "poles (s + 3)⁴": (control.acker(A, B, [-3.0] * 4), False),
         "poles (s + 6)⁴": (control.acker(A, B, [-6.0] * 4), False),
     }
-    env = gym.make("FlexibleJoint-v0", scenario="paper-regulation")
     print(f"{'design':>24} {'K':>36} {'predicted |x1|':>15} {'measured':>10} {'peak |u|':>9}")
     for name, (K, discrete) in designs.items():
         K = np.asarray(K).reshape(1, 4)
@@ -69,13 +66,13 @@ def main() -> None:
             gain = abs(complex(g(np.exp(1j * OMEGA * TS))))
         else:
             gain = abs(complex(control.ss(A - B @ K, E, C, 0)(1j * OMEGA)))
-        m = episode_metrics(rollout(env, StateFeedback(K), seed=0))
+        m = evaluate(StateFeedback(K), "paper-regulation", [0])[0].metrics
         print(
             f"{name:>24} {np.array2string(K[0], precision=1, suppress_small=True):>36} {D * gain:>15.2e} "
             f"{m.steady_amplitude:>10.2e} {m.torque_peak:>9.1f}"
         )
     for name, gains in (("SMC, paper gains", {}), ("SMC, tuned for 10 ms", TUNED_10MS_GAINS)):
-        m = episode_metrics(rollout(env, SlidingModeController(p, **gains), seed=0))
+        m = evaluate(SlidingModeController(p, **gains), "paper-regulation", [0])[0].metrics
         print(f"{name:>24} {'':>36} {'':>15} {m.steady_amplitude:>10.2e} {m.torque_peak:>9.1f}")
 
 
