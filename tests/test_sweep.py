@@ -1,0 +1,293 @@
+"""Tests of baselines.rl.sweep: the sweep's checks (fast), and real sweeps on Ray (slow).
+
+The slow tests start their own Ray (a local one inside ``flexjoint sweep``, or a two-node
+``ray.cluster_utils.Cluster`` on this machine), each under its own temporary directory, and
+check at the end that no Ray process of theirs is left.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+pytest.importorskip("ray")
+
+from _training import tiny_yaml  # noqa: E402
+
+from baselines.rl import sweep as sw  # noqa: E402
+from baselines.rl.hyperparams import ENV_ID, RunError  # noqa: E402
+
+# -- fast: the checks made before anything starts ------------------------------------------------
+
+
+def spec(**changes) -> sw.SweepSpec:
+    kwargs = {"algos": ("ppo",), "seeds": (0,), "hyperparams": (("ppo", None),)} | changes
+    return sw.SweepSpec(**kwargs)
+
+
+def test_unknown_algorithm_is_refused_with_the_valid_ones():
+    with pytest.raises(ValueError, match="ppo.*sac.*td3"):
+        spec(algos=("dqn",))
+
+
+@pytest.mark.parametrize("changes", [{"seeds": ()}, {"algos": ()}, {"algos": ("ppo", "ppo")}])
+def test_empty_or_repeated_choices_are_refused(changes):
+    with pytest.raises(RunError):
+        spec(**changes)
+
+
+@pytest.mark.parametrize("text", ["3:3", "0", "a:b", "-1"])
+def test_empty_or_bad_seed_ranges_are_refused(text):
+    args = sw.argparse.Namespace(
+        algos=["ppo"],
+        seeds=text,
+        hyperparams=[],
+        timesteps=None,
+        checkpoint_every=1000,
+        eval_seeds=2,
+        search="grid",
+        trials=0,
+        max_failures=1,
+    )
+    with pytest.raises(RunError, match="--seeds"):
+        sw.spec_from_args(args)
+
+
+def test_an_unreachable_address_names_it_and_what_to_run():
+    with pytest.raises(RunError, match=r"127\.0\.0\.1:9.*ray start --head --port=9"):
+        sw.check_address("127.0.0.1:9", timeout=1.0)
+    with pytest.raises(RunError, match="HOST:PORT"):
+        sw.check_address("nowhere")
+
+
+def test_a_sweep_never_overwrites_a_folder(tmp_path):
+    (tmp_path / "thesis.tex").write_text("x")
+    with pytest.raises(RunError, match="not a sweep"):
+        sw.start(spec(), tmp_path, resume=False)
+    assert (tmp_path / "thesis.tex").read_text() == "x"
+    other = tmp_path / "other"
+    sw.start(spec(), other, resume=False)
+    with pytest.raises(RunError, match="another sweep.*--resume"):
+        sw.start(spec(), other, resume=False)
+
+
+def test_resume_needs_a_sweep_folder(tmp_path):
+    with pytest.raises(RunError, match="not a sweep"):
+        sw.start(None, tmp_path, resume=True)
+
+
+def test_the_marker_round_trips(tmp_path):
+    file = str(tiny_yaml(tmp_path, "ppo"))
+    s = spec(algos=("ppo", "td3"), seeds=(0, 1, 2), hyperparams=(("ppo", file), ("td3", None)))
+    sw.start(s, tmp_path / "s", resume=False)
+    assert sw.start(None, tmp_path / "s", resume=True) == s
+
+
+def test_a_search_space_without_parameters_is_refused(tmp_path):
+    path = tiny_yaml(tmp_path, "ppo")
+    with pytest.raises(RunError, match="no parameters to search"):
+        sw.read_search_space("ppo", path)
+    blocks = yaml.safe_load(path.read_text())
+    for bad in ({}, {"gamma": {"normal": [0, 1]}}, {"gamma": {"uniform": [0.9]}}):
+        path.write_text(yaml.safe_dump({**blocks, "search_space": bad}))
+        with pytest.raises(RunError, match="search_space|no parameters"):
+            sw.read_search_space("ppo", path)
+    path.write_text(yaml.safe_dump({**blocks, "search_space": {"gamma": {"choice": [0.9, 0.99]}}}))
+    assert sw.read_search_space("ppo", path) == {"gamma": {"choice": [0.9, 0.99]}}
+
+
+def test_overrides_set_nested_keys_and_leave_the_block_alone():
+    block = {"gamma": 0.99, "policy_kwargs": {"log_std_init": -2.0}}
+    out = sw.with_overrides(block, {"gamma": 0.9, "policy_kwargs.log_std_init": -1.0})
+    assert out == {"gamma": 0.9, "policy_kwargs": {"log_std_init": -1.0}}
+    assert block == {"gamma": 0.99, "policy_kwargs": {"log_std_init": -2.0}}
+    with pytest.raises(RunError, match="not a mapping"):
+        sw.with_overrides(block, {"gamma.x": 1})
+
+
+def test_a_failed_run_scores_worse_than_any_other():
+    ok = {"evaluation": {"e1_rmse_after": 0.5, "diverged": 0, "lost_track": 0}}
+    lost = {"evaluation": {"e1_rmse_after": 0.001, "diverged": 0, "lost_track": 1}}
+    assert sw.trial_score(ok) == 0.5 < sw.trial_score(lost) == sw.FAILED_SCORE
+
+
+# -- slow: real sweeps ---------------------------------------------------------------------------
+
+TIMESTEPS = 4096
+EVERY = 512
+
+
+def tiny_files(folder: Path, algos) -> list[str]:
+    return [str(tiny_yaml(folder, a, n_timesteps=float(TIMESTEPS))) for a in algos]
+
+
+def sweep_command(out: Path, algos, seeds: str, files, *extra: str) -> list[str]:
+    return [
+        sys.executable, "-m", "baselines.cli", "sweep", "--algos", *algos, "--seeds", seeds, "--out", str(out),
+        "--hyperparams", *files, "--timesteps", str(TIMESTEPS), "--checkpoint-every", str(EVERY),
+        "--eval-seeds", "2", *extra,
+    ]  # fmt: skip
+
+
+@pytest.fixture
+def ray_tmp(tmp_path_factory):
+    """A Ray temp root of the test's own; afterwards, no process of that root is left."""
+    root = Path("/tmp") / f"rt{os.getpid()}{time.time_ns() % 10**6}"  # short: Ray's socket paths have a limit
+    root.mkdir()
+    env = {**os.environ, "RAY_TMPDIR": str(root), "OMP_NUM_THREADS": "1"}
+    yield root, env
+    deadline = time.time() + 20
+    while time.time() < deadline and _ray_processes(root):
+        time.sleep(0.5)
+    left = _ray_processes(root)
+    for pid in left:
+        os.kill(pid, signal.SIGKILL)
+    assert not left, f"Ray processes left behind: {left}"
+
+
+def _ray_processes(root: Path) -> list[int]:
+    pids = []
+    for proc in Path("/proc").iterdir():
+        if proc.name.isdigit():
+            try:
+                cmd = (proc / "cmdline").read_bytes().decode(errors="ignore")
+            except OSError:
+                continue
+            if str(root) in cmd and int(proc.name) != os.getpid():
+                pids.append(int(proc.name))
+    return pids
+
+
+def attempts(out: Path, run: str) -> list[dict]:
+    path = out / "_attempts" / (run.replace("/", "__") + ".jsonl")
+    return [json.loads(line) for line in path.read_text().splitlines()] if path.is_file() else []
+
+
+def assert_complete(run: Path) -> dict:
+    manifest = json.loads((run / "manifest.json").read_text())
+    assert manifest["timesteps"] == TIMESTEPS
+    for name in ("config.json", "checkpoint/state.json"):
+        assert (run / name).is_file(), name
+    return manifest
+
+
+@pytest.mark.slow
+def test_a_local_sweep_of_two_algorithms_and_two_seeds(tmp_path, ray_tmp):
+    _, env = ray_tmp
+    out = tmp_path / "s"
+    cmd = sweep_command(out, ["ppo", "td3"], "0:2", tiny_files(tmp_path, ["ppo", "td3"]), "--cpus", "2")
+    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    for algo in ("ppo", "td3"):
+        for seed in (0, 1):
+            manifest = assert_complete(out / algo / f"seed_{seed}")
+            assert manifest["seed"] == seed
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["runs_finished"] == 4
+    assert set(summary["recipes"]) == {"ppo", "td3"}
+    assert len(summary["recipes"]["ppo"]["e1_rmse_after"]["per_run_median"]) == 2
+    assert "| ppo | 2 |" in (out / "summary.md").read_text()
+    assert "Trial name" in done.stdout + done.stderr  # Tune's progress table
+
+
+@pytest.mark.slow
+def test_a_sweep_on_two_nodes_runs_trials_on_both(tmp_path, ray_tmp):
+    from ray.cluster_utils import Cluster
+
+    root, env = ray_tmp
+    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1, "_temp_dir": str(root)})
+    try:
+        cluster.add_node(num_cpus=1)
+        out = tmp_path / "s"
+        cmd = sweep_command(out, ["ppo"], "0:2", tiny_files(tmp_path, ["ppo"]), "--address", cluster.address)
+        done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
+        assert done.returncode == 0, done.stderr[-3000:]
+        nodes = {a["node_id"] for s in (0, 1) for a in attempts(out, f"ppo/seed_{s}")}
+        assert len(nodes) == 2, nodes
+        for seed in (0, 1):
+            assert_complete(out / "ppo" / f"seed_{seed}")
+    finally:
+        cluster.shutdown()
+
+
+def _wait_for(condition, timeout: float, proc: subprocess.Popen) -> None:
+    deadline = time.time() + timeout
+    while not condition():
+        assert proc.poll() is None, proc.stderr.read()[-3000:] if proc.stderr else "the sweep ended early"
+        assert time.time() < deadline, "timed out"
+        time.sleep(0.2)
+
+
+@pytest.mark.slow
+def test_a_killed_worker_continues_its_run_from_the_checkpoint(tmp_path, ray_tmp):
+    _, env = ray_tmp
+    out = tmp_path / "s"
+    files = [str(tiny_yaml(tmp_path, "ppo"))]
+    cmd = sweep_command(out, ["ppo"], "0:1", files, "--cpus", "1")
+    cmd[cmd.index("--timesteps") + 1] = str(8 * TIMESTEPS)
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        state = out / "ppo" / "seed_0" / "checkpoint" / "state.json"
+        _wait_for(lambda: state.is_file() and attempts(out, "ppo/seed_0"), 300, proc)
+        os.kill(attempts(out, "ppo/seed_0")[0]["pid"], signal.SIGKILL)
+        assert proc.wait(timeout=600) == 0
+    finally:
+        proc.kill()
+    tries = attempts(out, "ppo/seed_0")
+    assert len(tries) == 2 and tries[1]["from_step"] > 0
+    manifest = json.loads((out / "ppo" / "seed_0" / "manifest.json").read_text())
+    assert manifest["timesteps"] == 8 * TIMESTEPS
+    assert manifest["resumed"][0]["from_step"] == tries[1]["from_step"]
+
+
+@pytest.mark.slow
+def test_resume_after_the_driver_was_killed_redoes_no_finished_trial(tmp_path, ray_tmp):
+    _, env = ray_tmp
+    out = tmp_path / "s"
+    cmd = sweep_command(out, ["ppo"], "0:2", tiny_files(tmp_path, ["ppo"]), "--cpus", "1")
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        finished = lambda: any((out / "ppo" / f"seed_{s}" / "manifest.json").is_file() for s in (0, 1))  # noqa: E731
+        _wait_for(finished, 300, proc)
+        time.sleep(1.0)  # Tune records the finished trial in its experiment state
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+    finally:
+        proc.kill()
+    done_first = [s for s in (0, 1) if (out / "ppo" / f"seed_{s}" / "manifest.json").is_file()]
+    resume = [sys.executable, "-m", "baselines.cli", "sweep", "--out", str(out), "--resume", "--cpus", "1"]
+    done = subprocess.run(resume, env=env, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    for seed in (0, 1):
+        assert_complete(out / "ppo" / f"seed_{seed}")
+    for seed in done_first:  # started once, never again
+        assert len(attempts(out, f"ppo/seed_{seed}")) == 1
+    assert json.loads((out / "summary.json").read_text())["runs_finished"] == 2
+
+
+@pytest.mark.slow
+def test_an_optuna_search_scores_trials_on_validation_episodes(tmp_path, ray_tmp):
+    _, env = ray_tmp
+    path = Path(tiny_files(tmp_path, ["ppo"])[0])
+    blocks = yaml.safe_load(path.read_text())
+    path.write_text(yaml.safe_dump({**blocks, "search_space": {"gamma": {"uniform": [0.9, 0.99]}}}))
+    out = tmp_path / "s"
+    cmd = sweep_command(out, ["ppo"], "0:1", [str(path)], "--cpus", "2", "--search", "optuna", "--trials", "2")
+    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    trials = sorted((out / "ppo").glob("trial_*/manifest.json"))
+    assert len(trials) == 2
+    gammas = set()
+    for manifest in (json.loads(p.read_text()) for p in trials):
+        gammas.add(manifest["hyperparams"]["gamma"])
+        assert all(s >= 1_000_000 for s in manifest["evaluation"]["seeds"])  # validation, not benchmark
+    assert len(gammas) == 2 and all(0.9 <= g <= 0.99 for g in gammas)
+    assert ENV_ID in yaml.safe_load(next((out / "_trials" / "ppo").glob("*.yml")).read_text())
