@@ -10,10 +10,13 @@ The agents shipped with the package live in ``baselines/agents/<algo>/`` with a
 ``manifest.json`` (algorithm, seed, timesteps, the command that trained it, wall time,
 evaluation figures). :func:`shipped` lists them and :func:`load_shipped` loads one.
 
-.. warning::
-   An SB3 model file is a zip holding pickled Python objects. Loading one from a stranger
-   can execute code; load only files you trust. The shipped agents were produced by this
-   repository's own ``flexjoint train`` command.
+**Loading never runs code from a file.** :meth:`AgentPolicy.load` reads the manifest (JSON)
+and the actor's weights (``policy.npz``, read with ``allow_pickle=False``), checks the sha256
+of every file the manifest lists, and rebuilds the deterministic actor in numpy
+(:class:`baselines.rl.inference.NumpyActor`). No SB3 zip and no pickle is read, so a crafted
+``model.zip`` beside the manifest is never opened. (SB3's zips, which hold pickles, are read
+only by ``flexjoint train --resume``, on the run's own checkpoint, after checking the sha256
+the run recorded when it wrote them.)
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ import numpy as np
 
 from baselines.rl import features as feat
 from baselines.rl.actions import ActionMap
+from baselines.rl.inference import ActorError, NumpyActor, sha256_file
 from flexjoint_gym.enums import ChoiceEnum
 from flexjoint_gym.params import FlexibleJointParams
 
@@ -54,7 +58,9 @@ class AgentPolicy:
     """A trained SB3 model acting on raw ``FlexibleJoint-v0`` observations.
 
     Args:
-        model: the SB3 model (its observation space is :func:`baselines.rl.features.space`).
+        model: what maps features to actions: a :class:`~baselines.rl.inference.NumpyActor` (as
+            :meth:`load` builds it) or an SB3 model (during training); anything with SB3's
+            ``predict(features, deterministic=...)`` on :func:`baselines.rl.features.space`.
         params: the nominal model used for the features.
         dt: the control period [s] the agent was trained at (for ∫e1 dt).
         max_torque: the torque scale [N·m] it was trained with (informational).
@@ -130,22 +136,72 @@ class AgentPolicy:
         return (action[0] if single else action), new_state
 
     @classmethod
-    def load(cls, folder: str | Path, *, device: str = "cpu") -> AgentPolicy:
-        """Load ``folder/model.zip`` with the settings in ``folder/manifest.json``."""
+    def load(cls, folder: str | Path) -> AgentPolicy:
+        """The agent of a finished run folder or a shipped agent's folder, without unpickling:
+        ``manifest.json``'s settings and ``actor`` with the weights of ``policy.npz``, every file
+        checked against the manifest's sha256. :class:`AgentFileError` naming the file otherwise."""
         folder = Path(folder)
-        manifest = json.loads((folder / "manifest.json").read_text())
-        algo = Algo.parse(manifest["algo"])
-        model = algo.model_class.load(folder / "model.zip", device=device)
-        params = FlexibleJointParams(**manifest.get("params", {}))
-        return cls(
-            model,
-            params,
-            manifest["dt"],
-            manifest.get("max_torque", 100.0),
-            name=manifest.get("name", algo.value),
-            action_map=ActionMap.from_config(manifest.get("action")),
-            feature_set=feat.FeatureSet.from_config(manifest.get("features")),
+        manifest = read_manifest(folder)
+        try:
+            algo = Algo.parse(manifest["algo"])
+            actor = NumpyActor.load(manifest["actor"], folder / manifest["actor"]["file"])
+            params = FlexibleJointParams(**manifest.get("params", {}))
+            agent = cls(
+                actor,
+                params,
+                manifest["dt"],
+                manifest.get("max_torque", 100.0),
+                name=manifest.get("name", algo.value),
+                action_map=ActionMap.from_config(manifest.get("action")),
+                feature_set=feat.FeatureSet.from_config(manifest.get("features")),
+            )
+        except ActorError as err:
+            raise AgentFileError(str(err)) from None
+        except (KeyError, TypeError, ValueError) as err:
+            raise AgentFileError(f"{folder / 'manifest.json'}: not an agent's manifest ({err})") from None
+        if actor.n_inputs != feat.N_FEATURES:
+            raise AgentFileError(
+                f"{folder / WEIGHTS_FILE}: the actor takes {actor.n_inputs} inputs, not {feat.N_FEATURES}"
+            )
+        return agent
+
+
+class AgentFileError(ValueError):
+    """An agent folder that cannot be loaded safely (names the file and why)."""
+
+
+#: the inference weights of a finished run or a shipped agent
+WEIGHTS_FILE = "policy.npz"
+
+
+def is_agent_folder(folder: str | Path) -> bool:
+    """Whether ``folder`` holds an agent :meth:`AgentPolicy.load` can read (a manifest and its weights)."""
+    folder = Path(folder)
+    return (folder / "manifest.json").is_file() and (folder / WEIGHTS_FILE).is_file()
+
+
+def read_manifest(folder: str | Path) -> dict[str, Any]:
+    """``folder/manifest.json``, with the sha256 of every file it lists checked (the weights must be listed)."""
+    folder = Path(folder)
+    path = folder / "manifest.json"
+    try:
+        manifest = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise AgentFileError(f"{path}: cannot be read as JSON ({err})") from None
+    files = manifest.get("files") if isinstance(manifest, dict) else None
+    actor = manifest.get("actor") if isinstance(manifest, dict) else None
+    if not isinstance(files, dict) or not isinstance(actor, dict) or actor.get("file") not in files:
+        raise AgentFileError(
+            f"{path}: lists no inference weights with their sha256 ('actor' and 'files'); it may be a run "
+            "from before weights were exported, or not an agent. No SB3 zip is loaded: they hold pickles"
         )
+    for name, digest in files.items():
+        file = folder / name
+        if Path(name).name != name or not file.is_file():
+            raise AgentFileError(f"{file}: listed in the manifest, but missing")
+        if sha256_file(file) != digest:
+            raise AgentFileError(f"{file}: its sha256 differs from the manifest's; refusing to load it")
+    return manifest
 
 
 def shipped() -> dict[str, Path]:
@@ -161,3 +217,17 @@ def load_shipped(name: str) -> AgentPolicy:
     if name not in agents:
         raise ValueError(f"no shipped agent {name!r}; shipped agents are {sorted(agents)}")
     return AgentPolicy.load(agents[name])
+
+
+def export_weights(model: Any, folder: str | Path, *, write: bool = True) -> dict[str, Any]:
+    """Write the deterministic actor of an SB3 ``model`` as ``folder/policy.npz`` (or, with
+    ``write=False``, describe the one already there, of a model of the same architecture); returns
+    the manifest's ``actor`` and ``files`` entries (its layers and the file's sha256)."""
+    from baselines.results import replace_atomic
+    from baselines.rl.inference import export_actor
+
+    actor = export_actor(model)
+    path = Path(folder) / WEIGHTS_FILE
+    if write:
+        replace_atomic(path, actor.save)
+    return {"actor": actor.spec(WEIGHTS_FILE), "files": {WEIGHTS_FILE: sha256_file(path)}}

@@ -29,16 +29,51 @@ except ImportError as err:  # pragma: no cover
     raise ImportError(f"baselines.rl.callbacks needs the 'rl' extra: pip install 'flexjoint-gym[rl]' ({err})") from err
 
 from baselines.benchmark.evaluation import evaluate
+from baselines.benchmark.seeds import validation_seeds
 from baselines.results import replace_atomic, write_atomic
-from baselines.rl.agents import AgentPolicy
+from baselines.rl.agents import WEIGHTS_FILE, AgentPolicy, export_weights
 from baselines.rl.hyperparams import Selection
 from baselines.rl.vec_env import FeatureVecEnv
 from flexjoint_gym.validation import check_count
 
-__all__ = ["VALIDATION_SEED", "Checkpoint", "EveryNSteps", "SelectBest", "agent_of"]
+__all__ = ["Checkpoint", "EveryNSteps", "ProgressBar", "SelectBest", "StopOnRequest", "agent_of"]
 
-#: first seed of the validation episodes of ``SelectBest`` (apart from the manifest's 10000+ and the benchmark's)
-VALIDATION_SEED = 20_000
+
+class StopOnRequest(BaseCallback):
+    """Stop training at the next step once ``requested`` is set (by a SIGINT handler)."""
+
+    def __init__(self):
+        super().__init__()
+        self.requested = False
+
+    def _on_step(self) -> bool:
+        return not self.requested
+
+
+class ProgressBar(BaseCallback):
+    """A plain ``tqdm`` bar of the steps (not SB3's ``tqdm.rich`` one, whose ``close`` could hang
+    on Ctrl-C), closed when training ends or stops."""
+
+    def __init__(self, total: int):
+        super().__init__()
+        self.total, self.bar = int(total), None
+
+    def _on_training_start(self) -> None:
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=self.total, initial=0, unit="step", dynamic_ncols=True)
+
+    def _on_step(self) -> bool:
+        self.bar.update(self.model.n_envs)
+        return True
+
+    def _on_training_end(self) -> None:
+        self.close()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
 
 
 class EveryNSteps(BaseCallback):
@@ -86,13 +121,15 @@ def agent_of(model: Any, name: str = "agent") -> AgentPolicy:
 
 class SelectBest(EveryNSteps):
     """Every ``every`` steps, score the deterministic policy on ``episodes`` validation episodes
-    (seeds 20000 + i) and keep the checkpoint with the lowest median ``metric``.
+    (:func:`baselines.benchmark.seeds.validation_seeds`, never benchmark seeds) and keep the
+    checkpoint with the lowest median ``metric``.
 
     Args:
         every, episodes, metric: the :class:`~baselines.rl.hyperparams.Selection`.
         save_path: a folder for ``selection.json`` (the history, a log that a resumed run appends
-            to) and ``best/model.zip``; without one the best is kept in memory, and the model's
-            parameters are set to it when training ends (so rl-zoo3 saves the selected model).
+            to), ``best/model.zip`` and ``best/policy.npz``; without one the best is kept in memory,
+            and the model's parameters are set to it when training ends (so rl-zoo3 saves the
+            selected model).
         condition: where to evaluate (the training env's scenario if omitted).
 
     The medians follow :func:`baselines.benchmark.evaluation.evaluate`'s rule: failed
@@ -119,7 +156,7 @@ class SelectBest(EveryNSteps):
 
     def _new_record(self) -> dict[str, Any]:
         s = self.selection
-        seeds = [VALIDATION_SEED + i for i in range(s.episodes)]
+        seeds = validation_seeds(s.episodes)
         return {
             "every": s.every,
             "episodes": s.episodes,
@@ -150,6 +187,7 @@ class SelectBest(EveryNSteps):
                 self.best_parameters = model.get_parameters()
             else:
                 replace_atomic(self._path("best/model.zip"), model.save)
+                export_weights(model, self._path("best"))
         if self.save_path is not None:
             write_atomic(self._path("selection.json"), json.dumps(self.record, indent=2))
         self.logger.record("select_best/value", stored)
@@ -164,10 +202,12 @@ class SelectBest(EveryNSteps):
 
     def finish(self, model: Any, folder: Path) -> dict[str, Any]:
         """Score the final model (unless just scored), keep it as ``final_model.zip``, ship the
-        selected one as ``model.zip``; returns the selection record."""
+        selected one as ``model.zip`` and ``policy.npz`` (copied, never unpickled); returns the
+        selection record."""
         history = self.record["history"]
         if not history or history[-1][0] != model.num_timesteps:
             self.consider(model)
         replace_atomic(folder / "final_model.zip", model.save)
-        replace_atomic(folder / "model.zip", lambda tmp: shutil.copyfile(self._path("best/model.zip"), tmp))
+        for name in ("model.zip", WEIGHTS_FILE):
+            replace_atomic(folder / name, lambda tmp, name=name: shutil.copyfile(self._path(f"best/{name}"), tmp))
         return self.record

@@ -4,31 +4,52 @@ The hyperparameters are rl-zoo3 blocks (:mod:`baselines.rl.hyperparams`), the en
 training pipeline (:func:`baselines.rl.vec_env.make_training_env`), the files are a
 :class:`~baselines.rl.run_folder.RunFolder`, the model comes from
 :func:`baselines.rl.model.build_model`, and the periodic work is done by the callbacks of
-:mod:`baselines.rl.callbacks`. :func:`train` only puts them in order.
+:mod:`baselines.rl.callbacks`. :func:`train` only puts them in order:
 
-``--resume DIR`` continues an interrupted run from its last checkpoint; a finished run is
-never overwritten unless ``--force`` is given. The manifest's evaluation is
-:func:`baselines.benchmark.evaluation.evaluate` on held-out seeds 10000 + i.
+1. **Everything is checked before anything is written**: the request, the hyperparameter
+   file, the block, the env keywords and the model (built in memory). A run in the way is
+   refused; ``force`` empties it only if it carries the run marker.
+2. The folder is locked (one writer at a time), then the marker and ``config.json`` are written.
+3. Training: a checkpoint every ``checkpoint_every`` steps; Ctrl-C stops at the next step,
+   writes a checkpoint and raises :class:`TrainingInterrupted` (``flexjoint train`` exits 130).
+4. At the end: the final checkpoint, ``model.zip``, the actor's weights ``policy.npz`` (what
+   :meth:`~baselines.rl.agents.AgentPolicy.load` reads, without unpickling) and the manifest,
+   with its evaluation on validation seeds and the git commit.
+
+Seeds (:mod:`baselines.benchmark.seeds`): copy i of a run with seed s starts at
+``training_seed(s, i)`` ≥ 2,000,000; ``SelectBest`` scores on ``validation_seeds(n)``, the
+manifest on ``validation_seeds(n, offset=MANIFEST_VALIDATION_OFFSET)``; no benchmark seed is used.
+
+``resume`` continues an unfinished run of your own from its last checkpoint (its SB3 zip and
+pickles are loaded only if their sha256 matches what the run recorded). Settings that would
+change the run (algo, scenario, seed, hyperparameters) must agree with its config; a larger
+``timesteps`` extends it; ``checkpoint_every`` and ``evaluate_seeds`` are honoured and saved.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import shlex
+import signal
+import subprocess
 import sys
+import threading
 import time
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from baselines.rl.agents import AgentPolicy, Algo
+from baselines.rl.agents import AgentPolicy, Algo, export_weights
 from baselines.rl.hyperparams import ENV_ID, HyperParams, RunError, load_hyperparams
+from baselines.rl.model import import_name
 from baselines.rl.run_folder import RunConfig, RunFolder
 from flexjoint_gym.scenarios import get_scenario
 
-__all__ = ["EVALUATION_SEED", "RunError", "evaluation_record", "learn", "train"]
+__all__ = ["RunError", "TrainingInterrupted", "evaluation_record", "git_commit", "learn", "train"]
 
-#: first seed of the manifest's held-out evaluation episodes
-EVALUATION_SEED = 10_000
+DEFAULTS = {"scenario": "tracking", "seed": 0, "checkpoint_every": 50_000, "eval_seeds": 5}
 #: the medians the manifest records
 EVALUATION_KEYS = (
     "e1_rmse",
@@ -38,91 +59,204 @@ EVALUATION_KEYS = (
     "torque_tv_rate",
     "saturation_fraction",
 )
+#: settings a resumed run must share with its config (they define the run)
+FIXED = ("algo", "scenario", "seed", "hyperparams")
 
 
-def _check_request(algo: str, scenario: str, seed: int, timesteps: int | None, checkpoint_every: int) -> Algo:
-    a = Algo.parse(algo)
-    get_scenario(scenario)
-    if timesteps is not None and (isinstance(timesteps, bool) or not isinstance(timesteps, int) or timesteps <= 0):
-        raise RunError(f"--timesteps must be a positive integer, got {timesteps!r}")
-    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**32:
-        raise RunError(f"--seed must be an integer in [0, 2**32), got {seed!r}")
-    if isinstance(checkpoint_every, bool) or not isinstance(checkpoint_every, int) or checkpoint_every <= 0:
-        raise RunError(f"--checkpoint-every must be a positive integer, got {checkpoint_every!r}")
-    return a
+class TrainingInterrupted(Exception):
+    """Training stopped by Ctrl-C after writing a checkpoint at ``step``."""
+
+    def __init__(self, step: int, folder: Path):
+        super().__init__(step, folder)
+        self.step, self.folder = int(step), Path(folder)
+
+    def __str__(self) -> str:
+        return (
+            f"interrupted at step {self.step}; continue with: flexjoint train --resume {shlex.quote(str(self.folder))}"
+        )
 
 
-def evaluation_record(agent: Any, scenario: str, n_seeds: int, first_seed: int = EVALUATION_SEED) -> dict[str, Any]:
+@dataclass(frozen=True)
+class Request:
+    """What the caller asked for; ``None`` is not given (a default for a new run, the config's for a resumed one)."""
+
+    algo: str | None
+    scenario: str | None
+    seed: int | None
+    timesteps: int | None
+    checkpoint_every: int | None
+    eval_seeds: int | None
+    hyperparams: Path | None
+
+    def check(self) -> None:
+        if self.algo:
+            Algo.parse(self.algo)
+        if self.scenario is not None:
+            get_scenario(self.scenario)
+        flags = {"timesteps": 1, "checkpoint_every": 1, "eval_seeds": 0}
+        for name, low in flags.items():
+            value = getattr(self, name)
+            if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < low):
+                kind = "a positive integer" if low else "an integer >= 0"
+                raise RunError(f"--{name.replace('_', '-')} must be {kind}, got {value!r}")
+        s = self.seed
+        if s is not None and (isinstance(s, bool) or not isinstance(s, int) or not 0 <= s < 2**32):
+            raise RunError(f"--seed must be an integer in [0, 2**32), got {s!r}")
+
+
+@dataclass
+class Plan:
+    """A checked request: the config to run, its parsed block, and for a resumed run where it stands."""
+
+    cfg: RunConfig
+    algo: Algo
+    hp: HyperParams
+    resume: bool
+    done_before: int = 0
+    changed: dict[str, Any] = dataclasses.field(default_factory=dict)
+
+
+def _new_plan(folder: RunFolder, req: Request, command: str | None, force: bool) -> Plan:
+    if not req.algo:
+        raise RunError("--algo is required for a new run")
+    a = Algo.parse(req.algo)
+    raw = load_hyperparams(a, req.hyperparams)
+    hp = HyperParams.parse(raw)
+    for name, _ in hp.callbacks:
+        import_name(name)
+    folder.check_new(force=force)
+    get = {k: (getattr(req, k) if getattr(req, k) is not None else v) for k, v in DEFAULTS.items()}
+    steps = int(req.timesteps if req.timesteps is not None else hp.n_timesteps)
+    default = (
+        f"flexjoint train --algo {a.value} --scenario {get['scenario']} --seed {get['seed']} --timesteps {steps} "
+        f"--out {shlex.quote(str(folder.path))}"
+    )
+    cfg = RunConfig(a.value, get["scenario"], int(get["seed"]), steps, int(get["checkpoint_every"]),
+                    int(get["eval_seeds"]), raw, command or default)  # fmt: skip
+    return Plan(cfg, a, hp, resume=False)
+
+
+def _resume_plan(folder: RunFolder, req: Request) -> Plan:
+    cfg = folder.read_config()
+    folder.clean()  # a kill may have left checkpoint.new/ or temporary files
+    done = folder.checkpoint_state()["num_timesteps"] if folder.has_checkpoint else 0
+    asked = {"algo": req.algo or None, "scenario": req.scenario, "seed": req.seed}
+    if req.hyperparams is not None:
+        asked["hyperparams"] = load_hyperparams(cfg.algo, req.hyperparams)
+    for key in FIXED:
+        if asked.get(key) is not None and asked[key] != getattr(cfg, key):
+            shown = req.hyperparams if key == "hyperparams" else asked[key]
+            raise RunError(
+                f"--resume: the run in {folder.path} has {key} {getattr(cfg, key)!r}; --{key} {shown} "
+                "contradicts it (start a new run in another --out)"
+            )
+    if req.timesteps is not None and req.timesteps < done:
+        raise RunError(f"--resume: --timesteps {req.timesteps} is fewer than the {done} steps the checkpoint holds")
+    changes = {k: getattr(req, k) for k in ("timesteps", "checkpoint_every", "eval_seeds")}
+    changed = {k: v for k, v in changes.items() if v is not None and v != getattr(cfg, k)}
+    plan = Plan(dataclasses.replace(cfg, **changed), Algo.parse(cfg.algo), HyperParams.parse(cfg.hyperparams), True)
+    plan.done_before, plan.changed = done, changed
+    return plan
+
+
+def evaluation_record(agent: Any, scenario: str, seeds: Sequence[int]) -> dict[str, Any]:
     """The manifest's evaluation: medians over the episodes that did not fail, and the failures counted."""
     from baselines.benchmark.evaluation import STEADY_FROM, evaluate
 
-    seeds = [first_seed + i for i in range(n_seeds)]
-    episodes = evaluate(agent, scenario, seeds)
+    episodes = evaluate(agent, scenario, [int(s) for s in seeds])
     medians = {k: episodes.median(k) for k in EVALUATION_KEYS}
     return {
         **{k: (v if v == v else None) for k, v in medians.items()},  # JSON has no NaN
         "steady_from": STEADY_FROM,
-        "seeds": seeds,
+        "seeds": [int(s) for s in seeds],
+        "seed_set": "validation",
         "diverged": episodes.n_diverged,
         "lost_track": episodes.n_lost_track,
     }
 
 
-def learn(model: Any, steps: int, callbacks: list, *, resume: bool, progress_bar: bool, folder: RunFolder) -> None:
-    """``model.learn`` for ``steps`` more steps; a NaN update becomes a :class:`RunError` naming the checkpoint."""
+@contextlib.contextmanager
+def _sigint_stops(stop: Any) -> Iterator[None]:
+    """While training: a first Ctrl-C sets ``stop.requested`` (training stops at the next step), a second one raises."""
+    if threading.current_thread() is not threading.main_thread():  # e.g. a Ray Tune worker thread
+        yield
+        return
+
+    def handler(signum, frame):
+        if stop.requested:
+            raise KeyboardInterrupt
+        stop.requested = True
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def learn(model: Any, steps: int, callbacks: list, *, resume: bool, folder: RunFolder, stop: Any) -> None:
+    """``model.learn`` for ``steps`` more steps, Ctrl-C stopping it; a NaN update becomes a
+    :class:`RunError` naming the last checkpoint, if there is one."""
     if steps <= 0:
         return
     try:
-        model.learn(
-            steps,
-            callback=callbacks,
-            progress_bar=progress_bar,
-            reset_num_timesteps=not resume,
-            tb_log_name=model_name(model),
-        )
+        with _sigint_stops(stop):
+            model.learn(
+                steps, callback=[*callbacks, stop], reset_num_timesteps=not resume, tb_log_name=model_name(model)
+            )
     except ValueError as err:  # torch.distributions rejects NaN parameters: the update diverged
         if "nan" not in str(err).lower():
             raise
+        if folder.has_checkpoint:
+            last = folder.checkpoint_state()["num_timesteps"]
+            hint = f"The checkpoint at step {last} ({folder.checkpoint}) holds the run before it; continue from it "
+            hint += f"with flexjoint train --resume {shlex.quote(str(folder.path))}, or try a lower learning_rate"
+        else:
+            hint = "No checkpoint was written yet; start again with a lower learning_rate (--force replaces the run)"
         raise RunError(
-            f"training diverged at step {model.num_timesteps}: the policy's parameters became NaN. "
-            f"The last checkpoint ({folder.checkpoint}) holds the run before it; try a lower "
-            "learning_rate, or continue from it with --resume"
+            f"training diverged at step {model.num_timesteps}: the policy's parameters became NaN. {hint}"
         ) from None
+    finally:
+        for cb in callbacks:
+            getattr(cb, "close", lambda: None)()
 
 
 def model_name(model: Any) -> str:
     return type(model).__name__.lower()
 
 
+def git_commit() -> str | None:
+    """The commit of the checkout this package runs from, or ``None`` outside a git checkout."""
+    root = Path(__file__).resolve().parents[2]
+    try:
+        out = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    commit = out.stdout.strip()
+    return commit if out.returncode == 0 and len(commit) == 40 else None
+
+
 def _has_progress_bar() -> bool:
     try:
-        import rich  # noqa: F401
         import tqdm  # noqa: F401
     except ImportError:
         return False
     return True
 
 
-def _new_config(a: Algo, folder: RunFolder, scenario, seed, timesteps, checkpoint_every, hyperparams, command):
-    raw = load_hyperparams(a, hyperparams)
-    hp = HyperParams.parse(raw)  # a bad block fails before anything is written
-    steps = int(timesteps if timesteps is not None else hp.n_timesteps)
-    default = (
-        f"flexjoint train --algo {a.value} --scenario {scenario} --seed {seed} --timesteps {steps} "
-        f"--out {shlex.quote(str(folder.path))}"
-    )
-    return RunConfig(a.value, scenario, int(seed), steps, int(checkpoint_every), raw, command or default)
-
-
-def _manifest(cfg: RunConfig, hp: HyperParams, model: Any, agent: AgentPolicy, folder: RunFolder, wall: float):
+def _manifest(plan: Plan, model: Any, agent: AgentPolicy, folder: RunFolder, wall: float) -> dict[str, Any]:
     import torch
 
+    from baselines.benchmark.seeds import training_seed
+
+    cfg = plan.cfg
     return {
         "name": cfg.algo,
         "algo": cfg.algo,
         "env_id": ENV_ID,
         "scenario": cfg.scenario,
         "seed": cfg.seed,
+        "training_seeds": [training_seed(cfg.seed, i) for i in range(plan.hp.n_envs)],
         "timesteps": int(model.num_timesteps),
         "command": cfg.command,
         "resumed": folder.resumed(),
@@ -130,93 +264,152 @@ def _manifest(cfg: RunConfig, hp: HyperParams, model: Any, agent: AgentPolicy, f
         "env_steps_per_second": round(model.num_timesteps / wall, 1) if wall > 0 else None,
         "dt": agent.dt,
         "max_torque": agent.max_torque,
-        "action": hp.action_map.to_config(),
-        "features": hp.feature_set.to_config(),
+        "action": plan.hp.action_map.to_config(),
+        "features": plan.hp.feature_set.to_config(),
         "params": {k: float(v) for k, v in dataclasses.asdict(agent.params).items()},
         "hyperparams": cfg.hyperparams,
+        "git_commit": git_commit(),
         "torch_threads": torch.get_num_threads(),
         "python": sys.version.split()[0],
     }
 
 
+def _model(plan: Plan, folder: RunFolder) -> tuple[Any, Any, float]:
+    """The model (built, or loaded from the run's checkpoint), its env and the wall time so far;
+    a bad env keyword or model keyword is a :class:`RunError`."""
+    from baselines.rl.model import build_model
+    from baselines.rl.vec_env import make_training_env
+
+    try:
+        venv = make_training_env(plan.hp, plan.cfg.scenario, plan.cfg.seed)
+    except (TypeError, ValueError) as err:
+        raise RunError(f"env_kwargs {plan.hp.env_kwargs}: {err}") from None
+    try:
+        if plan.resume and folder.has_checkpoint:
+            return folder.load_checkpoint(plan.algo.model_class, venv)
+        try:
+            return build_model(plan.algo, plan.hp, venv, plan.cfg.seed, folder.tensorboard), venv, 0.0
+        except TypeError as err:  # an unknown keyword of the algorithm
+            raise RunError(f"the hyperparameter block of {plan.algo.value}: {err}") from None
+    except BaseException:
+        venv.close()
+        raise
+
+
 def train(
-    algo: str,
-    scenario: str = "tracking",
-    seed: int = 0,
+    algo: str | None = None,
+    scenario: str | None = None,
+    seed: int | None = None,
     timesteps: int | None = None,
     out: str | Path = "runs/run",
     *,
     resume: bool = False,
     force: bool = False,
-    checkpoint_every: int = 50_000,
+    checkpoint_every: int | None = None,
     hyperparams: Path | None = None,
     progress_bar: bool = True,
-    evaluate_seeds: int = 5,
+    evaluate_seeds: int | None = None,
     command: str | None = None,
+    on_checkpoint: Callable[[int, Path], None] | None = None,
+    callbacks: Sequence[Any] = (),
 ) -> dict[str, Any]:
-    """Train (or resume) one agent into the run folder ``out``; returns the manifest."""
+    """Train (or ``resume``) one agent into the run folder ``out``; returns the manifest.
+
+    Args:
+        algo, scenario, seed, timesteps, checkpoint_every, evaluate_seeds, hyperparams: as the
+            command's flags (``None``: the default for a new run, the run's own for a resumed one).
+        force: replace a run of this project in ``out`` (never a folder without the run marker).
+        on_checkpoint: called with (steps done, checkpoint folder) after each checkpoint is written
+            (e.g. to report to Ray Tune; after a worker restart, ``resume=True`` continues from it).
+        callbacks: more SB3 callbacks (e.g. a learning curve), after the run's own.
+
+    Raises:
+        RunError: a bad input or a run in the way (nothing written), or unreadable run files.
+        TrainingInterrupted: Ctrl-C; the checkpoint it names was written.
+    """
     import torch
 
-    from baselines.rl.callbacks import Checkpoint, SelectBest, agent_of
-    from baselines.rl.model import build_model, import_name
-    from baselines.rl.vec_env import make_training_env
-
     torch.set_num_threads(1)
+    req = Request(algo or None, scenario, seed, timesteps, checkpoint_every, evaluate_seeds, hyperparams)
+    req.check()
     folder = RunFolder(out)
     if resume:
-        cfg = folder.resume()
-    else:
-        a = _check_request(algo, scenario, seed, timesteps, checkpoint_every)
-        cfg = _new_config(a, folder, scenario, seed, timesteps, checkpoint_every, hyperparams, command)
-        folder.start(cfg, force=force)
-    a, hp = Algo.parse(cfg.algo), HyperParams.parse(cfg.hyperparams)
-    venv = make_training_env(hp, cfg.scenario, cfg.seed)
-    if resume and folder.has_checkpoint:
-        model, venv, wall_before = folder.load_checkpoint(a.model_class, venv)
-    else:
-        model, wall_before = build_model(a, hp, venv, cfg.seed, folder.tensorboard), 0.0
-    done_before, started = int(model.num_timesteps), time.time()
+        folder.lock(create=False)
+    try:
+        plan = _resume_plan(folder, req) if resume else _new_plan(folder, req, command, force)
+        model, venv, wall_before = _model(plan, folder)
+        try:
+            if resume:
+                folder.write_config(plan.cfg)
+                again = command or f"flexjoint train --resume {shlex.quote(str(folder.path))}"
+                folder.note_resumed(again, plan.done_before, plan.changed)
+            else:
+                folder.lock(create=True)
+                folder.start(plan.cfg, force=force)
+            return _run(plan, folder, model, wall_before, progress_bar, on_checkpoint, list(callbacks))
+        finally:
+            venv.close()
+    finally:
+        folder.unlock()
+
+
+def _run(plan: Plan, folder: RunFolder, model: Any, wall_before: float, progress_bar: bool,
+         on_checkpoint: Callable[[int, Path], None] | None, extra: list) -> dict[str, Any]:  # fmt: skip
+    """Train to the config's timesteps, checkpointing; then the final files and the manifest."""
+    from baselines.rl.callbacks import Checkpoint, ProgressBar, SelectBest, StopOnRequest
+
+    cfg, hp, started = plan.cfg, plan.hp, time.time()
 
     def wall() -> float:
         return wall_before + time.time() - started
 
-    callbacks = [Checkpoint(cfg.checkpoint_every, lambda m: folder.save_checkpoint(m, wall()))]
-    callbacks += [import_name(name)(**kwargs) for name, kwargs in hp.callbacks]
+    def checkpoint(m: Any) -> None:
+        folder.save_checkpoint(m, wall())
+        if on_checkpoint is not None:
+            on_checkpoint(int(m.num_timesteps), folder.checkpoint)
+
+    if plan.resume and not folder.has_checkpoint:
+        print(f"--resume: {folder.path} has no checkpoint yet: the run starts again from step 0", file=sys.stderr)
+    callbacks = [Checkpoint(cfg.checkpoint_every, checkpoint)]
+    callbacks += [import_name(name)(**kwargs) for name, kwargs in hp.callbacks] + extra
     select = None
     if hp.selection is not None:
         s = hp.selection
         select = SelectBest(s.every, s.episodes, s.metric, save_path=folder.path, condition=cfg.scenario)
         callbacks.append(select)
-    learn(
-        model,
-        cfg.timesteps - done_before,
-        callbacks,
-        resume=resume,
-        progress_bar=progress_bar and _has_progress_bar(),
-        folder=folder,
-    )
-    folder.save_checkpoint(model, wall())
-    agent = agent_of(model, cfg.algo)
+    remaining = cfg.timesteps - int(model.num_timesteps)
+    if progress_bar and _has_progress_bar() and remaining > 0:
+        callbacks.append(ProgressBar(remaining))
+    stop = StopOnRequest()
+    learn(model, remaining, callbacks, resume=plan.resume, folder=folder, stop=stop)
+    checkpoint(model)
+    if stop.requested:
+        raise TrainingInterrupted(model.num_timesteps, folder.path)
+    return _finish(plan, folder, model, select, wall())
+
+
+def _finish(plan: Plan, folder: RunFolder, model: Any, select: Any, wall: float) -> dict[str, Any]:
+    """``model.zip`` and ``policy.npz`` (the selected ones with SelectBest), then the manifest."""
+    from baselines.benchmark.seeds import MANIFEST_VALIDATION_OFFSET, validation_seeds
+    from baselines.results import replace_atomic
+    from baselines.rl.callbacks import agent_of
+    from baselines.rl.inference import NumpyActor
+
+    trained = agent_of(model, plan.cfg.algo)
     if select is None:
-        folder.save_model(model)
+        replace_atomic(folder.path / "model.zip", model.save)
+        weights = export_weights(model, folder.path)
     else:
         selection = select.finish(model, folder.path)
-    if resume:
-        folder.note_resumed(command or f"flexjoint train --resume {shlex.quote(str(folder.path))}", done_before)
-    manifest = _manifest(cfg, hp, model, agent, folder, wall())
+        weights = export_weights(model, folder.path, write=False)
+    manifest = _manifest(plan, model, trained, folder, wall) | weights
     if select is not None:
         manifest["selection"] = selection
-    venv.close()
-    if evaluate_seeds > 0:  # the manifest's figures are those of the shipped (selected) model
-        shipped = AgentPolicy(
-            a.model_class.load(folder.path / "model.zip", device="cpu"),
-            agent.params,
-            agent.dt,
-            agent.max_torque,
-            cfg.algo,
-            action_map=agent.action_map,
-            feature_set=agent.feature_set,
-        )
-        manifest["evaluation"] = evaluation_record(shipped, cfg.scenario, evaluate_seeds)
+    if plan.cfg.eval_seeds > 0:  # the manifest's figures are those of the shipped (selected) actor
+        actor = NumpyActor.load(weights["actor"], folder.path / weights["actor"]["file"])
+        shipped = AgentPolicy(actor, trained.params, trained.dt, trained.max_torque, plan.cfg.algo,
+                              action_map=trained.action_map, feature_set=trained.feature_set)  # fmt: skip
+        seeds = validation_seeds(plan.cfg.eval_seeds, offset=MANIFEST_VALIDATION_OFFSET)
+        manifest["evaluation"] = evaluation_record(shipped, plan.cfg.scenario, seeds)
     folder.write_manifest(manifest)
     return manifest

@@ -3,7 +3,11 @@
 :func:`make_training_env` builds it, and every trainer in this repository calls it
 (``flexjoint train``, ``examples/04_train_ppo.py``, the exercises)::
 
-    SB3VecEnv (N plants stepped as one batch) → FeatureVecEnv → VecMonitor → VecNormalize
+    SB3VecEnv (N plants stepped as one batch) → TrainingSeeds → FeatureVecEnv → VecMonitor → VecNormalize
+
+:class:`TrainingSeeds` keeps every training episode out of the benchmark and validation sets:
+``seed(s)`` (which SB3 calls with the model's seed) starts copy i at
+:func:`baselines.benchmark.seeds.training_seed` (s, i) ≥ 2,000,000.
 
 :class:`FeatureVecEnv` is the batched twin of the Gymnasium
 :class:`~baselines.rl.wrappers.FeatureWrapper` (which rl-zoo3 uses): both run one
@@ -21,12 +25,35 @@ try:
 except ImportError as err:  # pragma: no cover
     raise ImportError(f"baselines.rl.vec_env needs the 'rl' extra: pip install 'flexjoint-gym[rl]' ({err})") from err
 
+from baselines.benchmark.seeds import MAX_TRAINING_COPIES, training_seed
 from baselines.rl.actions import ActionMap
 from baselines.rl.features import FeatureSet, FeatureTracker, space
 from baselines.rl.hyperparams import HyperParams
 from flexjoint_gym.params import FlexibleJointParams
 
-__all__ = ["FeatureVecEnv", "make_training_env"]
+__all__ = ["FeatureVecEnv", "TrainingSeeds", "make_training_env"]
+
+
+class TrainingSeeds(VecEnvWrapper):
+    """``seed(s)`` seeds copy i with ``training_seed(s, i)``: the training set of seeds, never a
+    benchmark or validation episode. ``venv`` seeds copy i with ``seed + i``, as SB3's
+    ``DummyVecEnv`` and :class:`flexjoint_gym.sb3.SB3VecEnv` do."""
+
+    def __init__(self, venv: Any):
+        if venv.num_envs > MAX_TRAINING_COPIES:
+            raise ValueError(f"a training run has at most {MAX_TRAINING_COPIES} copies (n_envs), got {venv.num_envs}")
+        super().__init__(venv)
+
+    def seed(self, seed: int | None = None):
+        if seed is None:
+            return self.venv.seed(None)
+        return self.venv.seed(training_seed(int(seed), 0))  # copy i: training_seed(s, 0) + i == training_seed(s, i)
+
+    def reset(self) -> np.ndarray:
+        return self.venv.reset()
+
+    def step_wait(self):
+        return self.venv.step_wait()
 
 
 class FeatureVecEnv(VecEnvWrapper):
@@ -89,11 +116,12 @@ def make_training_env(hp: HyperParams, scenario: Any, seed: int) -> Any:
     Args:
         hp: the parsed block (its ``n_envs``, ``env_kwargs``, action map, feature set and ``normalize``).
         scenario: the scenario (a name or a :class:`~flexjoint_gym.scenarios.Scenario`).
-        seed: copy i's first episode is seeded with ``seed + i``.
+        seed: the run's seed: copy i's first episode is seeded with ``training_seed(seed, i)``
+            (and so again when SB3 seeds the env with the model's seed).
     """
     from flexjoint_gym.sb3 import SB3VecEnv
 
-    venv = SB3VecEnv(hp.n_envs, scenario=scenario, **hp.env_kwargs)
+    venv = TrainingSeeds(SB3VecEnv(hp.n_envs, scenario=scenario, **hp.env_kwargs))
     venv.seed(seed)
     venv = VecMonitor(FeatureVecEnv(venv, action_map=hp.action_map, feature_set=hp.feature_set))
     if hp.normalize is not None:
