@@ -1,6 +1,10 @@
-"""The shipped agents load, act through predict, and reach their manifest's figures."""
+"""The shipped agents load without unpickling, act through predict, and reach their manifest's figures."""
 
 import json
+import pickle
+import shutil
+import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -8,16 +12,28 @@ import pytest
 pytest.importorskip("stable_baselines3")
 import torch  # noqa: E402
 
-from baselines.rl.agents import SHIPPED_DIR, AgentPolicy, load_shipped, shipped  # noqa: E402
+from baselines.benchmark.seeds import MANIFEST_VALIDATION_OFFSET, validation_seeds  # noqa: E402
+from baselines.rl.agents import SHIPPED_DIR, AgentFileError, AgentPolicy, load_shipped, shipped  # noqa: E402
+from baselines.rl.inference import NumpyActor, sha256_file  # noqa: E402
 from baselines.rl.train import evaluation_record  # noqa: E402
 
 AGENTS = sorted(shipped())
 
 
-def test_the_three_algorithms_are_shipped_small():
-    assert set(AGENTS) <= {"ppo", "sac", "td3"} and AGENTS, AGENTS
+def test_the_three_algorithms_are_shipped_small_as_weights_only():
+    assert AGENTS == ["ppo", "sac", "td3"], AGENTS
+    for name in AGENTS:  # no SB3 zip, no pickle, no optimizer state, critic or replay buffer
+        assert sorted(p.name for p in (SHIPPED_DIR / name).iterdir()) == ["manifest.json", "policy.npz"]
     total = sum(p.stat().st_size for p in SHIPPED_DIR.rglob("*") if p.is_file())
-    assert total < 1e7  # a few MB in all
+    assert total < 1e6
+
+
+@pytest.mark.parametrize("name", AGENTS)
+def test_manifest_lists_the_sha256_of_every_shipped_file(name):
+    manifest = json.loads((SHIPPED_DIR / name / "manifest.json").read_text())
+    assert set(manifest["files"]) == {"policy.npz"}
+    assert manifest["files"]["policy.npz"] == sha256_file(SHIPPED_DIR / name / "policy.npz")
+    assert manifest["evaluation"]["seeds"] == validation_seeds(5, offset=MANIFEST_VALIDATION_OFFSET)
 
 
 @pytest.mark.parametrize("name", AGENTS)
@@ -37,7 +53,7 @@ def test_shipped_agent_reaches_its_manifest_figures(name):
     policy = load_shipped(name)
     assert isinstance(policy, AgentPolicy)
     expected = manifest["evaluation"]
-    got = evaluation_record(policy, manifest["scenario"], len(expected["seeds"]), first_seed=expected["seeds"][0])
+    got = evaluation_record(policy, manifest["scenario"], expected["seeds"])
     assert got == expected  # the same episodes, through the one evaluation: the same figures, exactly
     action, state = policy.predict(np.zeros(9, np.float32))
     assert action.shape == (1,) and np.all(np.abs(action) <= 1.0) and state is not None
@@ -45,12 +61,14 @@ def test_shipped_agent_reaches_its_manifest_figures(name):
 
 # Golden actions of the shipped agents on fixed observations (two steps: the second with the
 # memory of the first, two copies starting a new episode): pinned bit for bit, so that any
-# change to the features, the action map or the loading is caught.
+# change to the features, the action map or the loading is caught. PINNED are the numpy
+# actor's (baselines.rl.inference); TORCH_PINNED were SB3's torch forward pass on the same
+# weights, before the agents were converted: they agree to float32 rounding.
 _RNG = np.random.default_rng(2024)
 _SCALE = np.array([0.05, 0.2, 0.05, 0.2, 0.3, 0.5, 2.0, 10.0, 50.0])
 PIN_OBS = (_RNG.normal(0, 1, (6, 9)) * _SCALE, _RNG.normal(0, 1, (6, 9)) * _SCALE)
 PIN_STARTS = np.array([False, True, False, False, True, False])
-PINNED = {
+TORCH_PINNED = {
     "ppo": (
         [
             -0.19471822679042816,
@@ -118,18 +136,116 @@ PINNED = {
 }
 
 
-@pytest.mark.parametrize("name", sorted(PINNED))
-def test_shipped_agent_acts_exactly_as_pinned(name):
-    torch.set_num_threads(1)
-    policy = load_shipped(name)
+PINNED = {
+    "ppo": (
+        [-0.19471822679042816, 0.2739274799823761, -0.2447757124900818, 0.2879730761051178, -0.3051548898220062,
+         0.20724089443683624],
+        [0.18889041244983673, 0.22932790219783783, 0.20366685092449188, 0.2147352397441864, -0.21795912086963654,
+         0.014839625917375088],
+        [1.0, 1.0, 1.0, 1.0, -1.0, 0.2522874176502228],
+    ),
+    "sac": (
+        [-0.9963358640670776, 0.858718752861023, -0.6779230833053589, 0.6708917617797852, -0.8358144760131836,
+         0.8957244157791138],
+        [0.5794005393981934, 0.1973477602005005, 0.8149831295013428, 0.8890362977981567, -0.9968978762626648,
+         -0.1385851502418518],
+        [0.5794005393981934, 0.1973477602005005, 0.8149831295013428, 0.8890362977981567, -0.9968978762626648,
+         -0.1385851502418518],
+    ),
+    "td3": (
+        [-0.9999999403953552, 0.9994772672653198, -0.9987882375717163, 0.8181419372558594, -0.9999760985374451,
+         0.9155584573745728],
+        [0.6302318572998047, 0.9982490539550781, 0.8382117748260498, 0.9995861053466797, -0.9999916553497314,
+         -0.19740456342697144],
+        [0.6302318572998047, 0.9982490539550781, 0.8382117748260498, 0.9995861053466797, -0.9999916553497314,
+         -0.19740456342697144],
+    ),
+}  # fmt: skip
+
+
+def _two_steps(policy):
     first, state = policy.predict(PIN_OBS[0])
     second, (integral, applied) = policy.predict(PIN_OBS[1], state=state, episode_start=PIN_STARTS)
+    return first, second, integral, applied
+
+
+@pytest.mark.parametrize("name", sorted(PINNED))
+def test_shipped_agent_acts_exactly_as_pinned(name):
+    policy = load_shipped(name)
+    assert isinstance(policy.model, NumpyActor)
+    first, second, integral, applied = _two_steps(policy)
     want_first, want_second, want_applied = PINNED[name]
     assert first.dtype == np.float32 and first.shape == (6, 1)
     np.testing.assert_array_equal(first[:, 0], np.float32(want_first))
     np.testing.assert_array_equal(second[:, 0], np.float32(want_second))
     np.testing.assert_array_equal(applied, want_applied)
     assert np.all(integral[PIN_STARTS] == 0.0) and np.all(integral[~PIN_STARTS] != 0.0)
+    # the torch forward pass of the same weights, before conversion: float32 rounding apart
+    for got, want in zip((first[:, 0], second[:, 0], applied), TORCH_PINNED[name], strict=True):
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-6)
+
+
+@pytest.mark.parametrize("name", sorted(PINNED))
+def test_a_batch_acts_as_each_observation_alone(name):
+    policy = load_shipped(name)
+    first, second, _, applied = _two_steps(policy)
+    for i in range(6):
+        alone = load_shipped(name)
+        a1, state = alone.predict(PIN_OBS[0][i])
+        a2, _ = alone.predict(PIN_OBS[1][i], state=state, episode_start=PIN_STARTS[i : i + 1])
+        assert a1[0] == first[i, 0] and a2[0] == second[i, 0]  # bit for bit
+
+
+def _crafted_pickle(marker):
+    """A pickle whose loading would create ``marker``."""
+
+    class Payload:
+        def __reduce__(self):
+            return (open, (str(marker), "w"))
+
+    return pickle.dumps(Payload())
+
+
+def test_a_crafted_model_zip_is_refused_and_never_runs(tmp_path):
+    """A run folder with SB3's files (a model.zip whose data entry is a pickle payload) and a
+    manifest without inference weights: refused with a message, the payload never runs."""
+    marker = tmp_path / "PWNED"
+    folder = tmp_path / "agent"
+    shutil.copytree(SHIPPED_DIR / "sac", folder)
+    (folder / "policy.npz").unlink()
+    with zipfile.ZipFile(folder / "model.zip", "w") as z:
+        z.writestr("data", _crafted_pickle(marker))
+    manifest = json.loads((folder / "manifest.json").read_text())
+    for key in ("actor", "files"):
+        manifest.pop(key)
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(AgentFileError, match="lists no inference weights.*No SB3 zip is loaded"):
+        AgentPolicy.load(folder)
+    assert not marker.exists()
+
+
+def test_crafted_weights_are_refused(tmp_path):
+    marker = tmp_path / "PWNED"
+    folder = Path(shutil.copytree(SHIPPED_DIR / "ppo", tmp_path / "agent"))
+    good = (folder / "policy.npz").read_bytes()
+    # a pickle in place of the weights: the sha256 differs, nothing is read
+    (folder / "policy.npz").write_bytes(_crafted_pickle(marker))
+    with pytest.raises(AgentFileError, match=r"policy.npz: its sha256 differs from the manifest's"):
+        AgentPolicy.load(folder)
+    # an object array with a matching sha256: np.load(allow_pickle=False) refuses it
+    np.savez(folder / "policy.npz", w0=np.array([object()], dtype=object), b0=np.zeros(1, np.float32))
+    manifest = json.loads((folder / "manifest.json").read_text())
+    manifest["files"]["policy.npz"] = sha256_file(folder / "policy.npz")
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(AgentFileError, match=r"policy.npz: not a readable .npz of arrays"):
+        AgentPolicy.load(folder)
+    assert not marker.exists()
+    (folder / "policy.npz").write_bytes(good)
+    manifest["files"]["policy.npz"] = sha256_file(folder / "policy.npz")
+    manifest["actor"]["layers"].append({"eval": "__import__('os')"})
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(AgentFileError, match="has an entry it does not know"):
+        AgentPolicy.load(folder)
 
 
 def test_unknown_shipped_agent_raises():

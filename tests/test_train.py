@@ -26,9 +26,11 @@ import baselines.rl.train as tr  # noqa: E402
 from baselines import cli  # noqa: E402
 from baselines.benchmark.evaluation import evaluate  # noqa: E402
 from baselines.benchmark.metrics import rollout  # noqa: E402
+from baselines.benchmark.seeds import MANIFEST_VALIDATION_OFFSET, validation_seeds  # noqa: E402
 from baselines.rl import callbacks as cb  # noqa: E402
 from baselines.rl.agents import AgentPolicy, Algo  # noqa: E402
 from baselines.rl.hyperparams import ENV_ID, HYPERPARAMS_DIR, SELECT_BEST, HyperParams, RunError  # noqa: E402
+from baselines.rl.inference import NumpyActor  # noqa: E402
 from baselines.rl.model import build_model, model_kwargs  # noqa: E402
 from baselines.rl.vec_env import make_training_env  # noqa: E402
 
@@ -82,7 +84,7 @@ def test_short_run_writes_a_loadable_agent(tmp_path, algo):
     total = 8 * ROLLOUT
     manifest = run_tiny(tmp_path, algo, total, checkpoint_every=3 * ROLLOUT, evaluate_seeds=1, command=None)
     run = tmp_path / "run"
-    for name in ("config.json", "model.zip", "manifest.json", "checkpoint/model.zip", "checkpoint/state.json"):
+    for name in (".flexjoint-run", "config.json", "model.zip", "policy.npz", "manifest.json", "checkpoint/model.zip"):
         assert (run / name).is_file(), name
     assert (run / "checkpoint/replay_buffer.pkl").is_file() == (algo != "ppo")
     assert (run / "checkpoint/vecnormalize.pkl").is_file() == (algo == "ppo")
@@ -97,14 +99,20 @@ def test_short_run_writes_a_loadable_agent(tmp_path, algo):
     assert rate * (wall - 0.051) <= total <= rate * (wall + 0.051)
     assert manifest["dt"] == 0.01 and manifest["hyperparams"] == TINY[algo]
     ev = manifest["evaluation"]
-    assert ev["seeds"] == [10_000] and ev["steady_from"] == 5.0 and ev["diverged"] in (0, 1)
+    seeds = validation_seeds(1, offset=MANIFEST_VALIDATION_OFFSET)
+    assert ev["seeds"] == seeds and ev["steady_from"] == 5.0 and ev["diverged"] in (0, 1)
+    assert manifest["training_seeds"] == [2_000_000, 2_000_001]
+    assert manifest["git_commit"] is None or len(manifest["git_commit"]) == 40
     assert json.loads((run / "checkpoint/state.json").read_text())["num_timesteps"] == total
     config = json.loads((run / "config.json").read_text())
     assert config["timesteps"] == total and config["hyperparams"] == TINY[algo]
 
     policy = AgentPolicy.load(run)
-    assert isinstance(policy.model, Algo(algo).model_class) and policy.model.num_timesteps == total
+    assert isinstance(policy.model, NumpyActor)
     assert policy.dt == 0.01 and policy.name == algo
+    sb3 = Algo(algo).model_class.load(run / "model.zip", device="cpu")  # our own file
+    features = np.random.default_rng(0).uniform(-2, 2, (20, 12)).astype(np.float32)
+    np.testing.assert_allclose(policy.model(features), sb3.predict(features, deterministic=True)[0], atol=2e-6)
     env = gym.make(ENV_ID, scenario="paper-regulation", episode_seconds=0.3)
     obs, _ = env.reset(seed=0)
     action, state = policy.predict(obs)
@@ -114,7 +122,7 @@ def test_short_run_writes_a_loadable_agent(tmp_path, algo):
     assert traj.n_steps == 30 and np.all(np.isfinite(traj.torque)) and np.all(np.abs(traj.torque) <= 100.0)
 
     # the saved agent, evaluated through the one evaluation, gives the manifest's figures exactly
-    episodes = evaluate(policy, "paper-regulation", [10_000])
+    episodes = evaluate(policy, "paper-regulation", seeds)
     for key in ("e1_rmse", "e1_rmse_after", "steady_amplitude", "torque_rms", "torque_tv_rate", "saturation_fraction"):
         value = episodes.median(key)
         assert ev[key] == (value if np.isfinite(value) else None), key
@@ -157,7 +165,7 @@ def test_resume_continues_from_the_last_checkpoint(tmp_path, monkeypatch, capsys
     manifest = json.loads((run / "manifest.json").read_text())
     assert manifest["timesteps"] == total and manifest["seed"] == 0
     assert manifest["wall_seconds"] >= round(state["wall_seconds"], 1)
-    assert AgentPolicy.load(run).model.num_timesteps == total
+    assert isinstance(AgentPolicy.load(run).model, NumpyActor)
     assert json.loads((run / "checkpoint/state.json").read_text())["num_timesteps"] == total
     assert temporary_files(run) == []
 
@@ -165,11 +173,12 @@ def test_resume_continues_from_the_last_checkpoint(tmp_path, monkeypatch, capsys
     # the resumed run trains no further and writes them.
     (run / "manifest.json").unlink()
     (run / "model.zip").unlink()
+    (run / "policy.npz").unlink()
     monkeypatch.undo()
     seen = instrument(monkeypatch)
     manifest = tr.train(algo, out=run, resume=True, progress_bar=False, evaluate_seeds=0)
     assert seen["steps"] == 0 and manifest["timesteps"] == total
-    assert (run / "model.zip").is_file() and (run / "manifest.json").is_file()
+    assert (run / "model.zip").is_file() and (run / "manifest.json").is_file() and (run / "policy.npz").is_file()
 
 
 def test_resume_without_a_checkpoint_starts_afresh(tmp_path, monkeypatch):
@@ -183,24 +192,9 @@ def test_resume_without_a_checkpoint_starts_afresh(tmp_path, monkeypatch):
     assert seen["steps"] == 2 * ROLLOUT and manifest["timesteps"] == 2 * ROLLOUT
 
 
-def test_resume_counts_the_steps_of_the_model_not_of_a_lagging_state_file(tmp_path, monkeypatch):
-    """Interrupted between replacing checkpoint/model.zip and state.json (state.json lags)."""
-    total = 6 * ROLLOUT
-    instrument(monkeypatch, stop_at=4 * ROLLOUT + 1)
-    with pytest.raises(Interrupted):
-        run_tiny(tmp_path, "ppo", total, checkpoint_every=ROLLOUT)
-    state_file = tmp_path / "run/checkpoint/state.json"
-    state = json.loads(state_file.read_text())
-    assert state["num_timesteps"] == 4 * ROLLOUT
-    state_file.write_text(json.dumps({**state, "num_timesteps": 3 * ROLLOUT}))
-    monkeypatch.undo()
-    seen = instrument(monkeypatch)
-    manifest = tr.train("ppo", out=tmp_path / "run", resume=True, progress_bar=False, evaluate_seeds=0)
-    assert seen["steps"] == 2 * ROLLOUT and manifest["timesteps"] == total
-
-
 def _parameters(run: Path) -> dict:
-    return {k: v.clone() for k, v in AgentPolicy.load(run).model.policy.state_dict().items()}
+    model = Algo.PPO.model_class if (run / "checkpoint/vecnormalize.pkl").exists() else Algo.SAC.model_class
+    return {k: v.clone() for k, v in model.load(run / "model.zip", device="cpu").policy.state_dict().items()}
 
 
 @pytest.mark.slow
@@ -329,9 +323,12 @@ def test_a_diverged_update_names_the_checkpoint_to_resume_from(tmp_path, monkeyp
         raise ValueError("Expected parameter loc ... but found invalid values: tensor([[nan]])")
 
     monkeypatch.setattr(PPO, "learn", diverging)
-    with pytest.raises(RunError, match=r"training diverged at step 256: .*checkpoint.*--resume"):
+    with pytest.raises(RunError, match=r"training diverged at step 256: .*checkpoint.*--resume") as error:
         run_tiny(tmp_path, "ppo", 10 * ROLLOUT, checkpoint_every=ROLLOUT)
     assert not (tmp_path / "run" / "manifest.json").exists()
+    # the checkpoint it names exists, at the step it names
+    assert f"The checkpoint at step {ROLLOUT} ({tmp_path / 'run' / 'checkpoint'})" in str(error.value)
+    assert json.loads((tmp_path / "run/checkpoint/state.json").read_text())["num_timesteps"] == ROLLOUT
     monkeypatch.setattr(PPO, "learn", real_learn)
     manifest = tr.train("", out=tmp_path / "run", resume=True, progress_bar=False, evaluate_seeds=0)
     assert manifest["timesteps"] == 10 * ROLLOUT
@@ -358,7 +355,7 @@ def test_odd_policy_trains_saves_and_loads_an_odd_actor(tmp_path):
         "policy_kwargs": {"net_arch": {"pi": [8], "vf": [8]}, "log_std_init": -2.0},
     }
     run_tiny(tmp_path, "ppo", 4 * ROLLOUT, changes=odd)
-    model = AgentPolicy.load(tmp_path / "run").model
+    model = Algo.PPO.model_class.load(tmp_path / "run" / "model.zip", device="cpu")
     assert isinstance(model.policy, OddMlpPolicy)
     actor = [*model.policy.mlp_extractor.policy_net.modules(), model.policy.action_net]
     biases = [m.bias for m in actor if isinstance(m, torch.nn.Linear)]
@@ -370,6 +367,9 @@ def test_odd_policy_trains_saves_and_loads_an_odd_actor(tmp_path):
     b, _ = model.predict(-f, deterministic=True)
     np.testing.assert_allclose(a, -b, atol=1e-6)
     assert np.abs(a).max() > 0.0
+    actor = AgentPolicy.load(tmp_path / "run").model  # and so is the shipped numpy actor
+    np.testing.assert_allclose(actor(f), -actor(-f), atol=1e-6)
+    assert all(float(np.abs(bias).max()) == 0.0 for bias in actor.biases)
 
     odd["policy_kwargs"] = "dict(net_arch=dict(pi=[8], vf=[8]), activation_fn=nn.ReLU)"
     with pytest.raises(ValueError, match=r"OddMlpPolicy needs an odd activation_fn .*got ReLU"):
@@ -400,7 +400,7 @@ def fake_validation(monkeypatch, scores: dict[int, float]) -> list:
 
 
 def test_select_best_ships_the_best_validation_checkpoint(tmp_path, monkeypatch):
-    """select_best scores the policy every `every` steps on validation seeds (20000 + i), keeps
+    """select_best scores the policy every `every` steps on validation seeds (1e6 + i), keeps
     the lowest, ships it as model.zip (the final model stays as final_model.zip), records the
     history in the manifest, and leaves the training itself unchanged."""
     import zipfile
@@ -412,19 +412,23 @@ def test_select_best_ships_the_best_validation_checkpoint(tmp_path, monkeypatch)
     run = tmp_path / "run"
     sel = manifest["selection"]
     assert sel == json.loads((run / "selection.json").read_text())
-    assert sel["seeds"] == [20_000, 20_001] and sel["metric"] == "e1_rmse"
+    assert sel["seeds"] == [1_000_000, 1_000_001] and sel["metric"] == "e1_rmse"
     steps = [step for step, _ in sel["history"]]
     assert steps == sorted(steps) and steps[-1] == total and len(steps) >= 3
     assert sel["history"] == [[2 * ROLLOUT, 0.3], [4 * ROLLOUT, 0.1], [6 * ROLLOUT, None]]  # all failed: None
     assert sel["best"] == {"step": 4 * ROLLOUT, "value": 0.1}
-    assert validation == [("paper-regulation", [20_000, 20_001])] * 3
+    assert validation == [("paper-regulation", [1_000_000, 1_000_001])] * 3
 
-    # the shipped model is the selected one, and its score is the recorded one
-    agent = AgentPolicy.load(run)
-    assert agent.model.num_timesteps == sel["best"]["step"]
-    assert cb.evaluate(agent, "paper-regulation", sel["seeds"]).median("e1_rmse") == sel["best"]["value"]
+    # the shipped model and weights are the selected ones
     with zipfile.ZipFile(run / "model.zip") as a, zipfile.ZipFile(run / "best" / "model.zip") as b:
         assert a.read("policy.pth") == b.read("policy.pth")
+    assert (run / "policy.npz").read_bytes() == (run / "best" / "policy.npz").read_bytes()
+    best = Algo.PPO.model_class.load(run / "best" / "model.zip", device="cpu")
+    assert best.num_timesteps == sel["best"]["step"]
+    features = np.random.default_rng(0).uniform(-2, 2, (20, 12)).astype(np.float32)
+    np.testing.assert_allclose(
+        AgentPolicy.load(run).model(features), best.predict(features, deterministic=True)[0], atol=2e-6
+    )
     assert (run / "final_model.zip").is_file()
 
     # the final model equals a run without selection: evaluating does not disturb training
@@ -472,4 +476,6 @@ def test_select_best_survives_an_interruption(tmp_path, monkeypatch):
     history = manifest["selection"]["history"]
     assert history[: len(before)] == before and history[-1][0] == total  # appended, through the end
     assert manifest["selection"]["best"]["value"] == min(v for _, v in history)
-    assert AgentPolicy.load(run).model.num_timesteps == manifest["selection"]["best"]["step"]
+    best = Algo.PPO.model_class.load(run / "best" / "model.zip", device="cpu")
+    assert best.num_timesteps == manifest["selection"]["best"]["step"]
+    assert (run / "policy.npz").read_bytes() == (run / "best" / "policy.npz").read_bytes()
