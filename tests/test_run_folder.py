@@ -211,3 +211,114 @@ def test_on_checkpoint_reports_each_checkpoint(tmp_path):
     run_tiny(tmp_path, "ppo", 3 * ROLLOUT, checkpoint_every=ROLLOUT, on_checkpoint=lambda n, p: seen.append((n, p)))
     assert [n for n, _ in seen] == [ROLLOUT, 2 * ROLLOUT, 3 * ROLLOUT]
     assert all(p == tmp_path / "run" / "checkpoint" for _, p in seen)
+
+
+# -- subprocesses: Ctrl-C, SIGKILL, two writers ----------------------------------------------------
+def _start(tmp_path: Path, run: Path, timesteps: int, algo: str = "ppo", every: int = ROLLOUT):
+    import os
+    import subprocess
+    import sys
+
+    yml = tmp_path / f"tiny_{algo}.yml"
+    if not yml.exists():
+        tiny_yaml(tmp_path, algo)
+    argv = ["--algo", algo, "--hyperparams", str(yml), "--scenario", "paper-regulation", "--out", str(run)]
+    argv += ["--timesteps", str(timesteps), "--checkpoint-every", str(every), "--eval-seeds", "0", "--no-progress"]
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    return subprocess.Popen(
+        [sys.executable, "-m", "baselines.cli", "train", *argv],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
+
+
+def _resume(run: Path):
+    import subprocess
+    import sys
+
+    argv = [sys.executable, "-m", "baselines.cli", "train", "--resume", str(run), "--no-progress"]
+    return subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for(path: Path, proc, timeout: float = 60.0) -> None:
+    import time
+
+    end = time.monotonic() + timeout
+    while not path.exists():
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < end, f"{path} never appeared"
+        time.sleep(0.05)
+
+
+@pytest.mark.slow
+def test_ctrl_c_writes_a_checkpoint_and_exits_130_with_the_resume_command(tmp_path):
+    import re
+    import signal
+    import time
+
+    run = tmp_path / "run"
+    proc = _start(tmp_path, run, 10**7)
+    _wait_for(run / "checkpoint" / "state.json", proc)
+    sent = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=30)
+    assert time.monotonic() - sent < 5.0
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    found = re.search(r"interrupted at step (\d+); continue with: flexjoint train --resume (\S+)", err)
+    assert found and Path(found.group(2)) == run, err
+    state = json.loads((run / "checkpoint" / "state.json").read_text())
+    assert state["num_timesteps"] == int(found.group(1)) > 0
+    assert not (run / "manifest.json").exists() and temporary_files(run) == []
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_sigkill_at_random_times_then_resume_finishes_the_run(tmp_path, algo):
+    import random
+    import signal
+    import time
+
+    rng = random.Random(12)  # seeded: the same kill times every run
+    run, total = tmp_path / "run", (40 if algo == "ppo" else 12) * ROLLOUT
+    proc = _start(tmp_path, run, total, algo=algo, every=ROLLOUT // 2)
+    steps_seen = []
+    for _ in range(6):
+        _wait_for(run / "config.json", proc)
+        time.sleep(rng.uniform(0.2, 1.5))
+        if proc.poll() is not None:
+            break
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=10)
+        if (run / "checkpoint" / "state.json").exists():
+            steps_seen.append(json.loads((run / "checkpoint" / "state.json").read_text())["num_timesteps"])
+        if (run / "manifest.json").exists():  # killed while exiting, after the end
+            proc = None
+            break
+        proc = _resume(run)
+    if proc is not None:
+        _, err = proc.communicate(timeout=120)
+        assert proc.returncode == 0, err
+    assert len(steps_seen) >= 2  # it was killed at least twice
+    manifest = json.loads((run / "manifest.json").read_text())
+    assert manifest["timesteps"] == total and steps_seen == sorted(steps_seen)
+    assert temporary_files(run) == [] and not (run / "checkpoint.new").exists()
+    assert RunFolder(run).checkpoint_state()["num_timesteps"] == total
+
+
+@pytest.mark.slow
+def test_two_trains_into_one_folder_one_is_refused(tmp_path):
+    run = tmp_path / "run"
+    first = _start(tmp_path, run, 40 * ROLLOUT)
+    _wait_for(run / "config.json", first)
+    second = _start(tmp_path, run, 4 * ROLLOUT)
+    _, err2 = second.communicate(timeout=60)
+    _, err1 = first.communicate(timeout=120)
+    assert first.returncode == 0, err1
+    assert second.returncode == 2 and "Traceback" not in err2
+    assert "in use by another flexjoint train" in err2 or "already holds" in err2, err2
+    manifest = json.loads((run / "manifest.json").read_text())
+    config = json.loads((run / "config.json").read_text())
+    assert manifest["timesteps"] == config["timesteps"] == 40 * ROLLOUT  # one run's files only
