@@ -16,17 +16,18 @@ import yaml
 
 from baselines.benchmark.conditions import Condition
 from baselines.benchmark.evaluation import Episodes, evaluate
+from baselines.benchmark.seeds import MANIFEST_VALIDATION_OFFSET, VALIDATION_START
 from baselines.rl.agents import AgentPolicy, Algo
 from baselines.rl.hyperparams import ENV_ID, FEATURE_WRAPPER, HYPERPARAMS_DIR, load_hyperparams
 from baselines.rl.train import train
 
-#: first seed of the held-out episodes (as the manifests')
-HELD_OUT = 10_000
+#: first seed of the held-out episodes: validation seeds, as the manifests' (never benchmark seeds)
+HELD_OUT = VALIDATION_START + MANIFEST_VALIDATION_OFFSET
 
 
 def held_out(policy: Any, seeds: range, **env_kwargs: Any) -> Episodes:
-    """Episodes of ``tracking`` (with ``env_kwargs``) on held-out seeds 10000 + s; failed episodes
-    are left out of ``.median(key)`` and counted in ``.n_failed``."""
+    """Episodes of ``tracking`` (with ``env_kwargs``) on validation seeds HELD_OUT + s; failed
+    episodes are left out of ``.median(key)`` and counted in ``.n_failed``."""
     condition = Condition("tracking", "tracking", tuple(env_kwargs.items()))
     return evaluate(policy, condition, [HELD_OUT + s for s in seeds])
 

@@ -26,7 +26,7 @@ import argparse
 import os
 from pathlib import Path
 
-from _training import held_out, train_ppo
+from _training import HELD_OUT, held_out, train_ppo
 
 import flexjoint_gym  # noqa: F401
 from baselines.controllers.smc import SlidingModeController
@@ -92,7 +92,10 @@ def main() -> None:
         print(f"  {name}: {change or 'unchanged'} -> {results[name]}", flush=True)
 
     keys = list(next(iter(results.values())))
-    print(f"\n{len(seeds)} held-out tracking episodes (seeds 10000+), {steps} training steps per agent, seed 0")
+    print(
+        f"\n{len(seeds)} held-out tracking episodes (validation seeds {HELD_OUT}+), "
+        f"{steps} training steps per agent, seed 0"
+    )
     print(f"{'':>26} " + " ".join(f"{k:>21}" for k in keys))
     for name, r in results.items():
         print(f"{name:>26} " + " ".join(f"{r[k]:>21.4g}" for k in keys))
