@@ -66,7 +66,7 @@ def exits_with(argv: list[str], capsys, code: int | None = 2) -> str:
         (["train", "--algo", "ppo", "--timesteps", "inf", "--out", "X"], "expected a positive integer, got 'inf'"),
         (["train", "--algo", "ppo", "--timesteps", "nan", "--out", "X"], "expected a positive integer, got 'nan'"),
         (["train", "--algo", "ppo", "--checkpoint-every", "0", "--out", "X"], "expected a positive integer, got '0'"),
-        (["compare", "--seeds", "two"], "argument --seeds: invalid int value: 'two'"),
+        (["compare", "--seeds", "two"], "--seeds must be a count N, a range A:B (B excluded) or a list"),
         ([], "the following arguments are required: command"),
     ],
 )
@@ -142,7 +142,7 @@ def test_compare_rejects_unknown_names_and_no_seeds(tmp_path, capsys):
     err = exits_with(["compare", "--policies", "lqr", "--conditions", "mars", *out], capsys)
     assert "unknown conditions ['mars']" in err
     err = exits_with(["compare", "--policies", "lqr", "--seeds", "0", *out], capsys)
-    assert "--seeds must be >= 1, got 0" in err
+    assert "--seeds must be" in err and "got '0'" in err
     assert not (tmp_path / "out").exists()
 
 
@@ -152,11 +152,12 @@ def test_compare_writes_its_tables(tmp_path, capsys):
     assert cli.main([*argv, "--seeds", "2", "--out", str(out), "--no-plots", "--no-progress"]) == 0
     printed = capsys.readouterr().out
     assert "### paper-regulation" in printed and "### tracking" in printed
-    assert sorted(p.name for p in out.iterdir()) == ["episodes.csv", "summary.json", "summary.md"]
-    assert len((out / "episodes.csv").read_text().splitlines()) == 1 + 2 * 2 * 2
+    assert {"episodes.csv", "summary.json", "summary.md"} <= {p.name for p in out.iterdir()}
+    # two policies: one episode of the deterministic paper-regulation, two of tracking
+    assert len((out / "episodes.csv").read_text().splitlines()) == 1 + 2 * (1 + 2)
     summary = json.loads((out / "summary.json").read_text())
     assert list(summary) == ["paper-regulation", "tracking"]
-    assert set(summary["tracking"]) == {"smc-paper", "lqr", "_winner"}
+    assert {"smc-paper", "lqr"} <= set(summary["tracking"])  # and the verdict keys of compare
     assert summary["tracking"]["lqr"]["e1_rmse"]["n"] == 2
 
 
