@@ -14,29 +14,39 @@ What is searched (the law itself is unchanged: baselines.controllers.smc.Sliding
   K = Γ/ε + δ; the discrete-time analysis of ERRATA.md keeps σ in the layer only while
   K·Ts < 2, so the grid spans K·Ts from ~0.1 to beyond 2.
 
-Stage 1 is a full grid; stage 2 a random search (log-uniform perturbations) around the
-best feasible grid points. Every candidate runs through the one evaluation
-(:func:`baselines.benchmark.evaluation.evaluate`, the env at dt = 10 ms) on paper-regulation,
-paper-tracking-0.5hz, paper-tracking-1hz and three seeds of the default ``tracking`` scenario.
+Stage 1 is a grid; stage 2 a random search (log-uniform perturbations) around the best
+feasible grid points. Every candidate runs through the one evaluation
+(:func:`baselines.benchmark.evaluation.evaluate`, the env at dt = 10 ms) on **validation
+episodes only**: ``tracking`` with the seeds ``validation_seeds(n, offset=SMC_TUNING_OFFSET)``
+(:mod:`baselines.benchmark.seeds`; n = 40 by default, seeds 1,100,000..1,100,039). Nothing is
+chosen on benchmark seeds: the paper conditions (paper-regulation, paper-tracking-*) are
+benchmark episodes, so they are left out of the search and only shown as a check after it.
 The paper gains are ``baselines.controllers.smc.PAPER_GAINS``.
 
-Objective (lower is better): the geometric mean over those episodes of
+Objective (lower is better): the geometric mean over the episodes of
 RMSE(e1, t ≥ 2 s) / the same for the paper gains. This window is the objective's own
 (:data:`OBJECTIVE_FROM`): it counts the end of the transient as well as the steady error.
-Constraints on every episode, relative to the paper gains on the same episode: no
-termination; the steady RMSE (``e1_rmse_after``, over the package's steady window
-t ≥ STEADY_FROM = 5 s) not larger (a gain set must not buy a fast transient with steady accuracy); RMS torque
-≤ 1.2×; total variation of u per second (chattering) ≤ 2×; fraction of steps at the torque
-limit ≤ the paper's + 0.01. (Ranking by the steady RMSE alone, tried first, picks a steep
-surface, p ≈ 12, whose σ(x0) is so large that reaching takes seconds: its RMSE after 2 s is
-worse than the paper's on regulation.)
+Constraints, each on the per-episode ratio to the paper gains on the same episode, taken at
+the :data:`CONSTRAINT_QUANTILE` (0.9) quantile over the episodes: a per-episode bound on 40
+random episodes would let the single most unusual one veto a candidate, a median would hide a
+cost paid on a quarter of them; at 0.9 at most ~4 of 40 episodes may exceed a bound:
 
-The winner is then checked on held-out episodes (`tracking` seeds 100-119, the A = 0.5 rad
-paper references) and at a 1 ms period.
+* the steady RMSE (``e1_rmse_after``, over the package's steady window t ≥ STEADY_FROM = 5 s)
+  ≤ 1× (a gain set must not buy a fast transient with steady accuracy);
+* RMS torque ≤ 1.2×; total variation of u per second (chattering) ≤ 2×;
+* the fraction of steps at the torque limit ≤ the paper's + 0.01;
+
+and on **every** episode: no failure (diverged, or lost track by the benchmark's rule,
+steady RMSE of e1 > ``LOST_TRACK_RMSE``). (Ranking by the steady RMSE alone, tried first,
+picks a steep surface, p ≈ 12, whose σ(x0) is so large that reaching takes seconds.)
+
+The winner is then checked on held-out validation episodes (``tracking``,
+``validation_seeds(100, offset=SMC_TUNING_OFFSET + 10_000)``) at 10 ms and 1 ms, and, as a
+check only, on the paper conditions.
 
 Usage::
 
-    python scripts/tune_smc.py --out docs/results           # ~1-2 min on 2 cores
+    OMP_NUM_THREADS=1 python scripts/tune_smc.py --out docs/results   # ~5 min on 2 cores
     python scripts/tune_smc.py --out /tmp/tune --quick       # a coarse grid, seconds
 
 Writes ``smc_tuning.json`` and ``smc_tuning.md`` in ``--out`` and prints the winning gains,
@@ -59,11 +69,11 @@ from tqdm import tqdm
 
 from baselines import results as result_files
 from baselines.benchmark.conditions import Condition
-from baselines.benchmark.evaluation import STEADY_FROM, evaluate
+from baselines.benchmark.evaluation import LOST_TRACK_RMSE, STEADY_FROM, evaluate
 from baselines.benchmark.metrics import time_rms
+from baselines.benchmark.seeds import SMC_TUNING_OFFSET, validation_seeds
 from baselines.controllers.smc import PAPER_GAINS, SlidingModeController
 from baselines.reporting import format_number
-from flexjoint_gym.scenarios import paper_tracking
 
 #: The paper's gains (PAPER_GAINS) as a candidate: α = (27, 27, 9) = (s + 3)³.
 PAPER = {
@@ -74,15 +84,23 @@ PAPER = {
 }
 
 GRID = {
-    "p": [2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 12.0, 15.0],
-    "epsilon": [0.25, 0.5, 1.0, 2.0, 4.0],
-    "delta": [0.0, 1.0, 5.0, 10.0, 20.0, 40.0, 60.0, 80.0, 100.0, 130.0],
-    "rho": [1.0, 20.0],
+    "p": [3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 10.0, 12.0],
+    "epsilon": [0.25, 0.5, 1.0, 2.0],
+    "delta": [0.0, 5.0, 10.0, 20.0, 40.0, 80.0],
+    "rho": [1.0, 10.0, 30.0],
 }
 QUICK_GRID = {"p": [3.0, 5.0, 7.0], "epsilon": [0.5, 2.0], "delta": [1.0, 40.0, 80.0], "rho": [1.0]}
 
+#: Tuning episodes of ``tracking`` (validation seeds from SMC_TUNING_OFFSET).
+N_TUNING_EPISODES = 40
+#: Held-out validation episodes of ``tracking`` for the check after the choice, from this offset.
+HELD_OUT_OFFSET = SMC_TUNING_OFFSET + 10_000
+N_HELD_OUT_EPISODES = 100
 #: The objective's window [s]: the RMSE of e1 over t ≥ this (the end of the transient counts).
 OBJECTIVE_FROM = 2.0
+#: The constraints bound this quantile, over the episodes, of the per-episode ratio to the paper gains.
+CONSTRAINT_QUANTILE = 0.9
+STEADY_FACTOR = 1.0
 RMS_FACTOR = 1.2
 TV_FACTOR = 2.0
 SATURATION_SLACK = 0.01
@@ -100,28 +118,22 @@ def gains_of(c: dict) -> dict:
 
 @dataclass(frozen=True)
 class EpisodeSpec:
-    """One tuning episode: a scenario (name or Scenario), a seed, and a label."""
+    """One episode: a scenario (name or Scenario), a seed, and a label."""
 
     label: str
     scenario: object
     seed: int
 
 
-def tuning_episodes(tracking_seeds: list[int]) -> list[EpisodeSpec]:
-    eps = [
-        EpisodeSpec("paper-regulation", "paper-regulation", 0),
-        EpisodeSpec("paper-tracking-0.5hz", "paper-tracking-0.5hz", 0),
-        EpisodeSpec("paper-tracking-1hz", "paper-tracking-1hz", 0),
-    ]
-    return eps + [EpisodeSpec(f"tracking/seed={s}", "tracking", s) for s in tracking_seeds]
+def tracking_episodes(n: int, offset: int) -> list[EpisodeSpec]:
+    """``n`` validation episodes of ``tracking``: ``validation_seeds(n, offset)``."""
+    return [EpisodeSpec(f"tracking/seed={s}", "tracking", s) for s in validation_seeds(n, offset=offset)]
 
 
-def validation_episodes() -> list[EpisodeSpec]:
-    eps = [
-        EpisodeSpec("paper-tracking-0.5hz-A0.5", paper_tracking(0.5, amplitude=0.5), 0),
-        EpisodeSpec("paper-tracking-1hz-A0.5", paper_tracking(1.0, amplitude=0.5), 0),
-    ]
-    return eps + [EpisodeSpec(f"tracking/seed={s}", "tracking", s) for s in range(100, 120)]
+def paper_episodes() -> list[EpisodeSpec]:
+    """The deterministic paper conditions: benchmark episodes, shown as a check only."""
+    names = ("paper-regulation", "paper-tracking-0.5hz", "paper-tracking-1hz")
+    return [EpisodeSpec(name, name, 0) for name in names]
 
 
 def _finite_or_inf(v: float) -> float:
@@ -135,6 +147,7 @@ def episode_row(label: str, episode) -> dict:
         objective_rmse = time_rms(traj.t, traj.e1, OBJECTIVE_FROM)
     return {
         "episode": label,
+        "e1_rmse": _finite_or_inf(m.e1_rmse),
         "e1_rmse_after": _finite_or_inf(m.e1_rmse_after),
         "objective_rmse": _finite_or_inf(objective_rmse),
         "steady_amplitude": m.steady_amplitude,
@@ -144,6 +157,7 @@ def episode_row(label: str, episode) -> dict:
         "torque_tv_rate": m.torque_tv_rate,
         "saturation_fraction": m.saturation_fraction,
         "terminated": episode.diverged,
+        "lost_track": episode.lost_track,
         "sigma_stays": m.sigma_stays,
         "sigma_inside_fraction": m.sigma_inside_fraction,
     }
@@ -159,7 +173,8 @@ class Evaluator:
         for i, ep in enumerate(episodes):
             key = hash(ep.scenario) if isinstance(ep.scenario, str) else id(ep.scenario)
             if key not in groups:
-                groups[key] = (Condition(ep.label, ep.scenario).with_env(ep.label, dt=dt), [])
+                name = ep.scenario if isinstance(ep.scenario, str) else ep.label
+                groups[key] = (Condition(name, ep.scenario).with_env(name, dt=dt), [])
             groups[key][1].append(i)
         self._groups = list(groups.values())
 
@@ -174,32 +189,47 @@ class Evaluator:
         return rows
 
 
+def _ratio(a: float, b: float) -> float:
+    with np.errstate(all="ignore"):
+        r = np.float64(a) / np.float64(b)
+    return float(r) if math.isfinite(r) else math.inf
+
+
 def score(rows: list[dict], baseline: list[dict]) -> dict:
-    """Objective and constraint checks of a candidate's rows against the paper gains' rows."""
-    ratios, worst_rms, worst_tv, violations = [], 0.0, 0.0, []
-    for r, b in zip(rows, baseline, strict=True):
-        ratio = r["objective_rmse"] / b["objective_rmse"]
-        ratios.append(ratio if math.isfinite(ratio) else 1e12)
-        if not r["e1_rmse_after"] <= b["e1_rmse_after"]:
-            violations.append(f"{r['episode']}: steady RMSE ×{r['e1_rmse_after'] / b['e1_rmse_after']:.2f}")
-        rms_ratio = r["torque_rms"] / b["torque_rms"]
-        tv_ratio = r["torque_tv_rate"] / b["torque_tv_rate"]
-        rms_ratio = rms_ratio if math.isfinite(rms_ratio) else math.inf
-        tv_ratio = tv_ratio if math.isfinite(tv_ratio) else math.inf
-        worst_rms, worst_tv = max(worst_rms, rms_ratio), max(worst_tv, tv_ratio)
-        if r["terminated"]:
-            violations.append(f"{r['episode']}: terminated")
-        if rms_ratio > RMS_FACTOR:
-            violations.append(f"{r['episode']}: RMS torque ×{rms_ratio:.2f}")
-        if tv_ratio > TV_FACTOR:
-            violations.append(f"{r['episode']}: TV ×{tv_ratio:.2f}")
-        if r["saturation_fraction"] > b["saturation_fraction"] + SATURATION_SLACK:
-            violations.append(f"{r['episode']}: at the torque limit {100 * r['saturation_fraction']:.1f}% of steps")
-    objective = float(np.exp(np.mean(np.log(np.maximum(ratios, 1e-300)))))
+    """Objective and constraint checks of a candidate's rows against the paper gains' rows.
+
+    The ratio constraints bound the CONSTRAINT_QUANTILE quantile over the episodes; failures
+    (diverged or lost track) are not allowed on any episode.
+    """
+    pairs = list(zip(rows, baseline, strict=True))
+    objective_ratios = [min(_ratio(r["objective_rmse"], b["objective_rmse"]), 1e12) for r, b in pairs]
+    q = CONSTRAINT_QUANTILE
+
+    def quantile(values: list[float]) -> float:
+        return float(np.quantile(values, q))
+
+    steady = quantile([_ratio(r["e1_rmse_after"], b["e1_rmse_after"]) for r, b in pairs])
+    rms = quantile([_ratio(r["torque_rms"], b["torque_rms"]) for r, b in pairs])
+    tv = quantile([_ratio(r["torque_tv_rate"], b["torque_tv_rate"]) for r, b in pairs])
+    saturation = quantile([r["saturation_fraction"] - b["saturation_fraction"] for r, b in pairs])
+    violations = [f"{r['episode']}: diverged" for r in rows if r["terminated"]]
+    violations += [f"{r['episode']}: lost track" for r in rows if r["lost_track"]]
+    if not steady <= STEADY_FACTOR:
+        violations.append(f"q{q:g} steady RMSE ×{steady:.2f}")
+    if not rms <= RMS_FACTOR:
+        violations.append(f"q{q:g} RMS torque ×{rms:.2f}")
+    if not tv <= TV_FACTOR:
+        violations.append(f"q{q:g} TV ×{tv:.2f}")
+    if not saturation <= SATURATION_SLACK:
+        violations.append(f"q{q:g} torque-limit fraction +{saturation:.3f}")
+    objective = float(np.exp(np.mean(np.log(np.maximum(objective_ratios, 1e-300)))))
     return {
         "objective": objective,
-        "worst_rms_ratio": worst_rms,
-        "worst_tv_ratio": worst_tv,
+        "steady_ratio_q": steady,
+        "rms_ratio_q": rms,
+        "tv_ratio_q": tv,
+        "saturation_excess_q": saturation,
+        "n_failed": sum(bool(r["terminated"] or r["lost_track"]) for r in rows),
         "feasible": not violations,
         "violations": violations,
     }
@@ -236,19 +266,40 @@ def _fmt(v: float, digits: int = 3) -> str:
     return format_number(v, digits)
 
 
-def _summary(rows: list[dict]) -> dict:
+def summary(rows: list[dict]) -> dict:
+    """Medians over the episodes that did not fail, the 90% quantile of the steady RMSE, and the failures."""
+    ok = [r for r in rows if not (r["terminated"] or r["lost_track"])]
+
+    def med(key: str) -> float:
+        return float(np.median([r[key] for r in ok])) if ok else math.nan
+
     return {
-        "mean_objective_rmse": float(np.mean([r["objective_rmse"] for r in rows])),
-        "mean_steady_rmse": float(np.mean([r["e1_rmse_after"] for r in rows])),
-        "max_steady_rmse": float(np.max([r["e1_rmse_after"] for r in rows])),
-        "mean_torque_rms": float(np.mean([r["torque_rms"] for r in rows])),
-        "mean_tv_rate": float(np.mean([r["torque_tv_rate"] for r in rows])),
-        "terminated": int(sum(r["terminated"] for r in rows)),
+        "episodes": len(rows),
+        "median_objective_rmse": med("objective_rmse"),
+        "median_e1_rmse": med("e1_rmse"),
+        "median_steady_rmse": med("e1_rmse_after"),
+        "q90_steady_rmse": float(np.quantile([r["e1_rmse_after"] for r in ok], 0.9)) if ok else math.nan,
+        "median_torque_rms": med("torque_rms"),
+        "median_tv_rate": med("torque_tv_rate"),
+        "diverged": int(sum(r["terminated"] for r in rows)),
+        "lost_track": int(sum(r["lost_track"] for r in rows)),
     }
+
+
+def _constraints_text(cfg: dict) -> str:
+    c = cfg["constraints"]
+    return (
+        f"Constraints, each on the {c['quantile']:g} quantile over the episodes of the per-episode ratio to the "
+        f"paper gains: steady RMSE(e1) over t ≥ {cfg['steady_from']:g} s ≤ {c['steady_factor']:g}×, RMS torque ≤ "
+        f"{c['rms_factor']:g}×, TV of u per second ≤ {c['tv_factor']:g}×, torque-limit fraction ≤ the paper's + "
+        f"{c['saturation_slack']:g}; and on every episode: no failure (diverged, or lost track: steady RMSE of "
+        f"e1 > {c['lost_track_rmse']:g} rad)."
+    )
 
 
 def markdown(report: dict) -> str:
     cfg = report["config"]
+    seeds = cfg["tuning_seeds"]
     lines = [
         "# SMC gains tuned for a 10 ms control period",
         "",
@@ -258,69 +309,68 @@ def markdown(report: dict) -> str:
         "K = Γ/ε + δ is the decay rate of σ "
         f"inside the layer. Stage 1: the grid {cfg['grid']}; stage 2: {cfg['n_random']} random perturbations "
         f"of the best {cfg['n_seeds_for_random']} feasible grid points. Episodes (dt = {cfg['dt'] * 1e3:g} ms, through "
-        f"`evaluate`): {', '.join(cfg['episodes'])}.",
+        f"`evaluate`): {len(seeds)} validation episodes of `tracking`, seeds {seeds[0]}..{seeds[-1]} "
+        "(`validation_seeds(n, offset=SMC_TUNING_OFFSET)`). No benchmark episode (seed < 1,000,000, or a "
+        "paper condition) is used in the search.",
         "",
-        f"Objective: geometric mean over the episodes of RMSE(e1) over t ≥ {OBJECTIVE_FROM:g} s relative to the "
-        f"paper gains (paper = 1). Constraints on every episode: no termination, steady RMSE(e1) over "
-        f"t ≥ {STEADY_FROM:g} s not above the paper gains', RMS torque ≤ {RMS_FACTOR:g}× "
-        f"and TV of u per second ≤ {TV_FACTOR:g}× the paper gains', torque-limit fraction ≤ paper's + "
-        f"{SATURATION_SLACK:g}.",
+        f"Objective: geometric mean over the episodes of RMSE(e1) over t ≥ {cfg['objective_from']:g} s relative to "
+        f"the paper gains (paper = 1). {_constraints_text(cfg)}",
         "",
         "## Paper gains and tuned gains",
         "",
-        "| gains | α | ε | δ | ρ | Γ | K = Γ/ε + δ [1/s] | K·Ts | objective |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| gains | α | ε | δ | ρ | Γ | K = Γ/ε + δ [1/s] | K·Ts | objective "
+        f"| q{cfg['constraints']['quantile']:g} ratios: steady RMSE, RMS torque, TV |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name in ("paper", "tuned"):
         c = report[name]
+        ratios = (
+            f"{_fmt(c['steady_ratio_q'])}, {_fmt(c['rms_ratio_q'])}, {_fmt(c['tv_ratio_q'])}"
+            if "steady_ratio_q" in c
+            else "1, 1, 1"
+        )
         lines.append(
             f"| {name} | ({', '.join(_fmt(a, 4) for a in c['alpha'])}) | {_fmt(c['epsilon'])} | {_fmt(c['delta'])} "
             f"| {_fmt(c['rho'])} | {_fmt(c['Gamma'], 4)} | {_fmt(c['K'])} | {_fmt(c['K_Ts'])} "
-            f"| {_fmt(c.get('objective', 1.0))} |"
+            f"| {_fmt(c.get('objective', 1.0))} | {ratios} |"
         )
     lines += [
         "",
-        "## Per episode, paper gains → tuned gains (dt = 10 ms)",
+        "## Summaries, paper gains and tuned gains",
         "",
-        f"| episode | steady RMSE e1, t ≥ {STEADY_FROM:g} s [rad] | RMSE e1, t ≥ {OBJECTIVE_FROM:g} s [rad] "
-        "| steady amplitude [rad] | RMS torque [N·m] "
-        "| TV of u [N·m/s] | σ stays in layer |",
-        "|---|---|---|---|---|---|---|",
+        "Medians over the episodes that did not fail. The tuning episodes are those of the search; the held-out "
+        "validation episodes were not used in it.",
+        "",
+        f"| set | gains | episodes | median RMSE e1, t ≥ {cfg['objective_from']:g} s [rad] | median RMSE e1 [rad] "
+        "| median steady RMSE e1 [rad] | 0.9 quantile steady RMSE e1 [rad] "
+        "| median RMS torque [N·m] | median TV of u [N·m/s] | diverged | lost track |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for b, r in zip(report["paper"]["rows"], report["tuned"]["rows"], strict=True):
-        lines.append(
-            f"| {r['episode']} | {_fmt(b['e1_rmse_after'])} → {_fmt(r['e1_rmse_after'])} "
-            f"| {_fmt(b['objective_rmse'])} → {_fmt(r['objective_rmse'])} "
-            f"| {_fmt(b['steady_amplitude'])} → {_fmt(r['steady_amplitude'])} "
-            f"| {_fmt(b['torque_rms'])} → {_fmt(r['torque_rms'])} "
-            f"| {_fmt(b['torque_tv_rate'])} → {_fmt(r['torque_tv_rate'])} "
-            f"| {b['sigma_stays']} → {r['sigma_stays']} |"
-        )
-    lines += [
-        "",
-        "## Held-out check",
-        "",
-        "Episodes not used in the search (`tracking` seeds 100-119 and the A = 0.5 rad paper references at "
-        "0.5 and 1 Hz), and the same gains at a 1 ms period.",
-        "",
-        f"| set | gains | mean RMSE e1, t ≥ {OBJECTIVE_FROM:g} s [rad] | mean steady RMSE e1 [rad] "
-        "| max steady RMSE e1 [rad] "
-        "| mean RMS torque [N·m] | mean TV of u [N·m/s] | terminated |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    for set_name, by_gains in report["validation"].items():
+    for set_name, by_gains in report["checks"].items():
         for g, s in by_gains.items():
             lines.append(
-                f"| {set_name} | {g} | {_fmt(s['mean_objective_rmse'])} | {_fmt(s['mean_steady_rmse'])} "
-                f"| {_fmt(s['max_steady_rmse'])} "
-                f"| {_fmt(s['mean_torque_rms'])} | {_fmt(s['mean_tv_rate'])} | {s['terminated']} |"
+                f"| {set_name} | {g} | {s['episodes']} | {_fmt(s['median_objective_rmse'])} "
+                f"| {_fmt(s['median_e1_rmse'])} | {_fmt(s['median_steady_rmse'])} | {_fmt(s['q90_steady_rmse'])} "
+                f"| {_fmt(s['median_torque_rms'])} | {_fmt(s['median_tv_rate'])} | {s['diverged']} "
+                f"| {s['lost_track']} |"
             )
     lines += [
         "",
+        "## The paper conditions, paper gains → tuned gains (dt = 10 ms; a check only)",
+        "",
+        "Benchmark episodes (deterministic), never used to choose; shown because the docs quote them.",
+        "",
+        *_episode_table(report["paper_conditions"]["paper"], report["paper_conditions"]["tuned"]),
+        "",
+        "## Per tuning episode, paper gains → tuned gains (dt = 10 ms)",
+        "",
+        *_episode_table(report["paper"]["rows"], report["tuned"]["rows"]),
+        "",
         "## Search: the 25 best feasible candidates and the 10 best infeasible ones",
         "",
-        "| rank | p | ε | δ | ρ | K·Ts | objective | worst RMS ratio | worst TV ratio | feasible |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        f"| rank | p | ε | δ | ρ | K·Ts | objective | q{cfg['constraints']['quantile']:g} steady ratio "
+        "| RMS ratio | TV ratio | feasible |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     cands = report["candidates"]
     feasible = [c for c in cands if c["feasible"]][:25]
@@ -329,39 +379,65 @@ def markdown(report: dict) -> str:
         rank = str(i + 1) if c["feasible"] else "–"
         lines.append(
             f"| {rank} | {_fmt(c['p'])} | {_fmt(c['epsilon'])} | {_fmt(c['delta'])} | {_fmt(c['rho'])} "
-            f"| {_fmt(c['K_Ts'])} | {_fmt(c['objective'])} | {_fmt(c['worst_rms_ratio'])} "
-            f"| {_fmt(c['worst_tv_ratio'])} | {'yes' if c['feasible'] else 'no: ' + '; '.join(c['violations'][:2])} |"
+            f"| {_fmt(c['K_Ts'])} | {_fmt(c['objective'])} | {_fmt(c['steady_ratio_q'])} | {_fmt(c['rms_ratio_q'])} "
+            f"| {_fmt(c['tv_ratio_q'])} | {'yes' if c['feasible'] else 'no: ' + '; '.join(c['violations'][:2])} |"
         )
     n_feasible = sum(c["feasible"] for c in cands)
-    n_unstable = sum(any("terminated" in v for v in c["violations"]) for c in cands)
+    n_failing = sum(c["n_failed"] > 0 for c in cands)
     lines += [
         "",
-        f"{n_feasible} of {len(cands)} candidates are feasible; {n_unstable} terminate on some episode.",
+        f"{n_feasible} of {len(cands)} candidates are feasible; {n_failing} fail (diverge or lose track) "
+        "on some episode.",
         "",
     ]
     return "\n".join(lines)
+
+
+def _episode_table(baseline: list[dict], tuned: list[dict]) -> list[str]:
+    lines = [
+        f"| episode | steady RMSE e1, t ≥ {STEADY_FROM:g} s [rad] | RMSE e1, t ≥ {OBJECTIVE_FROM:g} s [rad] "
+        "| steady amplitude [rad] | RMS torque [N·m] | TV of u [N·m/s] | σ stays in layer |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for b, r in zip(baseline, tuned, strict=True):
+        lines.append(
+            f"| {r['episode']} | {_fmt(b['e1_rmse_after'])} → {_fmt(r['e1_rmse_after'])} "
+            f"| {_fmt(b['objective_rmse'])} → {_fmt(r['objective_rmse'])} "
+            f"| {_fmt(b['steady_amplitude'])} → {_fmt(r['steady_amplitude'])} "
+            f"| {_fmt(b['torque_rms'])} → {_fmt(r['torque_rms'])} "
+            f"| {_fmt(b['torque_tv_rate'])} → {_fmt(r['torque_tv_rate'])} "
+            f"| {b['sigma_stays']} → {r['sigma_stays']} |"
+        )
+    return lines
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, default=Path("docs/results"), help="output directory")
     parser.add_argument("--dt", type=float, default=0.01, help="control period [s] (default 0.01)")
-    parser.add_argument("--tracking-seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument(
+        "--episodes",
+        type=int,
+        default=N_TUNING_EPISODES,
+        help=f"validation episodes of tracking to tune on (default {N_TUNING_EPISODES})",
+    )
     parser.add_argument("--n-random", type=int, default=160, help="stage-2 random candidates")
     parser.add_argument("--seed", type=int, default=0, help="seed of the stage-2 random search")
-    parser.add_argument("--quick", action="store_true", help="coarse grid and few random candidates")
+    parser.add_argument("--quick", action="store_true", help="coarse grid, few random candidates and episodes")
     args = parser.parse_args(argv)
     grid = QUICK_GRID if args.quick else GRID
     n_random = 8 if args.quick else args.n_random
+    n_held_out = 10 if args.quick else N_HELD_OUT_EPISODES
     n_seeds_for_random = 5
     start = time.perf_counter()
 
-    evaluator = Evaluator(tuning_episodes(args.tracking_seeds), args.dt)
+    tuning = tracking_episodes(args.episodes, SMC_TUNING_OFFSET)
+    evaluator = Evaluator(tuning, args.dt)
     baseline = evaluator.run(PAPER)
     grid_cands = [dict(zip(grid, values, strict=True)) for values in itertools.product(*grid.values())]
     results: dict[tuple, dict] = {}
 
-    def evaluate(cands: list[dict], desc: str) -> None:
+    def search(cands: list[dict], desc: str) -> None:
         for c in tqdm(cands, desc=desc, unit="cand", file=sys.stderr, mininterval=1.0):
             key = tuple(sorted(c.items()))
             if key in results:
@@ -369,12 +445,12 @@ def main(argv: list[str] | None = None) -> int:
             rows = evaluator.run(c)
             results[key] = {**describe(c, args.dt), **score(rows, baseline), "rows": rows}
 
-    evaluate(grid_cands, "grid")
+    search(grid_cands, "grid")
     ranked = sorted(results.values(), key=lambda r: (not r["feasible"], r["objective"]))
     seeds = [{k: r[k] for k in ("p", "epsilon", "delta", "rho")} for r in ranked if r["feasible"]][:n_seeds_for_random]
     rng = np.random.default_rng(args.seed)
     if seeds:
-        evaluate(random_neighbours(seeds, n_random, rng), "random")
+        search(random_neighbours(seeds, n_random, rng), "random")
     ranked = sorted(results.values(), key=lambda r: (not r["feasible"], r["objective"]))
     winner = ranked[0]
     if not winner["feasible"]:
@@ -382,15 +458,20 @@ def main(argv: list[str] | None = None) -> int:
         winner = {**describe(PAPER, args.dt), **score(baseline, baseline), "rows": baseline}
     tuned = {k: winner[k] for k in ("p", "epsilon", "delta", "rho")}
 
-    validation: dict[str, dict] = {}
-    checks = [
-        (f"held-out, dt = {args.dt * 1e3:g} ms", validation_episodes(), args.dt),
-        ("tuning episodes, dt = 1 ms", tuning_episodes(args.tracking_seeds), 0.001),
-        ("held-out, dt = 1 ms", validation_episodes(), 0.001),
-    ]
-    for name, episodes, dt in tqdm(checks, desc="validation", file=sys.stderr):
-        ev = Evaluator(episodes, dt)
-        validation[name] = {"paper": _summary(ev.run(PAPER)), "tuned": _summary(ev.run(tuned))}
+    # Checks after the choice: nothing below feeds back into it.
+    held_out = tracking_episodes(n_held_out, HELD_OUT_OFFSET)
+    checks: dict[str, dict] = {
+        f"tuning episodes, dt = {args.dt * 1e3:g} ms": {"paper": summary(baseline), "tuned": summary(winner["rows"])}
+    }
+    for name, dt in tqdm(
+        [(f"held-out validation, dt = {args.dt * 1e3:g} ms", args.dt), ("held-out validation, dt = 1 ms", 0.001)],
+        desc="checks",
+        file=sys.stderr,
+    ):
+        ev = Evaluator(held_out, dt)
+        checks[name] = {"paper": summary(ev.run(PAPER)), "tuned": summary(ev.run(tuned))}
+    ev = Evaluator(paper_episodes(), args.dt)
+    paper_conditions = {"paper": ev.run(PAPER), "tuned": ev.run(tuned)}
 
     seconds = time.perf_counter() - start
     command = "python scripts/tune_smc.py" + (" " + " ".join(argv if argv is not None else sys.argv[1:])).rstrip()
@@ -402,21 +483,35 @@ def main(argv: list[str] | None = None) -> int:
             "n_random": n_random,
             "n_seeds_for_random": n_seeds_for_random,
             "random_seed": args.seed,
-            "episodes": [ep.label for ep in evaluator.episodes],
+            "scenario": "tracking",
+            "tuning_seeds": [ep.seed for ep in tuning],
+            "held_out_seeds": [ep.seed for ep in held_out],
             "objective_from": OBJECTIVE_FROM,
             "steady_from": STEADY_FROM,
             "beta": SlidingModeController().beta,
             "disturbance_bound": SlidingModeController().disturbance_bound,
-            "constraints": {"rms_factor": RMS_FACTOR, "tv_factor": TV_FACTOR, "saturation_slack": SATURATION_SLACK},
+            "constraints": {
+                "quantile": CONSTRAINT_QUANTILE,
+                "steady_factor": STEADY_FACTOR,
+                "rms_factor": RMS_FACTOR,
+                "tv_factor": TV_FACTOR,
+                "saturation_slack": SATURATION_SLACK,
+                "lost_track_rmse": LOST_TRACK_RMSE,
+            },
             "n_candidates": len(results),
             "seconds": seconds,
             "python": platform.python_version(),
         },
         "paper": {**describe(PAPER, args.dt), "objective": 1.0, "rows": baseline},
-        "tuned": {**describe(tuned, args.dt), "objective": winner["objective"], "rows": winner["rows"]},
-        "validation": validation,
-        # every candidate's gains and score; the per-episode rows only for the best 25
-        "candidates": [c if i < 25 else {k: v for k, v in c.items() if k != "rows"} for i, c in enumerate(ranked)],
+        "tuned": {
+            **describe(tuned, args.dt),
+            **{k: winner[k] for k in ("objective", "steady_ratio_q", "rms_ratio_q", "tv_ratio_q")},
+            "rows": winner["rows"],
+        },
+        "checks": checks,
+        "paper_conditions": paper_conditions,
+        # every candidate's gains and score; the per-episode rows only for the best 5
+        "candidates": [c if i < 5 else {k: v for k, v in c.items() if k != "rows"} for i, c in enumerate(ranked)],
     }
     result_files.write_json(args.out / "smc_tuning.json", report, indent=1)
     result_files.write_atomic(args.out / "smc_tuning.md", markdown(report))

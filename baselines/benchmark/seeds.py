@@ -47,6 +47,9 @@ MAX_TRAINING_COPIES = 4096
 #: Seeds of :func:`validation_seeds` for the manifest's evaluation start here, apart from
 #: those of ``select_best`` (which start at VALIDATION_START).
 MANIFEST_VALIDATION_OFFSET = 500_000
+#: ``scripts/tune_smc.py`` chooses ``TUNED_10MS_GAINS`` on ``validation_seeds(n, offset=SMC_TUNING_OFFSET)``
+#: and checks the winner on the held-out block ``validation_seeds(100, offset=SMC_TUNING_OFFSET + 10_000)``.
+SMC_TUNING_OFFSET = 100_000
 
 
 class SeedSet(ChoiceEnum):

@@ -60,21 +60,26 @@ __all__ = ["PAPER_GAINS", "TUNED_10MS_GAINS", "SlidingModeController", "Switchin
 #: The paper's gains (Section 4; docs/ERRATA.md, "The paper's settings"): the constructor's defaults.
 PAPER_GAINS = MappingProxyType({"alpha": (27.0, 27.0, 9.0), "epsilon": 0.5, "delta": 1.0, "rho": 1.0})
 
-_TUNED_10MS_POLE = 7.32  # the surface (s + p)³, p in 1/s
+_TUNED_10MS_POLE = 8.92  # the surface (s + p)³, p in 1/s
 #: Gains tuned for the environment's default 10 ms control period (sat switching, D = 0.4 and
-#: β = k/I + 0.1 as in the paper), chosen by ``python scripts/tune_smc.py --out docs/results``
-#: (the search, its objective and constraints are in docs/results/smc_tuning.md): among 1060
-#: candidates (α = (p³, 3p², 3p), ε, δ, ρ), the lowest RMSE of e1 after 2 s relative to the
-#: paper gains, over paper-regulation, paper-tracking-0.5hz, -1hz and 3 seeds of ``tracking``,
-#: with RMS torque ≤ 1.2×, total variation of u ≤ 2× and steady RMSE ≤ 1× the paper gains' on
-#: every episode. At 10 ms it lowers the steady error about tenfold (1 Hz: amplitude 0.20 → 0.023
-#: rad). Inside the layer σ decays at K = Γ/ε + δ = 105 /s, K·Ts = 1.05 < 2 (docs/ERRATA.md, "Sampled data").
+#: β = k/I + 0.1 as in the paper), chosen by ``OMP_NUM_THREADS=1 python scripts/tune_smc.py --out
+#: docs/results`` on validation episodes only: 40 of ``tracking``, seeds
+#: ``validation_seeds(40, offset=SMC_TUNING_OFFSET)`` = 1,100,000..1,100,039
+#: (baselines.benchmark.seeds; no benchmark seed and no paper condition is used). Among 736
+#: candidates (α = (p³, 3p², 3p), ε, δ, ρ), the lowest geometric mean of RMSE(e1, t ≥ 2 s)
+#: relative to the paper gains, with, at the 0.9 quantile over the episodes of the per-episode
+#: ratio to the paper gains, steady RMSE ≤ 1×, RMS torque ≤ 1.2×, total variation of u ≤ 2× and
+#: torque-limit fraction ≤ the paper's + 0.01, and no episode failed (diverged or lost track);
+#: the search, its figures and a held-out check are in docs/results/smc_tuning.md. On 100
+#: held-out validation episodes the median steady RMSE is 0.084 mrad against the paper gains'
+#: 2.9 mrad, at the same median RMS torque and 1.5× the median TV of u. Inside the layer σ decays
+#: at K = Γ/ε + δ = 158 /s, K·Ts = 1.58 < 2 (docs/ERRATA.md, "Sampled data").
 TUNED_10MS_GAINS = MappingProxyType(
     {
         "alpha": (_TUNED_10MS_POLE**3, 3.0 * _TUNED_10MS_POLE**2, 3.0 * _TUNED_10MS_POLE),
-        "epsilon": 0.665,
-        "delta": 5.77,
-        "rho": 25.9,
+        "epsilon": 0.433,
+        "delta": 3.61,
+        "rho": 26.8,
     }
 )
 
