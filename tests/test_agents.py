@@ -54,7 +54,11 @@ def test_shipped_agent_reaches_its_manifest_figures(name):
     assert isinstance(policy, AgentPolicy)
     expected = manifest["evaluation"]
     got = evaluation_record(policy, manifest["scenario"], expected["seeds"])
-    assert got == expected  # the same episodes, through the one evaluation: the same figures, exactly
+    # the same episodes through the one evaluation: the same counts and seeds, the same figures
+    # (to summation order: the evaluation's batching may change the last bits)
+    assert got.keys() == expected.keys()
+    for key, value in expected.items():
+        assert got[key] == (pytest.approx(value, rel=1e-9) if isinstance(value, float) else value), key
     action, state = policy.predict(np.zeros(9, np.float32))
     assert action.shape == (1,) and np.all(np.abs(action) <= 1.0) and state is not None
 
