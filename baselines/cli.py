@@ -1,6 +1,7 @@
-"""The ``flexjoint`` command: ``train`` an agent, ``compare`` every controller and agent.
+"""The ``flexjoint`` command: ``compare`` every controller and agent, ``train`` an agent, ``sweep`` many.
 
 flexjoint compare                      # the main job: SMC vs LQR vs FL vs RL, with tables and plots
+flexjoint sweep --algos ppo sac --seeds 0:5 --out sweeps/s1   # many runs on Ray Tune
 flexjoint train --algo sac --out runs/sac
 flexjoint train --resume runs/sac      # continue an interrupted run of your own
 python -m baselines.cli ...            # the same without the console script
@@ -87,7 +88,13 @@ def _call_train(train, args: argparse.Namespace, argv: Sequence[str]) -> dict:
 def _compare(args: argparse.Namespace, argv: Sequence[str]) -> int:
     from baselines.benchmark.compare import main as compare_main
 
-    return compare_main(args)
+    return compare_main(args, argv)
+
+
+def _sweep(args: argparse.Namespace, argv: Sequence[str]) -> int:
+    from baselines.rl.sweep import main as sweep_main
+
+    return sweep_main(args)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -143,6 +150,12 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("compare", help="benchmark every controller and agent on the scenario suite")
     add_arguments(c)
     c.set_defaults(func=_compare)
+
+    from baselines.rl.sweep import add_arguments as sweep_arguments
+
+    w = sub.add_parser("sweep", help="many training runs (algorithms x seeds, or an Optuna search) on Ray Tune")
+    sweep_arguments(w)
+    w.set_defaults(func=_sweep)
     return parser
 
 

@@ -103,8 +103,9 @@ def _bar_series(summary: Mapping[str, Any], policy: str, key: str, offset: float
         m = entry[key]
         xs.append(i + offset)
         ys.append(m["iqm"])
-        lo.append(max(0.0, m["iqm"] - m["ci95"][0]))
-        hi.append(max(0.0, m["ci95"][1] - m["iqm"]))
+        low, high = m["ci95"] or (m["iqm"], m["iqm"])  # a deterministic condition has no interval
+        lo.append(max(0.0, m["iqm"] - low))
+        hi.append(max(0.0, high - m["iqm"]))
     return xs, ys, lo, hi
 
 

@@ -194,7 +194,7 @@ def training_evaluation(manifests: list[dict[str, Any]]) -> str:
                 f"{seeds[0]}–{seeds[-1]}"
                 if seeds == list(range(seeds[0], seeds[-1] + 1))
                 else ", ".join(map(str, seeds)),
-                f"{e['terminated']}/{len(seeds)}",
+                f"{e['diverged']} + {e['lost_track']} / {len(seeds)}",
                 num(e["e1_rmse"]),
                 num(e["e1_rmse_after"]),
                 num(e["torque_rms"]),
@@ -205,7 +205,7 @@ def training_evaluation(manifests: list[dict[str, Any]]) -> str:
     header = [
         "agent",
         "seeds",
-        "terminated",
+        "failed (diverged + lost track)",
         "RMSE e1 [rad]",
         "steady RMSE e1 [rad]",
         "RMS torque [N·m]",

@@ -27,16 +27,17 @@ def episodes(condition: str, *eps: Episode) -> Episodes:
     return Episodes(eps, Condition(condition))
 
 
-def hand_results() -> dict[str, dict[str, Episodes]]:
-    """c1: "a" has the lowest RMSE but one diverged and one lost-track episode; b clearly beats c.
-    c2: b and c overlap."""
+def hand_results() -> dict[str, dict[str, list[Episodes]]]:
+    """c1: "a" has the lowest RMSE but one diverged and one lost-track episode; b clearly beats c
+    (each of b's episodes is 0.1 of c's on the same seed). c2: b and c, not separated (b is
+    below c on some seeds and above on others). One run each."""
     a = [episode(s, e, settling_time=math.inf if s == 0 else 2.0 + s) for s, e in enumerate([0.1, 0.2, 0.3, 0.4])]
     a += [episode(4, 1e6, diverged=True, settling_time=math.inf), episode(5, 3.0, lost=True)]
     b1 = [episode(s, e, torque_rms=math.nan) for s, e in enumerate([0.5, 0.6, 0.7, 0.8, 0.9])]
     c1 = [episode(s, e) for s, e in enumerate([5.0, 6.0, 7.0, 8.0, 9.0])]
     b2 = [episode(s, e) for s, e in enumerate([1.0, 2.0, 3.0, 4.0, 5.0])]
-    c2 = [episode(s, e) for s, e in enumerate([1.5, 2.5, 3.5, 4.5, 5.5])]
+    c2 = [episode(s, e) for s, e in enumerate([2.0, 1.0, 4.0, 3.0, 5.5])]
     return {
-        "c1": {"a": episodes("c1", *a), "b": episodes("c1", *b1), "c": episodes("c1", *c1)},
-        "c2": {"b": episodes("c2", *b2), "c": episodes("c2", *c2)},
+        "c1": {"a": [episodes("c1", *a)], "b": [episodes("c1", *b1)], "c": [episodes("c1", *c1)]},
+        "c2": {"b": [episodes("c2", *b2)], "c": [episodes("c2", *c2)]},
     }

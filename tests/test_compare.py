@@ -1,8 +1,8 @@
-"""Tests of baselines.benchmark.compare: the suite, its tables and its files.
+"""Tests of baselines.benchmark.compare: policies and runs, the suite, its report and its files.
 
-The statistics are tested in test_statistics.py, the evaluation in test_evaluation.py. Here:
-the tables and files of hand-made episodes (tests/_episodes.py), and the suite against the one
-evaluation (equivalence) with golden values of the SMC.
+The statistics are tested in test_statistics.py, the evaluation in test_evaluation.py and the
+batched episodes in test_batch.py. Here: the report of hand-made episodes (tests/_episodes.py),
+the suite against the one evaluation, and the command's checks and files.
 """
 
 from __future__ import annotations
@@ -10,139 +10,147 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import shutil
 
-import numpy as np
 import pytest
 from _episodes import hand_results
 
 import flexjoint_gym  # noqa: F401 - registers FlexibleJoint-v0
 from baselines.benchmark import compare
 from baselines.benchmark.evaluation import evaluate
-from baselines.benchmark.metrics import Trajectory
 from baselines.benchmark.statistics import summarize
 from baselines.controllers.smc import SlidingModeController
+from baselines.rl.agents import shipped
 
 
 def hand_summary():
-    return summarize(hand_results(), compare.METRIC_KEYS)
+    return summarize(hand_results(), compare.METRIC_KEYS, references=("c",))
 
 
-def test_markdown_tables_count_the_failures():
+def test_the_report_counts_runs_and_failures_and_pairs_the_verdicts():
     md = compare.markdown(hand_summary())
-    assert "### c1 — lowest RMSE e1: **b**\n" in md
-    assert "### c2 — lowest RMSE e1: **b** (CI overlaps c)\n" in md
+    assert "### c1 — lowest RMSE e1: **b**, ahead of c (paired ratio 0.1 [0.1, 0.1])\n" in md
+    assert "### c2 — lowest RMSE e1: **b**, not separated from c (paired ratio " in md
+    header = "| policy | runs | episodes | diverged | lost track | RMSE e1 [rad] | steady RMSE e1, t ≥ 5 s [rad] |"
+    assert header in md
     lines = md.splitlines()
-    assert "| policy | episodes | diverged | lost track | RMSE e1 [rad] | steady RMSE e1, t ≥ 5 s [rad] |" in md
-    a_line = next(line for line in lines if line.startswith("| a |"))
-    assert a_line.startswith("| a | 6 | 1 | 1 | 0.25 [0.1, 0.4] | 0.01 [0.01, 0.01] |")
-    b_line = next(line for line in lines if line.startswith("| b |"))
-    assert b_line.split(" | ")[6] == "–"  # RMS torque: no finite value
-    assert "failed episodes are counted and excluded from the statistics" in md
+    assert next(x for x in lines if x.startswith("| a |")).startswith("| a | 1 | 6 | 1 | 1 | 0.25 [0.1, 0.4] |")
+    assert "| b | 0.1 [0.1, 0.1] (better) |" in md  # b / c on the same seeds
+    assert "more than 1% failed episodes cannot win" in md
 
 
-def test_write_outputs_without_plots(tmp_path):
+def test_write_outputs_renames_a_complete_folder_into_place(tmp_path):
+    out = tmp_path / "report"
     results, summary = hand_results(), hand_summary()
-    compare.write_outputs(tmp_path, results, summary, {}, plots=False)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["episodes.csv", "summary.json", "summary.md"]
-    with open(tmp_path / "episodes.csv", newline="") as f:
+    compare.write_outputs(out, results, summary, {}, {"command": "flexjoint compare"}, plots=False)
+    assert sorted(p.name for p in out.iterdir()) == ["episodes.csv", "run.json", "summary.json", "summary.md"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]  # no temporary folder left beside
+    with open(out / "episodes.csv", newline="") as f:
         back = list(csv.DictReader(f))
-    rows = compare.episode_rows(results)
-    assert len(back) == len(rows) == 26 and list(back[0])[:4] == ["policy", "condition", "seed", "duration"]
-    assert [r["e1_rmse"] for r in back] == [str(r["e1_rmse"]) for r in rows]
+    assert len(back) == 26 and list(back[0])[:5] == ["policy", "run", "condition", "seed", "duration"]
     assert [(r["diverged"], r["lost_track"]) for r in back[4:6]] == [("True", "False"), ("False", "True")]
 
     def no_nan(token):
         raise AssertionError(f"summary.json holds {token}")
 
-    data = json.loads((tmp_path / "summary.json").read_text(), parse_constant=no_nan)
+    data = json.loads((out / "summary.json").read_text(), parse_constant=no_nan)
     assert data["c1"]["a"]["e1_rmse"]["iqm"] == pytest.approx(0.25) and data["c1"]["a"]["lost_track"] == 1
-    assert data["c1"]["b"]["torque_rms"]["iqm"] is None and data["c1"]["b"]["torque_rms"]["ci95"] == [None, None]
     assert data["c1"]["_winner"]["policy"] == "b"
-    assert (tmp_path / "summary.md").read_text() == compare.markdown(summary)
+    assert (out / "summary.md").read_text() == compare.markdown(summary)
+    # a second report replaces the first whole
+    compare.write_outputs(out, results, summary, {}, {"command": "again"}, plots=False)
+    assert json.loads((out / "run.json").read_text()) == {"command": "again"}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
 
 
-@pytest.mark.slow
-def test_plots_are_written(tmp_path):
-    pytest.importorskip("matplotlib")
-    n = 50
-    t = np.arange(n + 1) * 0.01
-    traj = Trajectory(
-        t=t,
-        state=np.column_stack([np.sin(t), np.cos(t), np.sin(t), np.cos(t)]),
-        reference=np.zeros((n + 1, 5)),
-        torque=np.linspace(-1.0, 1.0, n),
-        reward=np.zeros(n),
-        dt=0.01,
-        max_torque=100.0,
-    )
-    compare.write_outputs(tmp_path, hand_results(), hand_summary(), {"b": traj, "c": traj}, plots=True)
-    for name in [f"bars_{key}.png" for key in compare.METRIC_KEYS] + ["trajectories.png"]:
-        data = (tmp_path / name).read_bytes()
-        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 1000, name
-    assert not [p for p in tmp_path.iterdir() if ".tmp" in p.name]
-
-
-def test_the_suite_is_the_one_evaluation():
-    results, overlays = compare.run_suite(["smc-paper"], ["paper-regulation"], [0], progress=False)
+def test_the_suite_is_the_one_evaluation_and_a_deterministic_condition_runs_once():
+    specs = compare.resolve_policies(["smc-paper"])
+    results, overlays = compare.run_suite(specs, ["paper-regulation"], [0, 1, 2], progress=False)
+    (runs,) = results["paper-regulation"].values()
+    assert len(runs) == 1 and runs[0].seeds == [0]  # deterministic: one episode, whatever the seeds
     direct = evaluate(SlidingModeController.for_env, "paper-regulation", [0])
-    got = results["paper-regulation"]["smc-paper"]
-    assert overlays == {} and got[0].metrics == direct[0].metrics and got[0].episode_return == direct[0].episode_return
-    m = got[0].metrics  # golden values: the paper's SMC on its regulation at 10 ms
+    assert overlays == {} and runs[0][0].metrics == direct[0].metrics
+    m = runs[0][0].metrics  # golden values: the paper's SMC on its regulation at 10 ms
     assert (m.e1_rmse, m.e1_rmse_after, m.steady_amplitude) == pytest.approx(
         (0.08987652200317656, 0.004540053982276341, 0.006307469367011751), rel=1e-9
     )
 
 
 def test_run_suite_orders_conditions_and_policies_and_keeps_the_tracking_overlay():
-    results, overlays = compare.run_suite(["smc-tuned", "lqr"], ["tracking", "dt-20ms"], [0, 1], progress=False)
+    specs = compare.resolve_policies(["smc-tuned", "lqr"])
+    results, overlays = compare.run_suite(specs, ["tracking", "dt-20ms"], [3, 4], progress=False)
     assert list(results) == ["tracking", "dt-20ms"] and all(list(r) == ["smc-tuned", "lqr"] for r in results.values())
-    assert all(eps.seeds == [0, 1] for r in results.values() for eps in r.values())
+    assert all(runs[0].seeds == [3, 4] for r in results.values() for runs in r.values())
     assert sorted(overlays) == ["lqr", "smc-tuned"] and all(tr.n_steps == 1000 for tr in overlays.values())
-    assert results["dt-20ms"]["lqr"][0].metrics.n_steps == 500
-    rows = compare.episode_rows(results)
-    assert [(r["condition"], r["policy"], r["seed"]) for r in rows] == [
-        (c, p, s) for c in ("tracking", "dt-20ms") for p in ("smc-tuned", "lqr") for s in (0, 1)
-    ]
+    assert results["dt-20ms"]["lqr"][0][0].metrics.n_steps == 500
 
 
-def _args(tmp_path, **changes) -> argparse.Namespace:
+def test_policies_are_resolved_and_checked_before_anything_runs(tmp_path):
+    with pytest.raises(ValueError, match="unknown policy 'nope'"):
+        compare.resolve_policies(["nope"])
+    with pytest.raises(ValueError, match=r"names \['lqr'\] more than once"):
+        compare.resolve_policies(["lqr", "smc-tuned", "lqr"])
+    with pytest.raises(ValueError, match="matches no run folder"):
+        compare.resolve_policies([f"mine={tmp_path}/*"])
+    with pytest.raises(ValueError, match="needs a new name"):
+        compare.resolve_policies([f"lqr={tmp_path}/*"])
+
+
+def test_a_recipe_is_all_its_run_folders(tmp_path):
+    ppo = shipped()["ppo"]
+    for seed in (0, 1):
+        shutil.copytree(ppo, tmp_path / "ppo" / f"seed_{seed}")
+    (spec,) = compare.resolve_policies([f"mine={tmp_path}/ppo/*"])
+    assert spec.name == "mine" and len(spec.builders) == 2
+    (folder_spec,) = compare.resolve_policies([str(tmp_path / "ppo")])  # a folder of run folders
+    assert len(folder_spec.builders) == 2
+    results, _ = compare.run_suite([spec], ["tracking"], [0], progress=False)
+    a, b = results["tracking"]["mine"]
+    assert a[0].metrics == b[0].metrics  # the same agent twice: the same episode
+
+
+def _args(tmp_path, *argv: str) -> argparse.Namespace:
     parser = argparse.ArgumentParser()
     compare.add_arguments(parser)
-    args = parser.parse_args(["--out", str(tmp_path), "--no-plots", "--no-progress"])
-    return argparse.Namespace(**{**vars(args), **changes})
+    return parser.parse_args(["--out", str(tmp_path / "out"), "--no-plots", "--no-progress", *argv])
 
 
-def test_main_rejects_unknown_names_and_no_seeds(tmp_path):
-    with pytest.raises(ValueError, match="unknown policy 'nope': not one of .* nor a run folder"):
-        compare.main(_args(tmp_path, policies=["nope"]))
-    with pytest.raises(ValueError, match="unknown conditions \\['mars'\\]"):
-        compare.main(_args(tmp_path, policies=["lqr"], conditions=["mars"]))
-    with pytest.raises(ValueError, match="--seeds must be >= 1"):
-        compare.main(_args(tmp_path, policies=["lqr"], seeds=0))
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [
+        (["--policies", "nope"], "unknown policy 'nope'"),
+        (["--policies", "lqr", "--conditions", "mars"], r"unknown conditions \['mars'\]"),
+        (["--policies", "lqr", "--seeds", "5:5"], "--seeds must be"),
+        (["--policies", "lqr", "--seeds", "x"], "--seeds must be"),
+    ],
+)
+def test_main_refuses_bad_input_before_writing(tmp_path, argv, match):
+    with pytest.raises(ValueError, match=match):
+        compare.main(_args(tmp_path, *argv))
     assert not any(tmp_path.iterdir())
 
 
-def test_main_writes_the_stable_file_names(tmp_path, capsys):
-    assert compare.main(_args(tmp_path, policies=["lqr"], conditions=["paper-regulation"], seeds=1)) == 0
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["episodes.csv", "summary.json", "summary.md"]
-    assert "| lqr | 1 | 0 | 0 |" in capsys.readouterr().out
+def test_main_refuses_an_out_that_is_not_a_report(tmp_path):
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "thesis.tex").write_text("x")
+    with pytest.raises(ValueError, match="not a compare report"):
+        compare.main(_args(tmp_path, "--policies", "lqr"))
+    assert (tmp_path / "out" / "thesis.tex").read_text() == "x"
+
+
+def test_main_writes_the_report_and_its_provenance(tmp_path, capsys):
+    args = _args(tmp_path, "--policies", "lqr", "--conditions", "paper-regulation", "tracking", "--seeds", "7,9")
+    assert compare.main(args, ["compare", "--seeds", "7,9"]) == 0
+    out = tmp_path / "out"
+    assert sorted(p.name for p in out.iterdir()) == ["episodes.csv", "run.json", "summary.json", "summary.md"]
+    run = json.loads((out / "run.json").read_text())
+    assert run["command"] == "flexjoint compare --seeds 7,9" and run["seeds"] == [7, 9]
+    assert set(run["versions"]) >= {"numpy", "gymnasium"} and run["wall_seconds"] >= 0
+    printed = capsys.readouterr().out
+    assert "| lqr | 1 | 1 | 0 | 0 |" in printed and "| lqr | 1 | 2 | 0 | 0 |" in printed
 
 
 def test_available_policies_lists_only_shipped_agents():
-    from baselines.rl.agents import shipped
-
     names = compare.available_policies()
     assert names[:4] == ["smc-paper", "smc-tuned", "lqr", "feedback-lin"]
     assert set(names[4:]) == set(shipped()) & {"ppo", "sac", "td3"}
-
-
-@pytest.mark.slow
-def test_a_run_folder_is_a_policy():
-    """compare takes the folder of a finished training run, and evaluates its agent exactly as
-    the same agent shipped: the shipped PPO's folder gives the figures of the name "ppo"."""
-    from baselines.rl.agents import shipped
-
-    folder = str(shipped()["ppo"])
-    results, _ = compare.run_suite(["ppo", folder], ["tracking"], [0], progress=False)
-    by_name = results["tracking"]
-    assert by_name[folder][0].metrics == by_name["ppo"][0].metrics

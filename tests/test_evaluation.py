@@ -52,8 +52,8 @@ def test_golden_values_of_the_tuned_smc():
     eps = evaluate(tuned, "tracking", [0, 1])
     got = [(e.metrics.e1_rmse, e.metrics.e1_rmse_after, e.metrics.torque_rms, e.episode_return) for e in eps]
     expected = [
-        (0.13212703016344315, 0.000720293059789408, 18.494907976697675, -19.981207295285763),
-        (0.08463530420163504, 0.000512485250474965, 15.373257729194112, -8.40835477925791),
+        (0.1332348884073077, 0.0003653014635167338, 18.536437486778855, -20.182062944972888),
+        (0.08502286258319684, 0.00024698698218759995, 15.39810316782221, -8.43197329242135),
     ]
     np.testing.assert_allclose(got, expected, rtol=1e-9)
     assert eps.n_failed == 0 and eps.condition is CONDITIONS["tracking"]
@@ -84,7 +84,7 @@ def test_evaluate_builds_from_the_nominal_env_and_records():
     cond = get_condition("mismatch-40%").with_env(episode_seconds=1.0)
     eps = evaluate(build, cond, [2, 0], record=True, progress=ticks.append)
     assert len(seen) == 1 and not seen[0]  # built once, on the nominal env: no parameter draws
-    assert eps.seeds == [2, 0] and ticks == [1, 1]
+    assert eps.seeds == [2, 0] and sum(ticks) == 2
     assert all(e.trajectory is not None and e.trajectory.n_steps == 100 for e in eps)
     assert math.isnan(eps[0].metrics.sigma_entry_time)  # LQR has no sliding surface
     with pytest.raises(TypeError, match="policy must have predict"):

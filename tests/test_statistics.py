@@ -1,7 +1,8 @@
-"""Tests of baselines.benchmark.statistics: the IQM, its bootstrap interval and the summary.
+"""Tests of baselines.benchmark.statistics: the IQM, the bootstrap intervals, paired verdicts.
 
-Oracles: the IQM of hand-picked samples (the mean of the middle half); the bootstrap interval
-pinned (seeded) and against a loop over the same kind of resamples; the summary and the winner
+Oracles: the IQM of hand-picked samples (the mean of the middle half); the flat bootstrap
+pinned (seeded) and against a loop over the same resamples; the stratified bootstrap against
+the flat one for a single run and against a direct two-level loop; paired ratios and verdicts
 of hand-made episodes (tests/_episodes.py).
 """
 
@@ -14,7 +15,16 @@ import pytest
 from _episodes import episode, episodes, hand_results
 from scipy import stats
 
-from baselines.benchmark.statistics import bootstrap_ci, iqm, summarize, winner
+from baselines.benchmark.statistics import (
+    Verdict,
+    bootstrap_ci,
+    iqm,
+    paired_ratios,
+    ratio_entry,
+    runs_summary,
+    stratified_ci,
+    summarize,
+)
 
 KEYS = ("e1_rmse", "settling_time", "torque_rms", "episode_return")
 
@@ -31,7 +41,6 @@ def test_bootstrap_ci_is_pinned_and_seeded():
     v = [0.3, 0.1, 0.7, 0.2, 0.9, 0.4, 0.5]
     assert bootstrap_ci(v) == pytest.approx((0.22, 0.68), abs=1e-12)  # golden, seed 0
     assert bootstrap_ci(v, seed=1) == pytest.approx((0.24, 0.68), abs=1e-12)
-    assert bootstrap_ci(v) == bootstrap_ci(v)
     assert bootstrap_ci([2.5, 2.5, 2.5]) == (2.5, 2.5) and bootstrap_ci([4.0]) == (4.0, 4.0)
     assert all(math.isnan(x) for x in bootstrap_ci([]))
 
@@ -46,9 +55,61 @@ def test_bootstrap_ci_agrees_with_a_direct_loop():
     assert lo < iqm(v) < hi
 
 
+def test_stratified_ci_of_one_run_is_the_flat_bootstrap():
+    v = np.random.default_rng(2).lognormal(size=30)
+    assert stratified_ci([v]) == bootstrap_ci(v)
+    assert stratified_ci([v, np.array([])]) == bootstrap_ci(v)  # a run whose episodes all failed adds nothing
+
+
+def test_stratified_ci_resamples_runs_then_episodes():
+    rng = np.random.default_rng(3)
+    groups = [rng.normal(loc, 0.1, 40) for loc in (1.0, 1.2, 2.0)]  # the runs differ more than their episodes
+    lo, hi = stratified_ci(groups, n_resamples=3000)
+    # a direct two-level loop with another generator agrees to the Monte Carlo error
+    r = np.random.default_rng(11)
+    draws = []
+    for _ in range(3000):
+        picked = [groups[i] for i in r.integers(0, 3, 3)]
+        draws.append(stats.trim_mean(np.concatenate([g[r.integers(0, g.size, g.size)] for g in picked]), 0.25))
+    assert (lo, hi) == pytest.approx(tuple(np.percentile(draws, [2.5, 97.5])), abs=0.03)
+    # the spread between runs widens the interval far beyond the episodes' own
+    flat = bootstrap_ci(np.concatenate(groups))
+    assert hi - lo > 3 * (flat[1] - flat[0])
+
+
+def test_runs_summary_pools_runs_and_gives_each_runs_median():
+    r1 = episodes("c", *(episode(s, 0.1 * (s + 1)) for s in range(4)))
+    r2 = episodes("c", episode(0, 1.0), episode(1, 2.0, lost=True), episode(2, 3.0))
+    e = runs_summary([r1, r2], ["e1_rmse"])
+    assert (e["runs"], e["episodes"], e["diverged"], e["lost_track"], e["failed"]) == (2, 7, 0, 1, 1)
+    assert e["success_rate"] == pytest.approx(6 / 7)
+    assert e["e1_rmse"]["n"] == 6 and e["e1_rmse"]["iqm"] == iqm([0.1, 0.2, 0.3, 0.4, 1.0, 3.0])
+    assert e["e1_rmse"]["per_run_median"] == pytest.approx([0.25, 2.0])
+    assert runs_summary([r1], ["e1_rmse"], with_ci=False)["e1_rmse"]["ci95"] is None
+
+
+def test_paired_ratios_pair_the_same_seeds_and_skip_failures():
+    a = episodes("c", episode(0, 1.0), episode(1, 2.0, diverged=True), episode(2, 3.0), episode(3, 8.0))
+    b = episodes("c", episode(0, 2.0), episode(1, 1.0), episode(2, 6.0))  # no seed 3
+    (ratios,) = paired_ratios([a], [b], "e1_rmse")
+    assert ratios.tolist() == [0.5, 0.5]  # seeds 0 and 2
+    # with several runs of B, B's value on a seed is their median
+    b2 = episodes("c", episode(0, 4.0), episode(2, 2.0))
+    b3 = episodes("c", episode(0, 6.0), episode(2, 4.0))
+    assert paired_ratios([a], [b, b2, b3], "e1_rmse")[0].tolist() == [0.25, 0.75]
+
+
+def test_ratio_verdicts():
+    assert ratio_entry([np.full(20, 0.5) + np.linspace(0, 0.1, 20)])["verdict"] == Verdict.LOWER.value
+    assert ratio_entry([np.full(20, 2.0) + np.linspace(0, 0.1, 20)])["verdict"] == Verdict.HIGHER.value
+    assert ratio_entry([np.linspace(0.5, 1.5, 21)])["verdict"] == Verdict.NOT_SEPARATED.value
+    one = ratio_entry([np.array([0.5])], with_ci=False)  # a deterministic condition: no interval, no verdict
+    assert one["ci95"] is None and one["verdict"] == Verdict.NOT_SEPARATED.value and one["iqm"] == 0.5
+
+
 def test_summarize_counts_failures_and_excludes_them():
-    summary = summarize(hand_results(), KEYS)
-    assert list(summary) == ["c1", "c2"] and list(summary["c1"]) == ["a", "b", "c", "_winner"]
+    summary = summarize(hand_results(), KEYS, references=("c",))
+    assert list(summary) == ["c1", "c2"] and list(summary["c1"]) == ["a", "b", "c", "_paired", "_winner"]
     a = summary["c1"]["a"]
     assert (a["episodes"], a["diverged"], a["lost_track"], a["failed"]) == (6, 1, 1, 2)
     assert a["e1_rmse"]["n"] == 4 and a["e1_rmse"]["iqm"] == pytest.approx(0.25)  # (0.2 + 0.3) / 2
@@ -59,15 +120,26 @@ def test_summarize_counts_failures_and_excludes_them():
     assert b["failed"] == 0 and b["e1_rmse"]["iqm"] == pytest.approx(0.7)
     assert b["torque_rms"]["n"] == 0 and math.isnan(b["torque_rms"]["iqm"])  # NaN is not a value
     assert b["episode_return"]["iqm"] == -1.0
+    paired = summary["c1"]["_paired"]
+    assert set(paired["b"]) == {"c"} and paired["c"] == {}
+    assert (
+        paired["b"]["c"]["e1_rmse"]["iqm"] == pytest.approx(0.1) and paired["b"]["c"]["e1_rmse"]["verdict"] == "lower"
+    )
 
 
-def test_winner_has_no_failed_episode_and_is_clear_only_when_the_intervals_separate():
+def test_the_winner_has_at_most_one_percent_failures_and_is_clear_only_when_paired():
     summary = summarize(hand_results(), KEYS)
-    # a has the lowest IQM but failed twice: b wins, clearly ahead of c
-    assert summary["c1"]["_winner"] == {"policy": "b", "metric": "e1_rmse", "clear": True, "runner_up": "c"}
-    assert summary["c2"]["_winner"] == {"policy": "b", "metric": "e1_rmse", "clear": False, "runner_up": "c"}
-    only = summarize({"c": {"a": episodes("c", episode(0, 0.1, lost=True), episode(1, 0.2))}}, KEYS)
+    # a has the lowest IQM but failed 2 of 6: b wins, its paired ratio to c is 0.1 on every seed
+    win = summary["c1"]["_winner"]
+    assert (win["policy"], win["runner_up"], win["clear"]) == ("b", "c", True)
+    win2 = summary["c2"]["_winner"]  # b is below c on some seeds and above on others
+    assert (win2["policy"], win2["runner_up"], win2["clear"]) == ("b", "c", False)
+    only = summarize({"c": {"a": [episodes("c", episode(0, 0.1, lost=True), episode(1, 0.2))]}}, KEYS)
     assert only["c"]["_winner"] == {"policy": None}
-    alone = summarize({"c": {"x": episodes("c", *(episode(s, 1.0 + s) for s in range(3)))}}, KEYS)
-    assert alone["c"]["_winner"] == {"policy": "x", "metric": "e1_rmse", "clear": True, "runner_up": None}
-    assert winner({"_winner": {}}) == {"policy": None}
+    alone = summarize({"c": {"x": [episodes("c", *(episode(s, 1.0 + s) for s in range(3)))]}}, KEYS)
+    assert alone["c"]["_winner"]["policy"] == "x" and alone["c"]["_winner"]["runner_up"] is None
+
+
+def test_deterministic_conditions_get_no_interval():
+    summary = summarize({"p": {"x": [episodes("p", episode(0, 0.3))]}}, KEYS, deterministic=["p"])
+    assert summary["p"]["x"]["e1_rmse"] == {"iqm": 0.3, "ci95": None, "n": 1, "per_run_median": [0.3]}

@@ -8,12 +8,15 @@ policies keep the nominal model while the plant changes.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 
 import flexjoint_gym
+from flexjoint_gym import core
 from flexjoint_gym.disturbances import RandomDisturbance
 from flexjoint_gym.scenarios import Scenario
 
@@ -49,6 +52,20 @@ class Condition:
         if self.mismatch and not nominal:
             kwargs["param_randomization"] = {name: self.mismatch for name in MISMATCHED}
         return gym.make(flexjoint_gym.ENV_ID, scenario=self.scenario, **kwargs)
+
+    @functools.cached_property
+    def deterministic(self) -> bool:
+        """Whether every seed gives the same episode (the paper's experiments): then one episode
+        is the whole condition, reported as one, without a confidence interval."""
+        if self.mismatch:
+            return False
+        env = self.make_env()
+        sc = env.unwrapped.scenario
+        env.close()
+        if sc.has_noise or sc.param_randomization:
+            return False
+        a, b = (core.draw_episode(sc, core.spawn_generators(np.random.default_rng(s))) for s in (0, 1))
+        return all(np.array_equal(x, y) for x, y in zip(a[:3], b[:3], strict=True))
 
     def with_env(self, name: str | None = None, **env_kwargs: Any) -> Condition:
         """This condition with further (or replaced) keywords of ``gym.make``, e.g. ``dt=0.001``.

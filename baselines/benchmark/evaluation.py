@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from baselines.benchmark.batch import rollout_batch
 from baselines.benchmark.conditions import Condition, get_condition
 from baselines.benchmark.metrics import (
     STEADY_FROM,
@@ -182,8 +183,14 @@ def evaluate(
     *,
     record: bool = False,
     progress: Callable[[int], None] | None = None,
+    batched: bool = True,
 ) -> Episodes:
     """Run ``policy`` on one episode per seed of ``condition`` and score each.
+
+    By default all the episodes run side by side in the native vector env, with one batched
+    ``predict`` per step (:func:`baselines.benchmark.batch.rollout_batch`); each equals the
+    episode a single env runs with that seed. ``batched=False`` runs them one after the other
+    in a single env, for a policy that cannot act on a batch of observations.
 
     Args:
         policy: an object with SB3's ``predict`` (a controller, an agent, an SB3 model), or a
@@ -193,19 +200,28 @@ def evaluate(
             (``get_condition("paper-regulation").with_env(dt=0.001)`` changes its env).
         seeds: the reset seed of each episode.
         record: keep each episode's :class:`Trajectory`.
-        progress: called with 1 after each episode (a progress bar's ``update``).
+        progress: called with the number of episodes done (a progress bar's ``update``).
+        batched: run the episodes in one vector env (the default) or one by one.
     """
     cond = get_condition(condition)
+    seeds = [int(s) for s in seeds]
     agent = _build(policy, cond)
+    with np.errstate(all="ignore"):  # a run-away episode may overflow before it terminates
+        trajectories = rollout_batch(agent, cond, seeds) if batched else _rollouts(agent, cond, seeds, progress)
+    episodes = [score(traj, seed, policy=agent, record=record) for traj, seed in zip(trajectories, seeds, strict=True)]
+    if batched and progress is not None:
+        progress(len(seeds))
+    return Episodes(episodes, cond, agent)
+
+
+def _rollouts(agent: Any, cond: Condition, seeds: list[int], progress: Callable[[int], None] | None) -> list:
     env = cond.make_env()
-    episodes = []
     try:
+        out = []
         for seed in seeds:
-            with np.errstate(all="ignore"):  # a run-away episode may overflow before it terminates
-                traj = rollout(env, agent, int(seed))
-            episodes.append(score(traj, int(seed), policy=agent, record=record))
+            out.append(rollout(env, agent, seed))
             if progress is not None:
                 progress(1)
+        return out
     finally:
         env.close()
-    return Episodes(episodes, cond, agent)
