@@ -156,8 +156,8 @@ def test_tuned_preset_beats_the_paper_gains_at_10_ms(one_hertz_10ms):
     (_, paper_traj, paper), (_, tuned_traj, tuned) = one_hertz_10ms
     paper_steady = time_rms(paper_traj.t, paper_traj.e1, 5.0)
     tuned_steady = time_rms(tuned_traj.t, tuned_traj.e1, 5.0)
-    assert tuned_steady < paper_steady / 5.0  # measured 0.0117 against 0.119 rad
-    assert tuned.steady_amplitude < paper.steady_amplitude / 5.0  # measured 0.023 against 0.20 rad
+    assert tuned_steady < paper_steady / 5.0  # measured 0.0099 against 0.119 rad
+    assert tuned.steady_amplitude < paper.steady_amplitude / 5.0  # measured 0.019 against 0.20 rad
     assert tuned.torque_rms < 1.2 * paper.torque_rms  # a constraint of the search
     assert tuned.torque_tv_rate < 2.0 * paper.torque_tv_rate
 
@@ -165,7 +165,7 @@ def test_tuned_preset_beats_the_paper_gains_at_10_ms(one_hertz_10ms):
 def test_tuned_preset_regulates_tighter_at_10_ms():
     _, _, paper = run("paper-regulation", 0.01)
     _, _, tuned = run("paper-regulation", 0.01, gains=TUNED_10MS_GAINS)
-    assert tuned.steady_amplitude < paper.steady_amplitude / 4.0  # measured 0.00077 against 0.0063 rad
+    assert tuned.steady_amplitude < paper.steady_amplitude / 4.0  # measured 0.00030 against 0.0063 rad
     assert tuned.settling_time < paper.settling_time
     assert tuned.torque_rms < 1.25 * paper.torque_rms and tuned.torque_tv_rate < 2.0 * paper.torque_tv_rate
     assert tuned.sigma_stays is True
