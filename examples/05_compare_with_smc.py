@@ -34,9 +34,9 @@ from pathlib import Path
 import numpy as np
 from _cli import example_parser  # noqa: E402 - examples/_cli.py, beside this script
 
-from baselines.benchmark.compare import METRIC_KEYS, POLICIES, markdown
+from baselines.benchmark import compare
+from baselines.benchmark.compare import METRIC_KEYS
 from baselines.benchmark.conditions import CONDITIONS
-from baselines.benchmark.evaluation import evaluate
 from baselines.benchmark.statistics import summarize
 from baselines.reporting import trajectory_overlay
 from baselines.results import write_atomic
@@ -48,7 +48,10 @@ EXAMPLES = Path(__file__).resolve().parent
 def parse_args() -> argparse.Namespace:
     p = example_parser(__doc__, "05_compare_with_smc")
     p.add_argument(
-        "--agent", type=Path, default=EXAMPLES / "out" / "04_train_ppo", help="folder with model.zip and manifest.json"
+        "--agent",
+        type=Path,
+        default=EXAMPLES / "out" / "04_train_ppo",
+        help="a run folder of flexjoint train (manifest.json, policy.npz)",
     )
     p.add_argument("--seeds", type=int, default=None, help="episodes per policy and condition (default 10, fast 1)")
     return p.parse_args()
@@ -61,29 +64,21 @@ def main() -> None:
     conditions = ["tracking"] if args.fast else ["tracking", "paper-regulation", "paper-tracking-1hz"]
 
     # The policies: builders that read the nominal env once (the controllers never own the env).
-    builders = {name: POLICIES[name] for name in ("smc-paper", "smc-tuned", "lqr", "feedback-lin")}
+    specs = compare.resolve_policies(["smc-paper", "smc-tuned", "lqr", "feedback-lin"])
     if (args.agent / "manifest.json").is_file():
-        agent = AgentPolicy.load(args.agent)  # a zip of pickles: load only files you trust
-        builders["ppo (example 04)"] = lambda env: agent
+        agent = AgentPolicy.load(args.agent)  # weights only: no pickle is ever loaded
+        specs.append(compare.PolicySpec("ppo (example 04)", (lambda env: agent.for_env(env),), (str(args.agent),)))
         print(f"agent: {args.agent} ({agent.name})")
     else:
         print(f"no agent in {args.agent}: run examples/04_train_ppo.py first to add one")
 
-    results = {}
-    for cond_name in conditions:
-        # The paper's scenarios are deterministic (fixed x0, reference and disturbance): one seed is enough.
-        seeds = range(n_seeds) if CONDITIONS[cond_name].scenario == "tracking" else [0]
-        record = cond_name == "tracking"
-        results[cond_name] = {
-            name: evaluate(build, cond_name, seeds, record=record) for name, build in builders.items()
-        }
-        print(f"{cond_name}: {len(builders)} policies done")
-
-    summary = summarize(results, METRIC_KEYS)
-    table = markdown(summary)
+    # All the episodes of a policy run side by side; the paper's deterministic scenarios run once.
+    results, overlays = compare.run_suite(specs, conditions, list(range(n_seeds)), progress=False)
+    deterministic = [c for c in conditions if CONDITIONS[c].deterministic]
+    summary = summarize(results, METRIC_KEYS, references=compare.REFERENCES, deterministic=deterministic)
+    table = compare.markdown(summary)
     print(table)
     write_atomic(args.out / "summary.md", table)
-    overlays = {name: episodes[0].trajectory for name, episodes in results["tracking"].items()}
     trajectory_overlay(overlays, args.out / "trajectories.png")
 
     # What the table says, in words, for the tracking condition.
@@ -91,7 +86,7 @@ def main() -> None:
     best = track["_winner"]
     print(
         f"lowest RMSE e1 on 'tracking': {best['policy']}"
-        + ("" if best.get("clear") else " (confidence intervals overlap)")
+        + ("" if best.get("clear") else f" (its paired ratio to {best['runner_up']} does not separate them)")
     )
     tv = {p: e["torque_tv_rate"]["iqm"] for p, e in track.items() if not p.startswith("_")}
     smoothest = min(tv, key=lambda p: tv[p] if np.isfinite(tv[p]) else np.inf)

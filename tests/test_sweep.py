@@ -203,7 +203,7 @@ def test_a_sweep_on_two_nodes_runs_trials_on_both(tmp_path, ray_tmp):
     from ray.cluster_utils import Cluster
 
     root, env = ray_tmp
-    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1, "_temp_dir": str(root)})
+    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1, "temp_dir": str(root)})
     try:
         cluster.add_node(num_cpus=1)
         out = tmp_path / "s"

@@ -261,7 +261,10 @@ def run_trial(config: dict[str, Any]) -> None:
         _note_attempt(sweep, run)
 
         def report(steps: int, checkpoint: Path) -> None:
-            tune.report({"timesteps": int(steps)}, checkpoint=tune.Checkpoint.from_directory(str(checkpoint)))
+            # Not scored yet: a run scores once, on validation episodes, with its last report (the
+            # one the searcher reads); until then it counts as failed.
+            progress = {"timesteps": int(steps), "score": FAILED_SCORE}
+            tune.report(progress, checkpoint=tune.Checkpoint.from_directory(str(checkpoint)))
 
         resume = (run / "config.json").is_file()
         manifest = train(
