@@ -29,7 +29,7 @@ import math
 
 import gymnasium as gym
 import numpy as np
-from _cli import example_parser  # noqa: E402 - examples/_cli.py, beside this script
+from example_cli import example_parser  # noqa: E402 - examples/example_cli.py, beside this script
 
 import flexjoint_gym  # noqa: F401  (registers FlexibleJoint-v0)
 from flexjoint_gym import observation

@@ -30,7 +30,7 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-from _cli import example_parser  # noqa: E402 - examples/_cli.py, beside this script
+from example_cli import example_parser  # noqa: E402 - examples/example_cli.py, beside this script
 
 from baselines.benchmark.conditions import get_condition
 from baselines.benchmark.evaluation import evaluate

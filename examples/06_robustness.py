@@ -33,7 +33,7 @@ import argparse
 from pathlib import Path
 
 import numpy as np
-from _cli import example_parser  # noqa: E402 - examples/_cli.py, beside this script
+from example_cli import example_parser  # noqa: E402 - examples/example_cli.py, beside this script
 
 from baselines.benchmark.compare import POLICIES
 from baselines.benchmark.conditions import Condition
