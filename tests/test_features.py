@@ -153,14 +153,15 @@ def test_agent_rollout_sees_the_training_features():
         (RESIDUAL, None),
         (dataclasses.replace(RESIDUAL, expo=0.5, smoothing=0.6), None),
         (RESIDUAL, feat.FeatureSet(integral=False)),
+        (ActionMap("smc-residual", residual_torque=60.0, expo=0.3, smoothing=0.5), None),
     ],
-    ids=["direct", "feedforward", "expo-smoothed", "no-integral"],
+    ids=["direct", "feedforward", "expo-smoothed", "no-integral", "smc-residual"],
 )
 def test_batched_agent_with_episode_starts_equals_feature_vec_env(action_map, feature_set):
     """Three copies, several episodes each, ending at different steps (runaway terminations):
     predict(obs, state, episode_start=dones) equals FeatureVecEnv step for step, and every
     terminal_observation equals the features of the raw terminal observation under the
-    memory the episode ended with. Under both action designs: the agent returns the env
+    memory the episode ended with. Under every action design: the agent returns the env
     action that FeatureVecEnv sends for the learner's action."""
     n = 3
     raw = SB3VecEnv(n, scenario=SCENARIO, observation_noise=NOISE)
@@ -205,54 +206,6 @@ def test_batched_agent_with_episode_starts_equals_feature_vec_env(action_map, fe
     assert saturated > 0  # the torque limit was reached, so the memory's "applied" action was exercised
     if feature_set is not None and not feature_set.integral:
         assert np.all(f_obs[:, 10] == 0.0) and np.any(wrapped.memory.integral != 0.0)
-
-
-def test_feedforward_action_map_against_hand_computation():
-    """u = u_ff + R a with u_ff the LQR baseline's feedforward (flat_inverse, tested in test_dynamics);
-    applied() inverts torque() where the limit does not bind; bad fields name themselves."""
-    from baselines.controllers.lqr import LQRController
-
-    params = FlexibleJointParams()
-    coeffs = params.coefficients()
-    rng = np.random.default_rng(5)
-    obs = rng.normal(0.0, 1.0, (6, 9)) * np.array([1, 1, 1, 1, 1, 6, 40, 250, 1500])
-    a = rng.uniform(-1.2, 1.2, (6, 1))
-    am = ActionMap("feedforward", residual_torque=12.0)
-    u_ff = LQRController(params).feedforward(obs[:, 4:])
-    np.testing.assert_allclose(am.torque(a, obs, coeffs, 100.0), u_ff + 12.0 * np.clip(a[:, 0], -1, 1), rtol=1e-12)
-    u = am.torque(a, obs, coeffs, 100.0)
-    np.testing.assert_allclose(am.applied(u, obs, coeffs, 100.0), np.clip(a[:, 0], -1, 1), atol=1e-12)
-    np.testing.assert_array_equal(ActionMap().torque(a, obs, coeffs, 50.0), 50.0 * np.clip(a[:, 0], -1, 1))
-    # the expo curve c(a) = (1 − e) a + e a³, and its inverse
-    curved = ActionMap("feedforward", residual_torque=12.0, expo=0.8)
-    c = np.clip(a[:, 0], -1, 1)
-    u = curved.torque(a, obs, coeffs, 100.0)
-    np.testing.assert_allclose(u, u_ff + 12.0 * (0.2 * c + 0.8 * c**3), rtol=1e-12)
-    np.testing.assert_allclose(curved.applied(u, obs, coeffs, 100.0), c, atol=1e-12)
-    # smoothing: the correction is 0.6 c(a⁻) + 0.4 c(a), with a⁻ the previous applied action
-    smooth = dataclasses.replace(curved, smoothing=0.6)
-    prev = np.linspace(-0.9, 0.9, 6)
-    want = u_ff + 12.0 * (0.6 * (0.2 * prev + 0.8 * prev**3) + 0.4 * (0.2 * c + 0.8 * c**3))
-    np.testing.assert_allclose(smooth.torque(a, obs, coeffs, 100.0, prev=prev), want, rtol=1e-12)
-    np.testing.assert_allclose(smooth.torque(a, obs, coeffs, 100.0), u_ff + 12.0 * 0.4 * (0.2 * c + 0.8 * c**3))
-    tiny = np.array([1e-9, -3e-7])  # the inverse near zero, where Cardano's two roots nearly cancel
-    np.testing.assert_allclose(curved.applied(u_ff[:2] + 12.0 * 0.2 * tiny, obs[:2], coeffs, 100.0), tiny, atol=1e-14)
-    assert ActionMap.from_config(None) == ActionMap()
-    assert ActionMap.from_config(am.to_config()) == am
-    with pytest.raises(ValueError, match="actiondesign must be an ActionDesign or one of 'direct', 'feedforward'"):
-        ActionMap("residual")
-    with pytest.raises(ValueError, match=r"ActionMap.residual_torque must be > 0.0 and finite, got 0"):
-        ActionMap("feedforward", residual_torque=0)
-    with pytest.raises(ValueError, match=r"ActionMap.expo must be >= 0.0 and < 1.0 and finite, got 1.0"):
-        ActionMap("feedforward", expo=1.0)
-    with pytest.raises(ValueError, match=r"ActionMap.smoothing must be >= 0.0 and < 1.0 and finite, got -0.1"):
-        ActionMap("feedforward", smoothing=-0.1)
-    with pytest.raises(ValueError, match="ActionMap.change_weight must be >= 0.0 and finite, got nan"):
-        ActionMap(change_weight=float("nan"))
-    with pytest.raises(
-        ValueError, match=r"ActionMap.residual_torque must be a real number \(> 0.0 and finite\), got 'x'"
-    ):
-        ActionMap("feedforward", residual_torque="x")
 
 
 def test_change_weight_penalizes_the_change_of_the_agents_action():

@@ -1,13 +1,28 @@
 """How an agent's action becomes the env's torque: :class:`ActionMap` (numpy only).
 
-With ``direct`` (the default) the agent commands the torque itself, ``u = max_torque · a``.
-With ``feedforward`` it commands a correction to the nominal model's flatness feedforward,
-``u = u_ff + residual_torque · c(a)``, where u_ff is the torque that holds the model on the
-reference (:func:`flexjoint_gym.model.flat_inverse`, the feedforward of the LQR baseline):
-the model supplies what the reference needs, and the agent learns the feedback. The curve
-``c(a) = (1 − expo) a + expo a³`` (``expo`` as on a radio-control transmitter) gives fine
-resolution near zero correction, where the steady state lives, and the full range for the
-transient. Under either design ``smoothing`` low-passes what the agent commands, and the env
+==================  ===============================================  ==========================
+design              torque u [N·m]                                   a = 0 is
+==================  ===============================================  ==========================
+``direct``          ``max_torque · a``                               no torque
+``feedforward``     ``u_ff(reference) + residual_torque · c(a)``     the flatness feedforward
+``smc-residual``    ``u_smc(x, reference) + residual_torque · c(a)``  the tuned SMC, bit for bit
+==================  ===============================================  ==========================
+
+With ``direct`` (the default) the agent commands the torque itself. With ``feedforward`` it
+commands a correction to the nominal model's flatness feedforward, where u_ff is the torque
+that holds the model on the reference (:func:`flexjoint_gym.model.flat_inverse`, the
+feedforward of the LQR baseline): the model supplies what the reference needs, and the agent
+learns the feedback. With ``smc-residual`` it commands a correction to the tuned sliding mode
+controller's torque (:class:`~baselines.controllers.smc.SlidingModeController` with
+:data:`~baselines.controllers.smc.TUNED_10MS_GAINS`, sat switching, on the nominal model,
+computed from the raw observation): residual policy learning on top of the paper's
+controller. A zero action is then exactly what ``SlidingModeController.for_env(env,
+**TUNED_10MS_GAINS).predict(obs)`` sends, to the float32 bit, at the torque limit too, so an
+actor whose weights start at zero (:mod:`baselines.rl.policies`) starts training as the SMC.
+
+The curve ``c(a) = (1 − expo) a + expo a³`` (``expo`` as on a radio-control transmitter) gives
+fine resolution near zero correction, where the steady state lives, and the full range for the
+transient. Under every design ``smoothing`` low-passes what the agent commands, and the env
 clips u at its torque limit.
 
 The *applied* action (:meth:`ActionMap.applied`, the inverse of :meth:`ActionMap.torque` after
@@ -17,17 +32,21 @@ the env's clip) is what the features remember as the previous action (feature 11
 from __future__ import annotations
 
 import dataclasses
+import functools
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from baselines.controllers.smc import TUNED_10MS_GAINS, SlidingModeController
 from flexjoint_gym import observation as obs_layout
 from flexjoint_gym.enums import ChoiceEnum
 from flexjoint_gym.model import flat_inverse
+from flexjoint_gym.params import FlexibleJointParams
 from flexjoint_gym.validation import check_real
 
-__all__ = ["ActionDesign", "ActionMap"]
+__all__ = ["SMC_GAINS", "ActionDesign", "ActionMap", "smc_torque"]
 
 
 class ActionDesign(ChoiceEnum):
@@ -35,6 +54,31 @@ class ActionDesign(ChoiceEnum):
 
     DIRECT = "direct"  # u = max_torque · a
     FEEDFORWARD = "feedforward"  # u = u_ff(reference) + residual_torque · c(a)
+    SMC_RESIDUAL = "smc-residual"  # u = u_smc(x, reference) + residual_torque · c(a), the tuned SMC's u_smc
+
+
+#: the gains of the SMC under ``smc-residual`` (a manifest records them; an agent trained on others is refused)
+SMC_GAINS = TUNED_10MS_GAINS
+
+
+def _gains_config() -> dict[str, Any]:
+    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in SMC_GAINS.items()}
+
+
+@functools.lru_cache(maxsize=16)
+def _smc(params: FlexibleJointParams) -> SlidingModeController:
+    return SlidingModeController(params, **SMC_GAINS)
+
+
+def smc_torque(obs: np.ndarray, params: FlexibleJointParams) -> np.ndarray:
+    """The tuned SMC's torque u_smc [N·m] ``(N,)`` in raw observations ``(N, 9)`` on the nominal
+    model ``params``: what ``SlidingModeController(params, **TUNED_10MS_GAINS).control`` gives."""
+    x, ref = obs_layout.split(np.asarray(obs, dtype=np.float64).reshape(-1, obs_layout.SIZE))
+    try:
+        ctrl = _smc(params)
+    except TypeError:  # unhashable (array) parameters: not cached
+        ctrl = SlidingModeController(params, **SMC_GAINS)
+    return np.asarray(ctrl.control(x, ref), dtype=np.float64).reshape(-1)
 
 
 @dataclass(frozen=True)
@@ -43,18 +87,26 @@ class ActionMap:
 
     Args:
         design: :class:`ActionDesign` (or its value).
-        residual_torque: the torque [N·m] of a full action under ``feedforward``; ignored
-            under ``direct``, where a full action is the torque scale the agent was trained at.
+        residual_torque: the torque [N·m] of a full action under ``feedforward`` and
+            ``smc-residual``; ignored under ``direct``, where a full action is the torque scale
+            the agent was trained at.
         expo: the cubic share of the correction curve ``c(a) = (1 − expo) a + expo a³`` under
-            ``feedforward``, in [0, 1): 0 is linear; near 1, small actions command very small torques.
+            the residual designs, in [0, 1): 0 is linear; near 1, small actions command very
+            small torques.
         smoothing: a first-order low-pass on what the agent commands, in [0, 1): the commanded
-            correction (``feedforward``) or torque (``direct``) is ``smoothing · c(a⁻) +
+            correction (residual designs) or torque (``direct``) is ``smoothing · c(a⁻) +
             (1 − smoothing) · c(a)``, a⁻ the previous applied action (0 at an episode's start).
             0 is no filter; ``1 − β`` is the filter ``ā_k = ā_{k−1} + β (a_k − ā_{k−1})``.
+            (Under ``smc-residual`` a zero action is the SMC exactly only without smoothing:
+            where the env's limit clips u, the applied action a⁻ is not 0.)
         change_weight: training only: the feature wrappers subtract ``change_weight · (a − a⁻)²``
             from each reward, a penalty on the change of what the agent commands. (The env's own
             ``action_change`` term sees the whole torque, whose feedforward part the agent cannot
             and should not smooth.)
+
+    Under ``smc-residual``, :meth:`to_config` also records the SMC's gains (``smc_gains``), and
+    :meth:`from_config` refuses settings whose gains are not :data:`SMC_GAINS`: an agent trained
+    on top of other gains would act on a controller it never saw.
     """
 
     design: ActionDesign = ActionDesign.DIRECT
@@ -79,12 +131,24 @@ class ActionMap:
         """From the ``action`` keywords of a hyperparameter file or manifest (absent: direct)."""
         if isinstance(raw, ActionMap):
             return raw
-        if raw is not None and not isinstance(raw, dict):
+        if raw is not None and not isinstance(raw, Mapping):
             raise ValueError(f"ActionMap: the action settings must be a mapping, got {raw!r}")
-        return cls(**(raw or {}))
+        kwargs = dict(raw or {})
+        gains = kwargs.pop("smc_gains", None)
+        out = cls(**kwargs)
+        if gains is not None and (out.design is not ActionDesign.SMC_RESIDUAL or gains != _gains_config()):
+            raise ValueError(
+                f"ActionMap: smc_gains {gains!r} are not this package's {_gains_config()} "
+                f"(TUNED_10MS_GAINS, under design smc-residual only); the agent was trained on another SMC"
+            )
+        return out
 
     def to_config(self) -> dict[str, Any]:
-        return {**dataclasses.asdict(self), "design": self.design.value}
+        """The settings as JSON-ready keywords (with the SMC's gains under ``smc-residual``)."""
+        out = {**dataclasses.asdict(self), "design": self.design.value}
+        if self.design is ActionDesign.SMC_RESIDUAL:
+            out["smc_gains"] = _gains_config()
+        return out
 
     @property
     def passes_through(self) -> bool:
@@ -92,12 +156,18 @@ class ActionMap:
         return self.design is ActionDesign.DIRECT and not self.smoothing
 
     def torque(
-        self, action: np.ndarray, obs: np.ndarray, coeffs: tuple, max_torque: float, prev: np.ndarray | None = None
+        self,
+        action: np.ndarray,
+        obs: np.ndarray,
+        params: FlexibleJointParams,
+        max_torque: float,
+        prev: np.ndarray | None = None,
     ) -> np.ndarray:
         """The ``(N,)`` torque [N·m] that actions ``(N, 1)`` command in raw observations ``(N, 9)``.
 
-        ``max_torque`` is the torque scale the agent was trained with; ``prev`` the previous
-        applied actions (the memory's ``prev_action``), which ``smoothing`` needs.
+        ``params`` is the nominal model (of the feedforward and the SMC); ``max_torque`` the
+        torque scale the agent was trained with; ``prev`` the previous applied actions (the
+        memory's ``prev_action``), which ``smoothing`` needs.
         """
         a = np.clip(np.asarray(action, dtype=np.float64).reshape(-1), -1.0, 1.0)
         c = self._curve(a)
@@ -106,7 +176,17 @@ class ActionMap:
             c = self.smoothing * before + (1.0 - self.smoothing) * c
         if self.design is ActionDesign.DIRECT:
             return max_torque * c
-        return self.feedforward(obs, coeffs) + self.residual_torque * c
+        base = self.base_torque(obs, params)
+        # where the correction is exactly 0, u is the base torque itself (-0.0 + 0.0 would lose its sign bit)
+        return np.where(c == 0.0, base, base + self.residual_torque * c)
+
+    def base_torque(self, obs: np.ndarray, params: FlexibleJointParams) -> np.ndarray:
+        """What a zero action commands under a residual design [N·m] ``(N,)``: u_ff or u_smc."""
+        if self.design is ActionDesign.SMC_RESIDUAL:
+            return smc_torque(obs, params)
+        if self.design is ActionDesign.FEEDFORWARD:
+            return self.feedforward(obs, _coefficients(params))
+        raise ValueError("ActionMap.base_torque: the direct design has no base torque")
 
     def _curve(self, a: np.ndarray) -> np.ndarray:
         if self.design is ActionDesign.DIRECT or not self.expo:
@@ -117,21 +197,23 @@ class ActionMap:
         self,
         action: np.ndarray,
         obs: np.ndarray,
-        coeffs: tuple,
+        params: FlexibleJointParams,
         max_torque: float,
         env_max_torque: float,
         prev: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """The env's normalized ``(N, 1)`` float32 action for actions in raw observations, and the
         applied action (:meth:`applied`, for the memory) once the env's limit ``env_max_torque`` clips u."""
-        u = np.clip(self.torque(action, obs, coeffs, max_torque, prev), -env_max_torque, env_max_torque)
-        return (u / env_max_torque).astype(np.float32).reshape(-1, 1), self.applied(u, obs, coeffs, max_torque)
+        u = np.clip(self.torque(action, obs, params, max_torque, prev), -env_max_torque, env_max_torque)
+        return (u / env_max_torque).astype(np.float32).reshape(-1, 1), self.applied(u, obs, params, max_torque)
 
-    def applied(self, torque: np.ndarray, obs: np.ndarray, coeffs: tuple, max_torque: float) -> np.ndarray:
+    def applied(
+        self, torque: np.ndarray, obs: np.ndarray, params: FlexibleJointParams, max_torque: float
+    ) -> np.ndarray:
         """The action that commands ``torque``: the inverse of :meth:`torque`, clipped to [-1, 1]."""
         if self.design is ActionDesign.DIRECT:
             return np.clip(torque / max_torque, -1.0, 1.0)
-        c = np.clip((torque - self.feedforward(obs, coeffs)) / self.residual_torque, -1.0, 1.0)
+        c = np.clip((torque - self.base_torque(obs, params)) / self.residual_torque, -1.0, 1.0)
         if not self.expo:
             return c
         # the one real root of expo a³ + (1 − expo) a − c = 0 (Cardano; the cubic is increasing)
@@ -144,3 +226,15 @@ class ActionMap:
         """The nominal model's flatness torque u_ff [N·m] along the reference in ``obs``."""
         _, ref = obs_layout.split(np.asarray(obs, dtype=np.float64).reshape(-1, obs_layout.SIZE))
         return flat_inverse(*(ref[:, i] for i in range(5)), coeffs, np.sin, np.cos)[2]
+
+
+@functools.lru_cache(maxsize=16)
+def _cached_coefficients(params: FlexibleJointParams) -> tuple:
+    return params.coefficients()
+
+
+def _coefficients(params: FlexibleJointParams) -> tuple:
+    try:
+        return _cached_coefficients(params)
+    except TypeError:  # unhashable (array) parameters
+        return params.coefficients()

@@ -151,7 +151,7 @@ class FeatureTracker:
 
     Args:
         n: number of copies.
-        params: the nominal model (for the error coordinates and the feedforward).
+        params: the nominal model (for the error coordinates, the feedforward and the SMC of the action map).
         dt: the control period [s] (for ∫e1 dt).
         max_torque: the env's torque limit [N·m], which is also the agent's torque scale.
         action_map: how actions become torque (direct if omitted).
@@ -193,7 +193,7 @@ class FeatureTracker:
             self._applied = np.asarray(actions)  # advance() clips it
             return actions
         env_actions, self._applied = self.action_map.env_action(
-            actions, self._obs, self.coeffs, self.max_torque, self.max_torque, prev=self.memory.prev_action
+            actions, self._obs, self.params, self.max_torque, self.max_torque, prev=self.memory.prev_action
         )
         return env_actions
 

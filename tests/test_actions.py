@@ -1,0 +1,272 @@
+"""Tests of baselines.rl.actions: every design against its formula written out, and the
+``smc-residual`` design's zero action against the tuned SMC, bit for bit, wherever an action is
+turned into the env's (the training wrappers, the agent, a loaded agent, whole episodes)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import flexjoint_gym  # noqa: F401 - registers FlexibleJoint-v0
+from baselines.benchmark.conditions import Condition
+from baselines.benchmark.metrics import rollout
+from baselines.controllers.smc import TUNED_10MS_GAINS, SlidingModeController
+from baselines.rl import features as feat
+from baselines.rl.actions import ActionDesign, ActionMap
+from baselines.rl.agents import AgentFileError, AgentPolicy
+from baselines.rl.inference import NumpyActor, sha256_file
+from baselines.rl.wrappers import FeatureWrapper
+from flexjoint_gym.params import FlexibleJointParams
+from flexjoint_gym.scenarios import get_scenario
+
+SMC_RESIDUAL = ActionMap("smc-residual", residual_torque=20.0)
+# a torque limit the SMC reaches in these observations, so that the clip is exercised
+LIMIT = 5.0
+SCENARIO = dataclasses.replace(get_scenario("tracking"), episode_seconds=2.0)
+
+
+def _observations(n: int, seed: int = 5) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    return rng.normal(0.0, 1.0, (n, 9)) * np.array([0.3, 1, 0.3, 1, 0.3, 1, 6, 40, 250])
+
+
+def _bits(a: np.ndarray) -> np.ndarray:
+    a = np.asarray(a)
+    assert a.dtype == np.float32
+    return a.view(np.uint32)
+
+
+class ZeroModel:
+    """An actor whose every action is 0 (what a zero-initialized actor commands)."""
+
+    def predict(self, features, deterministic=True):
+        return np.zeros((np.asarray(features).shape[0], 1), dtype=np.float32), None
+
+
+def test_feedforward_action_map_against_hand_computation():
+    """u = u_ff + R a with u_ff the LQR baseline's feedforward (flat_inverse, tested in test_dynamics);
+    applied() inverts torque() where the limit does not bind; bad fields name themselves."""
+    from baselines.controllers.lqr import LQRController
+
+    params = FlexibleJointParams()
+    obs = _observations(6) * np.array([1, 1, 1, 1, 1, 6, 7, 6, 6])
+    a = np.random.default_rng(5).uniform(-1.2, 1.2, (6, 1))
+    am = ActionMap("feedforward", residual_torque=12.0)
+    u_ff = LQRController(params).feedforward(obs[:, 4:])
+    np.testing.assert_allclose(am.torque(a, obs, params, 100.0), u_ff + 12.0 * np.clip(a[:, 0], -1, 1), rtol=1e-12)
+    u = am.torque(a, obs, params, 100.0)
+    np.testing.assert_allclose(am.applied(u, obs, params, 100.0), np.clip(a[:, 0], -1, 1), atol=1e-12)
+    np.testing.assert_array_equal(ActionMap().torque(a, obs, params, 50.0), 50.0 * np.clip(a[:, 0], -1, 1))
+    # the expo curve c(a) = (1 − e) a + e a³, and its inverse
+    curved = ActionMap("feedforward", residual_torque=12.0, expo=0.8)
+    c = np.clip(a[:, 0], -1, 1)
+    u = curved.torque(a, obs, params, 100.0)
+    np.testing.assert_allclose(u, u_ff + 12.0 * (0.2 * c + 0.8 * c**3), rtol=1e-12)
+    np.testing.assert_allclose(curved.applied(u, obs, params, 100.0), c, atol=1e-12)
+    # smoothing: the correction is 0.6 c(a⁻) + 0.4 c(a), with a⁻ the previous applied action
+    smooth = dataclasses.replace(curved, smoothing=0.6)
+    prev = np.linspace(-0.9, 0.9, 6)
+    want = u_ff + 12.0 * (0.6 * (0.2 * prev + 0.8 * prev**3) + 0.4 * (0.2 * c + 0.8 * c**3))
+    np.testing.assert_allclose(smooth.torque(a, obs, params, 100.0, prev=prev), want, rtol=1e-12)
+    np.testing.assert_allclose(smooth.torque(a, obs, params, 100.0), u_ff + 12.0 * 0.4 * (0.2 * c + 0.8 * c**3))
+    tiny = np.array([1e-9, -3e-7])  # the inverse near zero, where Cardano's two roots nearly cancel
+    np.testing.assert_allclose(curved.applied(u_ff[:2] + 12.0 * 0.2 * tiny, obs[:2], params, 100.0), tiny, atol=1e-14)
+
+
+def test_smc_residual_action_map_against_the_smc():
+    """u = u_smc + R c(a), u_smc the tuned SMC's law on the nominal model; expo, smoothing and the
+    inverse as under feedforward; the damped model's SMC when the nominal model is damped."""
+    params = FlexibleJointParams(link_damping=0.3, motor_damping=0.2)
+    obs = _observations(8)
+    a = np.random.default_rng(6).uniform(-1.2, 1.2, (8, 1))
+    u_smc = SlidingModeController(params, **TUNED_10MS_GAINS).control(obs[:, :4], obs[:, 4:])
+    c = np.clip(a[:, 0], -1, 1)
+    am = ActionMap("smc-residual", residual_torque=15.0, expo=0.5, smoothing=0.3)
+    prev = np.linspace(-0.8, 0.8, 8)
+    want = u_smc + 15.0 * (0.3 * (0.5 * prev + 0.5 * prev**3) + 0.7 * (0.5 * c + 0.5 * c**3))
+    np.testing.assert_allclose(am.torque(a, obs, params, 100.0, prev=prev), want, rtol=1e-12, atol=1e-9)
+    plain = dataclasses.replace(am, smoothing=0.0)
+    u = plain.torque(a, obs, params, 100.0)
+    np.testing.assert_allclose(plain.applied(u, obs, params, 100.0), c, atol=1e-12)
+    np.testing.assert_array_equal(plain.base_torque(obs, params), u_smc)
+    # a zero action is the SMC's torque itself, whatever the options
+    np.testing.assert_array_equal(plain.torque(np.zeros((8, 1)), obs, params, 100.0), u_smc)
+
+
+def test_action_map_settings_round_trip_and_check():
+    am = ActionMap("feedforward", residual_torque=12.0)
+    assert ActionMap.from_config(None) == ActionMap()
+    assert ActionMap.from_config(am.to_config()) == am
+    config = SMC_RESIDUAL.to_config()
+    assert config["design"] == "smc-residual" and config["smc_gains"]["epsilon"] == TUNED_10MS_GAINS["epsilon"]
+    assert ActionMap.from_config(json.loads(json.dumps(config))) == SMC_RESIDUAL  # the manifest's JSON
+    assert ActionDesign.coerce("smc-residual") is ActionDesign.SMC_RESIDUAL
+    with pytest.raises(ValueError, match="smc_gains .* are not this package's"):
+        ActionMap.from_config({**config, "smc_gains": {**config["smc_gains"], "rho": 25.9}})
+    with pytest.raises(ValueError, match="smc_gains"):
+        ActionMap.from_config({**am.to_config(), "smc_gains": config["smc_gains"]})
+    with pytest.raises(ValueError, match="'direct', 'feedforward', 'smc-residual'"):
+        ActionMap("residual")
+    with pytest.raises(ValueError, match=r"ActionMap.residual_torque must be > 0.0 and finite, got 0"):
+        ActionMap("feedforward", residual_torque=0)
+    with pytest.raises(ValueError, match=r"ActionMap.expo must be >= 0.0 and < 1.0 and finite, got 1.0"):
+        ActionMap("smc-residual", expo=1.0)
+    with pytest.raises(ValueError, match=r"ActionMap.smoothing must be >= 0.0 and < 1.0 and finite, got -0.1"):
+        ActionMap("feedforward", smoothing=-0.1)
+    with pytest.raises(ValueError, match="ActionMap.change_weight must be >= 0.0 and finite, got nan"):
+        ActionMap(change_weight=float("nan"))
+    with pytest.raises(
+        ValueError, match=r"ActionMap.residual_torque must be a real number \(> 0.0 and finite\), got 'x'"
+    ):
+        ActionMap("feedforward", residual_torque="x")
+
+
+# -- a zero action is the tuned SMC, bit for bit ----------------------------------------------------
+def _env(max_torque: float = LIMIT) -> gym.Env:
+    return gym.make("FlexibleJoint-v0", scenario=SCENARIO, max_torque=max_torque)
+
+
+def test_zero_action_is_the_tuned_smc_in_the_tracker_and_the_agent():
+    """FeatureTracker.act (both training wrappers' bookkeeping) and AgentPolicy.predict send, for
+    a = 0, the float32 bits SlidingModeController.for_env(env, **TUNED_10MS_GAINS).predict does:
+    on one observation and on a batch, with the torque limit binding on some of them."""
+    env = _env()
+    smc = SlidingModeController.for_env(env, **TUNED_10MS_GAINS)
+    obs = _observations(64).astype(np.float32)  # the env's observations are float32
+    want = smc.predict(obs)[0]
+    assert np.any(np.abs(want) == 1.0) and np.any(np.abs(want) < 1.0)  # the limit binds, and not everywhere
+    base = env.unwrapped
+    tracker = feat.FeatureTracker(64, base.params, base.dt, base.max_torque, action_map=SMC_RESIDUAL)
+    tracker.reset(obs)
+    np.testing.assert_array_equal(_bits(tracker.act(np.zeros((64, 1), np.float32))), _bits(want))
+    agent = AgentPolicy(ZeroModel(), base.params, base.dt, 100.0, action_map=SMC_RESIDUAL).for_env(env)
+    np.testing.assert_array_equal(_bits(agent.predict(obs)[0]), _bits(want))
+    for o in obs[:16]:
+        np.testing.assert_array_equal(_bits(agent.predict(o)[0]), _bits(smc.predict(o)[0]))
+        one = feat.FeatureTracker(1, base.params, base.dt, base.max_torque, action_map=SMC_RESIDUAL)
+        one.reset(o[None])
+        np.testing.assert_array_equal(_bits(one.act(np.zeros((1, 1), np.float32))[0]), _bits(smc.predict(o)[0]))
+
+
+class RecordActions(gym.Wrapper):
+    """Records the env actions that reach the env."""
+
+    def __init__(self, env: gym.Env):
+        super().__init__(env)
+        self.actions: list[np.ndarray] = []
+
+    def step(self, action):
+        self.actions.append(np.array(action, copy=True))
+        return self.env.step(action)
+
+
+def test_zero_action_through_feature_wrapper_is_the_tuned_smc_episode():
+    """A whole episode under FeatureWrapper with zero actions: every env action and every state is the
+    tuned SMC's episode's, bit for bit (the torque limit binding at the start)."""
+    smc_env, env = _env(), RecordActions(_env())
+    smc = SlidingModeController.for_env(smc_env, **TUNED_10MS_GAINS)
+    wrapped = FeatureWrapper(env, action=SMC_RESIDUAL)
+    wrapped.reset(seed=1_000_123)
+    obs, _ = smc_env.reset(seed=1_000_123)
+    done, saturated = False, 0
+    while not done:
+        want = smc.predict(obs)[0]
+        obs, _, terminated, truncated, info = smc_env.step(want)
+        *_, t2, tr2, info2 = wrapped.step(np.zeros(1, np.float32))
+        np.testing.assert_array_equal(_bits(env.actions[-1]), _bits(want))
+        np.testing.assert_array_equal(info2["state"], info["state"])
+        assert (t2, tr2) == (terminated, truncated)
+        saturated += int(abs(want[0]) == 1.0)
+        done = terminated or truncated
+    assert saturated > 0 and len(env.actions) == SCENARIO.n_steps
+
+
+def test_zero_action_through_feature_vec_env_is_the_tuned_smc():
+    """FeatureVecEnv (flexjoint train's env) sends, for a = 0, the SMC's batched actions, step after step."""
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    from baselines.rl.vec_env import FeatureVecEnv
+    from flexjoint_gym.sb3 import SB3VecEnv
+
+    class Record(VecEnvWrapper):
+        def reset(self):
+            self.obs = self.venv.reset()
+            return self.obs
+
+        def step_async(self, actions):
+            self.sent = np.array(actions, copy=True)
+            self.venv.step_async(actions)
+
+        def step_wait(self):
+            self.obs, *rest = self.venv.step_wait()
+            return (self.obs, *rest)
+
+    record = Record(SB3VecEnv(4, scenario=SCENARIO, max_torque=LIMIT))
+    venv = FeatureVecEnv(record, action_map=SMC_RESIDUAL)
+    smc = SlidingModeController(venv.tracker.params, max_torque=LIMIT, **TUNED_10MS_GAINS)
+    venv.seed(1_000_200)
+    venv.reset()
+    saturated = 0
+    for _ in range(60):
+        want = smc.predict(record.obs)[0]
+        venv.step(np.zeros((4, 1), np.float32))
+        np.testing.assert_array_equal(_bits(record.sent), _bits(want))
+        saturated += int(np.sum(np.abs(want) == 1.0))
+    assert saturated > 0
+
+
+def _zero_agent_folder(folder, action_map: ActionMap) -> None:
+    """A run folder as train writes it: manifest.json and a zero actor's policy.npz."""
+    actor = NumpyActor(
+        (np.zeros((1, feat.N_FEATURES), np.float32),),
+        (np.zeros(1, np.float32),),
+        (("linear", 0),),
+        "none",
+        "clip",
+        np.array([-1.0], np.float32),
+        np.array([1.0], np.float32),
+    )
+    actor.save(folder / "policy.npz")
+    manifest = {
+        "name": "zero",
+        "algo": "ppo",
+        "dt": 0.01,
+        "max_torque": 100.0,
+        "action": action_map.to_config(),
+        "features": feat.FeatureSet().to_config(),
+        "params": {k: float(v) for k, v in dataclasses.asdict(FlexibleJointParams()).items()},
+        "actor": actor.spec("policy.npz"),
+        "files": {"policy.npz": sha256_file(folder / "policy.npz")},
+    }
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+
+
+def test_a_loaded_zero_agent_plays_the_tuned_smcs_episodes(tmp_path):
+    """AgentPolicy.load (manifest + policy.npz) carries the design: a zero actor's episodes, alone and
+    batched, are the tuned SMC's bit for bit; a manifest with other SMC gains is refused."""
+    from baselines.benchmark.batch import rollout_batch
+
+    _zero_agent_folder(tmp_path, SMC_RESIDUAL)
+    agent = AgentPolicy.load(tmp_path)
+    assert agent.action_map == SMC_RESIDUAL
+    env = _env()
+    smc = SlidingModeController.for_env(env, **TUNED_10MS_GAINS)
+    mine, theirs = rollout(env, agent.for_env(env), 1_000_300), rollout(env, smc, 1_000_300)
+    assert np.any(np.abs(theirs.torque) == LIMIT)
+    for name in ("t", "state", "torque", "reward"):
+        np.testing.assert_array_equal(getattr(mine, name), getattr(theirs, name))
+    cond = Condition("tracking-short", SCENARIO, (("max_torque", LIMIT),))
+    seeds = [1_000_301, 1_000_302, 1_000_303]
+    for a, b in zip(rollout_batch(agent.for_env(env), cond, seeds), rollout_batch(smc, cond, seeds), strict=True):
+        np.testing.assert_array_equal(a.state, b.state)
+        np.testing.assert_array_equal(a.torque, b.torque)
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    manifest["action"]["smc_gains"]["delta"] = 5.77
+    (tmp_path / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(AgentFileError, match="smc_gains"):
+        AgentPolicy.load(tmp_path)
