@@ -1,5 +1,6 @@
 """The numpy actor (baselines.rl.inference): SB3's deterministic predict to float32 rounding, and
-batch-invariant bit for bit, for the actors of PPO (gSDE or not, squashed or not, odd), SAC and TD3."""
+batch-invariant bit for bit, for the actors of PPO (gSDE or not, squashed or not, odd), SAC and TD3;
+the zero-initialized actors of baselines.rl.policies start as the design's zero action."""
 
 from __future__ import annotations
 
@@ -27,7 +28,14 @@ ACTORS = {
     "sac": ("sac", {"policy_kwargs": {"net_arch": [16, 8]}}),
     "sac-gsde": ("sac", {"use_sde": True}),
     "td3": ("td3", {}),
+    "ppo-zero-linear": (
+        "ppo",
+        {"policy": "baselines.rl.policies.ZeroActorPolicy", "policy_kwargs": {"net_arch": {"pi": [], "vf": [8]}}},
+    ),
+    "sac-zero": ("sac", {"policy": "baselines.rl.policies.ZeroActorSACPolicy"}),
+    "td3-zero": ("td3", {"policy": "baselines.rl.policies.ZeroActorTD3Policy"}),
 }
+ZERO_ACTORS = {name: ACTORS[name] for name in ("ppo-zero-linear", "sac-zero", "td3-zero")}
 
 
 @pytest.fixture(scope="module", params=sorted(ACTORS))
@@ -95,3 +103,39 @@ def test_an_inconsistent_actor_file_is_refused(tmp_path):
     np.savez(path, w0=np.ones((1, N_FEATURES), np.float64), b0=np.zeros(1, np.float32))
     with pytest.raises(ActorError, match="w0 must be a finite float32 array"):
         NumpyActor.load(spec, path)
+
+
+@pytest.mark.parametrize("name", sorted(ZERO_ACTORS))
+def test_a_zero_actor_starts_as_the_tuned_smc_under_smc_residual(name):
+    """ZeroActor* policies act 0 (SB3's predict and the exported actor, TD3's target too), so that an
+    agent of the smc-residual design starts as the tuned SMC, bit for bit; their gradient is not zero."""
+    import gymnasium as gym
+
+    import flexjoint_gym  # noqa: F401 - registers FlexibleJoint-v0
+    from baselines.controllers.smc import TUNED_10MS_GAINS, SlidingModeController
+    from baselines.rl.actions import ActionMap
+    from baselines.rl.agents import AgentPolicy
+
+    torch.set_num_threads(1)
+    algo, changes = ZERO_ACTORS[name]
+    hp = HyperParams.parse({**TINY[algo], **changes})
+    venv = make_training_env(hp, "tracking", 0)
+    m = build_model(Algo(algo), hp, venv, seed=1)
+    venv.close()
+    f = _features(64, seed=3)
+    np.testing.assert_array_equal(m.predict(f, deterministic=True)[0], np.zeros((64, 1), np.float32))
+    actor = export_actor(m)
+    np.testing.assert_array_equal(actor(f), np.zeros((64, 1), np.float32))
+    if algo == "td3":
+        target = m.policy.actor_target(torch.as_tensor(f))
+        assert torch.count_nonzero(target) == 0
+    env = gym.make("FlexibleJoint-v0")
+    obs = np.random.default_rng(4).normal(0.0, 1.0, (32, 9)).astype(np.float32)
+    agent = AgentPolicy(actor, env.unwrapped.params, 0.01, action_map=ActionMap("smc-residual")).for_env(env)
+    want = SlidingModeController.for_env(env, **TUNED_10MS_GAINS).predict(obs)[0]
+    np.testing.assert_array_equal(agent.predict(obs)[0].view(np.uint32), want.view(np.uint32))
+    # the actor can learn: the gradient of its output reaches the zeroed layer
+    head = m.policy.action_net if algo == "ppo" else m.policy.actor.mu
+    out = (m.policy.action_net(torch.as_tensor(f)) if algo == "ppo" else m.policy.actor(torch.as_tensor(f))).sum()
+    out.backward()
+    assert any(torch.count_nonzero(p.grad) > 0 for p in head.parameters())
