@@ -125,6 +125,17 @@ def within_limits(x1, x2, x3, x4, angle_limit: float, velocity_limit: float):
     )
 
 
+def check_within_limits(owner: str, name: str, x0: np.ndarray, scenario: Scenario) -> None:
+    """ValueError naming ``owner.name`` unless every state of ``x0`` (``(4,)`` or ``(N, 4)``) is within the limits."""
+    a, v = scenario.angle_limit, scenario.velocity_limit
+    limits = np.array([a, v, a, v])
+    if np.any(np.abs(x0) > limits):
+        raise ValueError(
+            f"{owner}.{name} must lie within the runaway limits (|x1|, |x3| <= {a:g} rad, |x2|, |x4| <= {v:g} rad/s), "
+            f"got {np.asarray(x0).tolist()}"
+        )
+
+
 def termination_reason(state: np.ndarray) -> TerminationReason:
     """Why a state outside :func:`within_limits` ended the episode."""
     return TerminationReason.RUNAWAY if np.all(np.isfinite(state)) else TerminationReason.NON_FINITE

@@ -20,6 +20,7 @@ vectorized function of ``(theta, t)``. :attr:`Disturbance.bound` is the promised
 from __future__ import annotations
 
 import abc
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,6 +54,15 @@ class Disturbance(abc.ABC):
         """``sample(g)`` for each generator of ``rngs``, stacked: ``(len(rngs), n_params)``."""
         return ms.sample_each(self, rngs)
 
+    def grid(self, spacing: float, size: int) -> DisturbanceGrid:
+        """d on the time grid ``t_j = j · spacing``, ``j = 0 .. size − 1`` (and beyond, computed on demand).
+
+        The environments step on this grid (``spacing`` is h/2, so every RK4 stage falls on it).
+        Its values are those of :meth:`evaluate` at the grid times, bit for bit, whatever the
+        batch: each element of a batch is computed by the same operations in the same order.
+        """
+        return DisturbanceGrid(self, spacing)
+
     def __add__(self, other: Disturbance) -> SumDisturbance:
         if not isinstance(other, Disturbance):
             return NotImplemented
@@ -63,6 +73,116 @@ class Disturbance(abc.ABC):
         if isinstance(other, int) and not isinstance(other, bool) and other == 0:
             return self
         return NotImplemented
+
+
+class DisturbanceGrid:
+    """A disturbance on the time grid ``t_j = j · spacing``: the form the environments evaluate.
+
+    This generic grid evaluates :meth:`Disturbance.evaluate` at ``j · spacing``; the random
+    multi-sine's grid tabulates its sines once (:class:`_MultiSineGrid`).
+
+    Attributes:
+        disturbance: the disturbance spec.
+        spacing: the grid spacing [s].
+    """
+
+    def __init__(self, disturbance: Disturbance, spacing: float):
+        self.disturbance = disturbance
+        self.spacing = float(spacing)
+
+    def rows(self, theta: np.ndarray, start: int, stop: int) -> np.ndarray:
+        """d at ``j = start .. stop − 1`` for each episode of ``theta``: ``(stop − start,) + theta.shape[:-1]``."""
+        j = np.arange(start, stop).reshape((-1,) + (1,) * (np.ndim(theta) - 1))
+        return self.at(theta, j)
+
+    def at(self, theta: np.ndarray, j: np.ndarray) -> np.ndarray:
+        """d at the grid indices ``j`` (integers), broadcast with ``theta``'s batch shape."""
+        return self.disturbance.evaluate(theta, np.asarray(j) * self.spacing)
+
+
+class _SumGrid(DisturbanceGrid):
+    """The grid of a :class:`SumDisturbance`: the sum of its components' grids, in order."""
+
+    def __init__(self, disturbance: SumDisturbance, spacing: float, size: int):
+        super().__init__(disturbance, spacing)
+        self._grids = [c.grid(spacing, size) for c in disturbance.components]
+
+    def rows(self, theta: np.ndarray, start: int, stop: int) -> np.ndarray:
+        return self._sum(theta, lambda g, th: g.rows(th, start, stop), (stop - start,))
+
+    def at(self, theta: np.ndarray, j: np.ndarray) -> np.ndarray:
+        return self._sum(theta, lambda g, th: g.at(th, j), np.shape(j))
+
+    def _sum(self, theta, values, shape) -> np.ndarray:
+        theta = ms.as_theta(theta, self.disturbance.n_params, "SumDisturbance")
+        total = np.zeros(np.broadcast_shapes(shape, theta.shape[:-1]))
+        start = 0
+        for c, g in zip(self.disturbance.components, self._grids, strict=True):
+            total = total + values(g, theta[..., start : start + c.n_params])  # as SumDisturbance.evaluate adds
+            start += c.n_params
+        return total
+
+
+#: Stage times whose sines a multi-sine grid keeps in its table (beyond them they are computed).
+_MAX_TABLE = 2**18
+
+
+@functools.lru_cache(maxsize=8)
+def _sine_table(angular: tuple[float, ...], spacing: float, size: int) -> np.ndarray:
+    """``(sin ω_i t_j ..., cos ω_i t_j ...)`` for ``t_j = j · spacing``: a read-only ``(2n, size)`` table.
+
+    Shared by every environment built on the same grid (a SyncVectorEnv's copies)."""
+    table = np.ascontiguousarray(_basis(np.asarray(angular), np.arange(size) * spacing).T)
+    table.flags.writeable = False
+    return table
+
+
+def _basis(angular: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """``(sin ω t, cos ω t)`` on a last axis of length 2n: the multi-sine's basis at the times ``t``."""
+    arg = np.asarray(t, dtype=float)[..., None] * angular
+    return np.concatenate([np.sin(arg), np.cos(arg)], axis=-1)  # pairs with theta = (a, b)
+
+
+def _contract(basis_of, theta: np.ndarray, n: int) -> np.ndarray:
+    """``Σ_i basis_of(i) · theta[..., i]`` over ``i = 0 .. n − 1``, summed left to right.
+
+    Every element is ``((b_0 θ_0 + b_1 θ_1) + b_2 θ_2) + ...`` whatever the shapes: no matrix
+    product or ``einsum``, whose order of summation depends on the batch and its strides. This is
+    what makes one environment and a batch of them bit-identical.
+    """
+    acc = basis_of(0) * theta[..., 0]
+    for i in range(1, n):
+        acc += basis_of(i) * theta[..., i]
+    return acc
+
+
+class _MultiSineGrid(DisturbanceGrid):
+    """The grid of a :class:`RandomDisturbance`: its sines tabulated once, contracted per episode."""
+
+    def __init__(self, disturbance: RandomDisturbance, spacing: float, size: int):
+        super().__init__(disturbance, spacing)
+        self._angular = ms.TWO_PI * disturbance.frequencies
+        self._table = _sine_table(tuple(self._angular.tolist()), self.spacing, int(min(size, _MAX_TABLE)))
+
+    def _basis_rows(self, start: int, stop: int) -> np.ndarray:
+        if stop <= self._table.shape[1]:
+            return self._table[:, start:stop]
+        return np.ascontiguousarray(_basis(self._angular, np.arange(start, stop) * self.spacing).T)
+
+    def rows(self, theta: np.ndarray, start: int, stop: int) -> np.ndarray:
+        theta = ms.as_theta(theta, self.disturbance.n_params, "RandomDisturbance")
+        basis = self._basis_rows(start, stop)
+        shape = (-1,) + (1,) * (theta.ndim - 1)
+        return _contract(lambda i: basis[i].reshape(shape), theta, theta.shape[-1])
+
+    def at(self, theta: np.ndarray, j: np.ndarray) -> np.ndarray:
+        theta = ms.as_theta(theta, self.disturbance.n_params, "RandomDisturbance")
+        j = np.asarray(j)
+        if j.size and int(j.max()) < self._table.shape[1]:
+            table = self._table
+            return _contract(lambda i: table[i].take(j), theta, theta.shape[-1])
+        basis = np.moveaxis(_basis(self._angular, j * self.spacing), -1, 0)
+        return _contract(lambda i: basis[i], theta, theta.shape[-1])
 
 
 def _terms(disturbance: Disturbance) -> tuple[Disturbance, ...]:
@@ -138,9 +258,10 @@ class RandomDisturbance(Disturbance):
     |d'| ≤ 2π bandwidth · bound. ``theta = (a_1..a_n, b_1..b_n)`` with aᵢ = cᵢ cos φᵢ and
     bᵢ = cᵢ sin φᵢ [rad/s²], so that d(t) = Σᵢ aᵢ sin ωᵢt + bᵢ cos ωᵢt.
 
-    Because the frequencies are shared by every realization, a batch of environments at
-    one common time needs the sines only once: :meth:`evaluate` then contracts them with
-    the batch's amplitudes in one matrix product, which keeps the vector environment fast.
+    Because the frequencies are shared by every realization, the sines at the environments'
+    stage times are tabulated once (:meth:`grid`) and contracted with each episode's
+    amplitudes. The contraction is a sum from left to right, never a matrix product, so that a
+    batch of environments computes each value exactly as one environment does.
 
     Attributes:
         bound: the sum of the component amplitudes, which is the promised bound D [rad/s²], >= 0.
@@ -197,13 +318,13 @@ class RandomDisturbance(Disturbance):
 
     def evaluate(self, theta: np.ndarray, t: float | np.ndarray) -> np.ndarray:
         theta = ms.as_theta(theta, self.n_params, "RandomDisturbance")
-        t = np.asarray(t, dtype=float)
-        arg = t[..., None] * (ms.TWO_PI * self.frequencies)
-        basis = np.concatenate([np.sin(arg), np.cos(arg)], axis=-1)  # pairs with theta = (a, b)
-        if theta.ndim == 2 and t.ndim >= 1 and t.shape[-1] == 1:
-            # One time (per leading index) shared by the whole batch: a single matrix product.
-            return basis[..., 0, :] @ theta.T
-        return np.einsum("...i,...i->...", basis, theta)
+        basis = _basis(ms.TWO_PI * self.frequencies, t)
+        if basis.shape[:-1] != np.broadcast_shapes(basis.shape[:-1], theta.shape[:-1]):
+            basis = np.broadcast_to(basis, np.broadcast_shapes(basis.shape[:-1], theta.shape[:-1]) + basis.shape[-1:])
+        return _contract(lambda i: basis[..., i], theta, self.n_params)
+
+    def grid(self, spacing: float, size: int) -> DisturbanceGrid:
+        return _MultiSineGrid(self, spacing, size)
 
 
 @dataclass(frozen=True)
@@ -272,6 +393,9 @@ class SumDisturbance(Disturbance):
     def sample_many(self, rngs) -> np.ndarray:
         # each copy's generator serves the components in order, as in sample
         return np.concatenate([c.sample_many(rngs) for c in self.components], axis=1)
+
+    def grid(self, spacing: float, size: int) -> DisturbanceGrid:
+        return _SumGrid(self, spacing, size)
 
     def evaluate(self, theta: np.ndarray, t: float | np.ndarray) -> np.ndarray:
         theta = ms.as_theta(theta, self.n_params, "SumDisturbance")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
@@ -10,7 +11,7 @@ import numpy as np
 from gymnasium import spaces
 
 from flexjoint_gym import core
-from flexjoint_gym.dynamics import integrate_floats
+from flexjoint_gym.dynamics import integrate, integrate_floats
 from flexjoint_gym.params import FlexibleJointParams
 from flexjoint_gym.reward import reward
 from flexjoint_gym.scenarios import Scenario, ScenarioName, resolve_scenario
@@ -20,15 +21,30 @@ from flexjoint_gym.validation import check_choice, check_state
 RENDER_MODES = ("human", "rgb_array")
 
 
+class _RenderModes(list):
+    """The render modes, as a list in which every value that is not a string is "contained".
+
+    ``gym.make`` checks ``render_mode in render_modes`` and, for a value outside them, calls
+    ``render_mode.endswith(...)``: an ``AttributeError`` for ``render_mode=3``. A non-string is
+    therefore let through to the constructor, which refuses it by name.
+    """
+
+    def __contains__(self, mode: object) -> bool:
+        return not isinstance(mode, str) or list.__contains__(self, mode)
+
+
 def action_to_unit(action: Any) -> float:
-    """The scalar action in [−1, 1] (clipped), or ``ValueError`` for a bad action."""
-    if type(action) is np.ndarray and action.shape == (1,):
-        a = float(action[0])
-    else:
-        arr = np.asarray(action, dtype=float)
-        if arr.shape != (1,):
-            raise ValueError(f"FlexibleJointEnv.step: action must have shape (1,), got shape {arr.shape}")
-        a = float(arr[0])
+    """The scalar action in [−1, 1] (clipped), or ``ValueError`` for a bad action.
+
+    An action is one real number in an array of shape ``(1,)``: bools, strings, complex
+    numbers and non-finite values are refused.
+    """
+    arr = np.asarray(action) if not isinstance(action, (str, bytes)) else np.asarray([action])
+    if arr.shape != (1,):
+        raise ValueError(f"FlexibleJointEnv.step: action must have shape (1,), got shape {arr.shape}")
+    if arr.dtype.kind not in "fiu":
+        raise ValueError(f"FlexibleJointEnv.step: action must be a real number, got {arr.tolist()!r} ({arr.dtype})")
+    a = float(arr[0])
     if not math.isfinite(a):
         raise ValueError(f"FlexibleJointEnv.step: action must be finite (it is clipped to [-1, 1]), got {a!r}")
     return 1.0 if a > 1.0 else (-1.0 if a < -1.0 else a)
@@ -160,7 +176,8 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
     * v0: initial version.
     """
 
-    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 50}
+    metadata = {"render_modes": _RenderModes(RENDER_MODES), "render_fps": 100.0}
+    _spec = None
 
     def __init__(
         self,
@@ -182,6 +199,8 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
         self.scenario: Scenario = resolve_scenario(scenario, locals())
         self.render_mode = check_choice("FlexibleJointEnv", "render_mode", render_mode, (*RENDER_MODES, None))
         sc = self.scenario
+        # frames play in real time (human mode, RecordVideo): one per control period
+        self.metadata = {**self.metadata, "render_fps": 1.0 / float(sc.dt)}
         self.params: FlexibleJointParams = sc.params  # the nominal model
         self.dt: float = float(sc.dt)
         self.max_torque: float = float(sc.max_torque)
@@ -193,11 +212,29 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
         self._angle_limit = float(sc.angle_limit)
         self._velocity_limit = float(sc.velocity_limit)
         self._h2 = core.half_stage_step(sc.dt, sc.substeps)
+        self._grid = sc.disturbance.grid(self._h2, self._stride * sc.n_steps + 1)
         self._gens: core.Generators | None = None
         self._renderer = None
+        self._closed = False
         self._x: tuple | None = None
 
     # -- state ------------------------------------------------------------------------------
+    @property
+    def spec(self):
+        """The ``EnvSpec`` that ``gym.make`` set, with ``max_episode_steps`` = the episode's steps.
+
+        The registration has no step limit (the limit is the environment's own, in seconds); the
+        spec reports the steps it makes at this ``dt``, so that ``TimeAwareObservation`` works.
+        """
+        spec = self._spec
+        if spec is not None and spec.max_episode_steps is None:
+            return dataclasses.replace(spec, max_episode_steps=self.scenario.n_steps)
+        return spec
+
+    @spec.setter
+    def spec(self, value) -> None:
+        self._spec = value
+
     @property
     def state(self) -> np.ndarray:
         """The true state [x1, x2, x3, x4] as a float64 ``(4,)`` array (a copy)."""
@@ -218,14 +255,16 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
     # -- Gymnasium API ----------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
+        self._closed = False
         if seed is not None or self._gens is None:
             self._gens = core.spawn_generators(self.np_random)
         sc = self.scenario
         ep = core.draw_episode(sc, self._gens)
         if options and "initial_state" in options:
-            ep = ep._replace(
-                x0=check_state("FlexibleJointEnv.reset", "options['initial_state']", options["initial_state"])
-            )
+            owner, name = "FlexibleJointEnv.reset", "options['initial_state']"
+            x0 = check_state(owner, name, options["initial_state"])
+            core.check_within_limits(owner, name, x0, sc)
+            ep = ep._replace(x0=x0)
         self._episode = ep
         self._coeffs = ep.params.coefficients()
         self._n_steps = sc.n_steps
@@ -242,8 +281,12 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def step(self, action):
         if self._x is None:
-            raise gym.error.ResetNeeded("call reset() before step()")
-        if type(action) is np.ndarray and action.shape == (1,):
+            raise gym.error.ResetNeeded(
+                "FlexibleJointEnv.step: the environment is closed; call reset() to start a new episode"
+                if self._closed
+                else "call reset() before step()"
+            )
+        if type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind == "f":
             a = action.item()  # a Python float (or int, for an integer array)
             if not -1.0 <= a <= 1.0:  # out of range, or NaN: clip, or raise
                 a = action_to_unit(action)
@@ -251,9 +294,12 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
             a = action_to_unit(action)
         u = self.max_torque * a
         k = self._k
-        if k >= self._n_steps:
+        if k >= self._table_steps:  # stepping past the time limit: the tables grow by doubling
             self._tabulate(2 * k + 1)
-        x = integrate_floats(self._x, u, self._d, self.dt, self._substeps, self._coeffs, self._stride * k)
+        try:
+            x = integrate_floats(self._x, u, self._d, self.dt, self._substeps, self._coeffs, self._stride * k)
+        except ValueError:  # math.sin of an infinity: an overflow, finished in numpy as the vector env does
+            x = self._integrate_in_numpy(u, k)
         self._x = x
         self._k = k = k + 1
         self._u = u
@@ -290,14 +336,26 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+        self._x = None  # a step after close raises; reset starts afresh
+        self._closed = True
 
     # -- internals --------------------------------------------------------------------------
+    def _integrate_in_numpy(self, u: float, k: int) -> tuple:
+        """The step of :meth:`step` with numpy scalars: infinities and NaNs propagate instead of raising."""
+        first = self._stride * k
+        state = tuple(np.float64(v) for v in self._x)
+        d = [np.float64(v) for v in self._d[first : first + self._stride + 1]]
+        with np.errstate(all="ignore"):
+            x = integrate(state, u, d, self.dt, self._substeps, self._coeffs, np.sin, self._coeffs.damped)
+        return tuple(float(v) for v in x)
+
     def _tabulate(self, n_steps: int) -> None:
         """Evaluate the reference at every step time and d at every stage time of n_steps."""
         sc, ep = self.scenario, self._episode
-        times = np.arange(self._stride * n_steps + 1) * self._h2
-        self._d = np.broadcast_to(sc.disturbance.evaluate(ep.disturbance_theta, times), times.shape).tolist()
-        ref = np.broadcast_to(sc.reference.evaluate(ep.reference_theta, times[:: self._stride]), (n_steps + 1, 5))
+        n_stages = self._stride * n_steps + 1
+        self._d = np.broadcast_to(self._grid.rows(ep.disturbance_theta, 0, n_stages), (n_stages,)).tolist()
+        times = np.arange(0, n_stages, self._stride) * self._h2
+        ref = np.broadcast_to(sc.reference.evaluate(ep.reference_theta, times), (n_steps + 1, 5))
         self._ref_rows = np.array(ref, dtype=np.float64)  # info["reference"]: read-only rows of it
         self._ref_rows.flags.writeable = False
         self._ref = [tuple(row) for row in self._ref_rows.tolist()]
@@ -305,6 +363,7 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
         # fresh row each step, so no observation is ever reused or overwritten)
         self._obs_rows = np.zeros((n_steps + 1, 9), np.float32)
         self._obs_rows[:, 4:] = self._ref_rows
+        self._table_steps = n_steps
         if ep.noise is not None and len(ep.noise) < n_steps + 1:  # stepping past the time limit
             extra = self._gens.noise.standard_normal((n_steps + 1 - len(ep.noise), 4)) * sc.observation_noise
             self._episode = ep._replace(noise=np.concatenate([ep.noise, extra.astype(np.float32)]))

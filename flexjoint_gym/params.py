@@ -56,8 +56,10 @@ class FlexibleJointParams:
 
     Every field is a scalar, or a ``(N,)`` array for a batch of plants (domain
     randomization in the vector environment). Values are validated on
-    construction: a non-positive or non-finite physical constant, or a negative
-    damping, raises :class:`ValueError` naming the field and the value.
+    construction: a non-positive or non-finite physical constant, a negative
+    damping, a bool, a string, a complex number or an empty array raises
+    :class:`ValueError` naming the field and the value. Scalars are stored as floats,
+    arrays (and lists) as read-only float64 ``(N,)`` arrays.
 
     Attributes:
         m: link mass [kg].
@@ -80,10 +82,17 @@ class FlexibleJointParams:
     motor_damping: Scalar = 0.0
 
     def __post_init__(self) -> None:
-        for name in _POSITIVE_FIELDS:
-            check_real_array("FlexibleJointParams", name, getattr(self, name), low=0.0, strict=True, max_ndim=1)
-        for name in _NONNEGATIVE_FIELDS:
-            check_real_array("FlexibleJointParams", name, getattr(self, name), low=0.0, max_ndim=1)
+        # Each field is validated and stored normalized: a float, or a read-only float64 (N,) array
+        # (a list becomes an array, so that the derived properties never meet a list).
+        for name in _POSITIVE_FIELDS + _NONNEGATIVE_FIELDS:
+            strict = name in _POSITIVE_FIELDS
+            arr = check_real_array("FlexibleJointParams", name, getattr(self, name), low=0.0, strict=strict, max_ndim=1)
+            if arr.ndim == 0:
+                value = float(arr)
+            else:
+                value = arr.copy()
+                value.flags.writeable = False
+            object.__setattr__(self, name, value)
         sizes = {np.size(getattr(self, f.name)) for f in dataclasses.fields(self)} - {1}
         if len(sizes) > 1:
             raise ValueError(

@@ -185,17 +185,20 @@ class Scenario:
             check_instance("Scenario", attr, getattr(self, attr), cls)
         if self.params.batch_size is not None:
             raise ValueError("Scenario.params must hold scalars; use param_randomization for per-episode variation")
-        for attr in ("max_torque", "episode_seconds", "dt", "angle_limit", "velocity_limit"):
+        for attr in ("max_torque", "episode_seconds", "dt"):
             object.__setattr__(self, attr, check_real("Scenario", attr, getattr(self, attr), low=0.0, strict=True))
+        for attr in ("angle_limit", "velocity_limit"):  # observation bounds: finite in float32
+            value = check_real(
+                "Scenario", attr, getattr(self, attr), low=0.0, strict=True, high=MAX_BOUND, high_strict=False
+            )
+            object.__setattr__(self, attr, value)
         object.__setattr__(self, "substeps", check_int("Scenario", "substeps", self.substeps, low=1, high=1000))
         if self.dt > self.episode_seconds:
             raise ValueError(f"Scenario.dt must be <= episode_seconds ({self.episode_seconds} s), got {self.dt}")
-        noise = check_real_array("Scenario", "observation_noise", self.observation_noise, low=0.0, max_ndim=1)
-        if noise.shape not in ((), (4,)):
-            raise ValueError(
-                f"Scenario.observation_noise must be one number or 4 numbers, got {self.observation_noise!r}"
-            )
-        object.__setattr__(self, "observation_noise", tuple(float(v) for v in np.broadcast_to(noise, (4,))))
+        object.__setattr__(self, "observation_noise", _check_noise(self.observation_noise))
+        _check_initial_state(self)
+        _check_episode_size(self)
+        _check_integrator(self)
 
     @property
     def n_steps(self) -> int:
@@ -226,10 +229,105 @@ class Scenario:
         if isinstance(changes.get("param_randomization"), Mapping):
             changes["param_randomization"] = ParamRandomization(changes["param_randomization"])
         if "observation_noise" in changes:
-            changes["observation_noise"] = tuple(
-                np.broadcast_to(np.asarray(changes["observation_noise"], dtype=float), (4,))
-            )
+            changes["observation_noise"] = _check_noise(changes["observation_noise"])
         return dataclasses.replace(self, **changes)
+
+
+#: The largest runaway limit and observation-noise std: the observation bounds stay finite in float32.
+MAX_BOUND = 1e30
+#: The memory an episode's tables may take (the reference, the disturbance at every stage time,
+#: the observations and their noise, tabulated at reset).
+MAX_EPISODE_BYTES = 2**30
+#: Bytes of those tables per control step and per disturbance stage time (Python floats and
+#: tuples in the single environment: an upper estimate).
+_BYTES_PER_STEP = 5 * 8 + 200 + 9 * 4 + 4 * 4
+_BYTES_PER_STAGE = 32 + 16 * 8
+#: The RK4 rule: h · ω_max must not exceed this, with h = dt / substeps (see _check_integrator).
+MAX_STEP_TIMES_FREQUENCY = 0.25
+
+
+def _check_noise(value: Any) -> tuple[float, float, float, float]:
+    """``observation_noise`` as 4 floats: one number (for all four states) or 4, each in [0, MAX_BOUND]."""
+    noise = check_real_array("Scenario", "observation_noise", value, low=0.0, max_ndim=1)
+    if noise.shape not in ((), (4,)):
+        raise ValueError(f"Scenario.observation_noise must be one number or 4 numbers, got shape {noise.shape}")
+    if np.any(noise > MAX_BOUND):
+        raise ValueError(
+            f"Scenario.observation_noise must be <= {MAX_BOUND:g} (the observation bounds must stay finite "
+            f"in float32), got {float(np.max(noise))!r}"
+        )
+    return tuple(float(v) for v in np.broadcast_to(noise, (4,)))
+
+
+def _check_initial_state(sc: Scenario) -> None:
+    """The initial-state box must lie inside the runaway limits (a start outside would terminate at once)."""
+    limits = np.array([sc.angle_limit, sc.velocity_limit, sc.angle_limit, sc.velocity_limit])
+    low, high = np.array(sc.initial_state.low), np.array(sc.initial_state.high)
+    if np.any(np.abs(low) > limits) or np.any(np.abs(high) > limits):
+        raise ValueError(
+            f"Scenario.initial_state must lie within the runaway limits (|x1|, |x3| <= angle_limit = "
+            f"{sc.angle_limit:g} rad, |x2|, |x4| <= velocity_limit = {sc.velocity_limit:g} rad/s), "
+            f"got low={low.tolist()} high={high.tolist()}"
+        )
+
+
+def episode_bytes(n_steps: int, substeps: int) -> int:
+    """An upper estimate of the memory [bytes] of one episode's tables in the single environment."""
+    return n_steps * _BYTES_PER_STEP + (2 * substeps * n_steps + 1) * _BYTES_PER_STAGE
+
+
+def _check_episode_size(sc: Scenario) -> None:
+    """Refuse an episode whose tables would not fit in MAX_EPISODE_BYTES (dt = 1e-9 would need 298 GiB)."""
+    n = sc.episode_seconds / sc.dt
+    if n < 2**53 and episode_bytes(sc.n_steps, sc.substeps) <= MAX_EPISODE_BYTES:
+        return
+    per_step = _BYTES_PER_STEP + 2 * sc.substeps * _BYTES_PER_STAGE
+    max_steps = MAX_EPISODE_BYTES // per_step
+    raise ValueError(
+        f"Scenario.episode_seconds / dt must be <= {max_steps} steps at substeps = {sc.substeps} (an episode's "
+        f"tables must fit in {MAX_EPISODE_BYTES / 2**30:g} GiB), got {sc.episode_seconds!r} / {sc.dt!r} = {n:.4g} "
+        f"steps, which would take {n * per_step / 2**30:.3g} GiB"
+    )
+
+
+def fastest_mode(params: FlexibleJointParams, randomization: ParamRandomization | None = None) -> float:
+    """A bound ω_max [rad/s] on the plant's fastest mode, over every randomized plant.
+
+    ω_max = sqrt(a + k/I + k/J) + c_l/I + c_m/J, with a = m g l / I, at the corner of the
+    randomization that makes each term largest: the undamped frequencies of the linearization
+    (at any angle) are at most sqrt(a + k/I + k/J), and the damping adds at most c_l/I + c_m/J
+    to the eigenvalues' magnitude.
+    """
+    rel = dict(randomization.relative) if randomization else {}
+
+    def worst(name: str, up: bool) -> float:
+        r = rel.get(name, 0.0)
+        return float(getattr(params, name)) * ((1.0 + r) if up else (1.0 - r))
+
+    m, g, l, k = (worst(n, True) for n in ("m", "g", "l", "k"))
+    inertia_link, inertia_motor = worst("I", False), worst("J", False)
+    damping = worst("link_damping", True) / inertia_link + worst("motor_damping", True) / inertia_motor
+    return math.sqrt(m * g * l / inertia_link + k / inertia_link + k / inertia_motor) + damping
+
+
+def _check_integrator(sc: Scenario) -> None:
+    """RK4 must resolve the plant's fastest mode: h · ω_max <= MAX_STEP_TIMES_FREQUENCY, h = dt / substeps.
+
+    At h · ω = 0.25 classical RK4 keeps all but (h ω)⁶ / 72 ≈ 3e-6 of an undamped oscillation's
+    energy per step; at k = 1e5 and the default dt and substeps (h ω ≈ 2.2) it keeps 2.45e-5 of it
+    after 10 s: silently wrong physics. The message names the substeps that would serve.
+    """
+    omega = fastest_mode(sc.params, sc.param_randomization)
+    h = sc.dt / sc.substeps
+    if h * omega <= MAX_STEP_TIMES_FREQUENCY:
+        return
+    need = math.ceil(sc.dt * omega / MAX_STEP_TIMES_FREQUENCY)
+    advice = f"substeps >= {need}" if need <= 1000 else f"dt <= {1000 * MAX_STEP_TIMES_FREQUENCY / omega:.3g} s"
+    raise ValueError(
+        f"Scenario.substeps must be >= {need} for this plant and dt = {sc.dt!r} s (RK4 needs h * omega_max <= "
+        f"{MAX_STEP_TIMES_FREQUENCY} with h = dt / substeps; omega_max = {omega:.4g} rad/s is the plant's fastest "
+        f"mode), got {sc.substeps}: use {advice}"
+    )
 
 
 class ScenarioName(ChoiceEnum):

@@ -15,6 +15,7 @@ so that a constructor validates and converts in one line.
 
 from __future__ import annotations
 
+import math
 import numbers
 from collections.abc import Iterable
 from enum import Enum
@@ -58,6 +59,42 @@ def _outside(x: Any, low: float | None, strict: bool, high: float | None, high_s
     return bad
 
 
+def _show(value: Any) -> str:
+    """``repr(value)``, shortened when it is very long (an integer like ``10**400``)."""
+    text = repr(value)
+    return text if len(text) <= 60 else f"{text[:24]}...{text[-8:]} ({len(text)} characters)"
+
+
+def _is_text(value: Any) -> bool:
+    return isinstance(value, (str, bytes, np.str_, np.bytes_))
+
+
+def _real_array(value: Any) -> np.ndarray | None:
+    """``value`` as a float64 array if it holds real numbers only (no bools, strings, complex), else None."""
+    if _is_text(value) or isinstance(value, (bool, np.bool_)):
+        return None
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError, OverflowError):
+        return None
+    if raw.dtype.kind in "iuf":
+        return raw.astype(float)
+    if raw.dtype.kind != "O" or not raw.size:
+        return None
+    # An object array: integers too large for int64 land here; they become infinities (not finite).
+    flat = raw.reshape(-1).tolist()
+    if not all(isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_)) for v in flat):
+        return None
+    return np.array([_to_float(v) for v in flat]).reshape(raw.shape)
+
+
+def _to_float(v: numbers.Real) -> float:
+    try:
+        return float(v)
+    except OverflowError:
+        return math.inf if v > 0 else -math.inf
+
+
 def check_real(
     owner: str,
     name: str,
@@ -70,19 +107,22 @@ def check_real(
 ) -> float:
     """``value`` as a float, or ValueError naming ``owner.name``, the valid range and the value.
 
-    The value must be a finite real number (not a bool), ``> low`` (``strict``) or ``>= low``
+    The value must be a finite real number (not a bool, a string or a complex number; an
+    integer too large for a float is not finite), ``> low`` (``strict``) or ``>= low``
     when ``low`` is given, and ``< high`` (``high_strict``, the default) or ``<= high`` when
     ``high`` is given.
     """
     valid = _bounds_text(low, strict, high, high_strict)
-    if isinstance(value, (bool, np.bool_)):
-        raise ValueError(f"{owner}.{name} must be a real number ({valid}), got {value!r}")
+    if isinstance(value, (bool, np.bool_)) or _is_text(value) or not isinstance(value, (numbers.Real, np.ndarray)):
+        raise ValueError(f"{owner}.{name} must be a real number ({valid}), got {_show(value)}")
     try:
         x = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{owner}.{name} must be a real number ({valid}), got {value!r}") from None
+        raise ValueError(f"{owner}.{name} must be a real number ({valid}), got {_show(value)}") from None
+    except OverflowError:
+        x = math.inf  # an integer beyond the float range: not finite
     if _outside(x, low, strict, high, high_strict):
-        raise ValueError(f"{owner}.{name} must be {valid}, got {value!r}")
+        raise ValueError(f"{owner}.{name} must be {valid}, got {_show(value)}")
     return x
 
 
@@ -95,7 +135,7 @@ def check_int(owner: str, name: str, value: Any, *, low: int | None = None, high
     valid = " ".join(["an integer", " and ".join(bounds)]) if bounds else "an integer"
     is_int = isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))
     if not is_int or (low is not None and value < low) or (high is not None and value > high):
-        raise ValueError(f"{owner}.{name} must be {valid}, got {value!r}")
+        raise ValueError(f"{owner}.{name} must be {valid}, got {_show(value)}")
     return int(value)
 
 
@@ -180,16 +220,17 @@ def check_real_array(
 ) -> np.ndarray:
     """``value`` as a float64 array whose every entry is finite and within the bounds.
 
-    ``max_ndim`` limits the number of axes (1: a scalar or an ``(N,)`` array). The message names
-    the first offending entry.
+    ``max_ndim`` limits the number of axes (1: a scalar or an ``(N,)`` array). Bools, strings,
+    complex numbers and empty arrays are refused. The message names the first offending entry.
     """
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{owner}.{name} must be real numbers, got {value!r}") from None
+    arr = _real_array(value)
+    if arr is None:
+        raise ValueError(f"{owner}.{name} must be real numbers, got {_show(value)}")
     if max_ndim is not None and arr.ndim > max_ndim:
         kind = "a scalar" if max_ndim == 0 else f"a scalar or a {max_ndim}-D array"
         raise ValueError(f"{owner}.{name} must be {kind}, got shape {arr.shape}")
+    if arr.size == 0:
+        raise ValueError(f"{owner}.{name} must be a number or a non-empty array, got {_show(value)}")
     bad = _outside(arr, low, strict, high)
     if np.any(bad):
         first = float(arr.reshape(-1)[np.argmax(np.reshape(bad, -1))])
@@ -202,17 +243,14 @@ def check_array(owner: str, name: str, value: Any, shape: tuple[int, ...], *, wh
 
     ``what`` describes the entries in the message, e.g. ``"(x1, x2, x3, x4)"``.
     """
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        arr = None
+    arr = _real_array(value)
     if arr is None or arr.shape != shape or not np.all(np.isfinite(arr)):
         size = " x ".join(str(n) for n in shape) if len(shape) != 1 else str(shape[0])
         detail = f" {what}" if what else ""
         if arr is not None and arr.shape != shape:
             got = f"shape {arr.shape}"
         else:
-            got = repr(value.tolist() if isinstance(value, np.ndarray) else value)
+            got = _show(value.tolist() if isinstance(value, np.ndarray) else value)
         raise ValueError(f"{owner}.{name} must be {size} finite numbers{detail}, got {got}")
     return arr
 

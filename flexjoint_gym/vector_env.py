@@ -23,7 +23,7 @@ from flexjoint_gym.dynamics import integrate
 from flexjoint_gym.params import FlexibleJointParams, PlantCoefficients
 from flexjoint_gym.reward import reward
 from flexjoint_gym.scenarios import Scenario, ScenarioName, resolve_scenario
-from flexjoint_gym.validation import check_choice, check_count
+from flexjoint_gym.validation import check_array, check_choice, check_count, check_state
 
 
 class FlexibleJointVectorEnv(VectorEnv):
@@ -38,9 +38,16 @@ class FlexibleJointVectorEnv(VectorEnv):
     ``param_randomization`` each copy draws its own plant at each reset.
     ``max_episode_steps`` (which ``gym.make_vec`` passes when a spec defines it) sets
     the episode length in steps; by default it is ``episode_seconds / dt``.
+
+    It equals ``gym.make_vec(..., vectorization_mode="sync")`` in everything, bit for bit:
+    observations, rewards, terminations, truncations, every ``info`` key with its mask (masked-out
+    entries hold zeros, or None for ``termination``), ``final_obs`` (an object array) and
+    ``final_info`` in ``SAME_STEP`` mode, and the frames of ``render()`` (a tuple).
+    ``reset(options={"initial_state": x0})`` starts every copy at ``x0`` (4 numbers, or one row
+    of 4 per copy). ``render_fps`` is ``1 / dt``.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 50, "autoreset_mode": AutoresetMode.NEXT_STEP}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 100.0, "autoreset_mode": AutoresetMode.NEXT_STEP}
 
     def __init__(
         self,
@@ -73,7 +80,9 @@ class FlexibleJointVectorEnv(VectorEnv):
         mode = autoreset_mode.value if isinstance(autoreset_mode, AutoresetMode) else autoreset_mode
         modes = (AutoresetMode.NEXT_STEP.value, AutoresetMode.SAME_STEP.value)
         self.autoreset_mode = AutoresetMode(check_choice(owner, "autoreset_mode", mode, modes))
-        self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
+        # frames play in real time: one per control period
+        self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode, "render_fps": 1.0 / float(sc.dt)}
+        _check_memory(owner, num_envs, sc)
         self.scenario = sc
         self.num_envs = int(num_envs)
         self.render_mode = render_mode
@@ -87,7 +96,8 @@ class FlexibleJointVectorEnv(VectorEnv):
         self._weights = sc.reward_weights.as_tuple()
         self._stride = 2 * sc.substeps
         self._h2 = core.half_stage_step(sc.dt, sc.substeps)
-        self._offsets = np.arange(self._stride + 1)[:, None]
+        self._offsets = np.arange(1, self._stride + 1)[:, None]  # the stages after the first
+        self._grid = sc.disturbance.grid(self._h2, self._stride * sc.n_steps + 1)
         self._n_steps = sc.n_steps
         self._randomized = bool(sc.param_randomization)
         self._gens: list[core.Generators | None] = [None] * self.num_envs
@@ -106,12 +116,13 @@ class FlexibleJointVectorEnv(VectorEnv):
         n = self.num_envs
         if seed is None:
             seeds = [None] * n
-        elif isinstance(seed, (int, np.integer)):
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)):
             seeds = [int(seed) + i for i in range(n)]
         else:
             seeds = list(seed)
             if len(seeds) != n:
                 raise ValueError(f"FlexibleJointVectorEnv.reset: seed must be an int or {n} seeds, got {len(seeds)}")
+        x0 = self._option_initial_state(options)
         if seed is not None:
             self._np_random, self._np_random_seed = seeding.np_random(seeds[0])
         for i, s in enumerate(seeds):
@@ -122,8 +133,9 @@ class FlexibleJointVectorEnv(VectorEnv):
         self._k = np.zeros(n, dtype=np.int64)
         self._a_prev = np.zeros(n)
         self._u = np.zeros(n)
+        self._d_now = np.zeros(n)
         # Per-copy parameters in column-major order: each parameter's column is contiguous,
-        # as the per-step arithmetic and the disturbance's matrix product want it.
+        # as the per-step arithmetic and the disturbance's contraction want it.
         first_ref = sc.reference.prepare(sc.reference.sample(np.random.default_rng(0)))
         self._ref_prepared = np.zeros((n, first_ref.shape[-1]), order="F")
         self._dist_theta = np.zeros((n, sc.disturbance.n_params), order="F")
@@ -135,25 +147,23 @@ class FlexibleJointVectorEnv(VectorEnv):
         self._noise = np.zeros((n, self._n_steps + 1, 4), np.float32) if sc.has_noise else None
         self._drawn = [{} for _ in range(n)]
         self._autoreset = np.zeros(n, dtype=bool)
-        self._reset_envs(np.arange(n))
-        info = self._info(np.ones(n, dtype=bool))
-        info.update(self._params_info(np.ones(n, dtype=bool)))
+        self._initial_state = x0
+        everyone = np.arange(n)
+        self._reset_envs(everyone)
+        all_true = np.ones(n, dtype=bool)
+        info = self._info(self._reference())
+        info.update(self._params_info(everyone, all_true))
         return self._observe(), info
 
     def step(self, actions):
         if self._x is None:
-            raise RuntimeError("call reset() before step()")
+            raise RuntimeError(
+                "FlexibleJointVectorEnv.step: the environment is closed; call reset() first"
+                if self.closed
+                else "call reset() before step()"
+            )
         n = self.num_envs
-        act = np.asarray(actions)
-        if act.shape != (n, 1):
-            raise ValueError(f"FlexibleJointVectorEnv.step: actions must have shape ({n}, 1), got shape {act.shape}")
-        a = act[:, 0].astype(np.float64)
-        # One sum finds a NaN or an infinity (an overflow of finite values only costs the full check).
-        if not math.isfinite(a.sum()) and not np.all(np.isfinite(a)):
-            bad = np.flatnonzero(~np.isfinite(a))
-            raise ValueError(f"FlexibleJointVectorEnv.step: actions must be finite, got non-finite ones in envs {bad}")
-        np.minimum(a, 1.0, out=a)
-        np.maximum(a, -1.0, out=a)
+        a = self._actions(actions)
         u = self.max_torque * a
         sc = self.scenario
         d = self._disturbance_at_stages()
@@ -164,6 +174,7 @@ class FlexibleJointVectorEnv(VectorEnv):
             ref = self._reference()
             r = reward(x[0] - ref[:, 0], x[1] - ref[:, 1], a, self._a_prev, self._weights, np.minimum)
             within = core.within_limits(*x, sc.angle_limit, sc.velocity_limit)
+        self._d_now = d[-1]
         self._a_prev = a
         self._u = u
         terminated = ~within
@@ -173,46 +184,38 @@ class FlexibleJointVectorEnv(VectorEnv):
         if done.size:
             obs[done] = core.clip_observation(obs[done], self.single_observation_space)
             r = np.where(np.isfinite(r), r, sc.reward_weights.lower_bound)
-        stepped = ~self._autoreset
-        info = self._info(stepped, ref, d[-1])
-        info["torque"], info["_torque"] = np.where(stepped, u, 0.0), stepped
-        if done.size:
-            reasons = np.full(n, None, dtype=object)
-            for i in done:
-                reasons[i] = core.termination_reason(self._x[:, i])
-            info["termination"], info["_termination"] = reasons, terminated & stepped
         if self.autoreset_mode is AutoresetMode.NEXT_STEP:
             # Copies whose episode ended on the previous step start anew now; their action is ignored.
-            restart = self._autoreset.copy()
-            if restart.any():
-                self._restart(restart, obs, info)
-                r[restart] = 0.0
-                terminated[restart] = False
-                truncated[restart] = False
+            restart = self._autoreset
+            stepped = ~restart
+            terminated &= stepped
+            truncated &= stepped
+            r[restart] = 0.0
+            idx = np.flatnonzero(restart)
+            if idx.size:
+                ref = self._restart(idx, obs, ref)
+            info = self._info(ref, u, stepped, terminated)
+            info.update(self._params_info(idx, restart))
             self._autoreset = terminated | truncated
-        else:  # SAME_STEP: the final observation and info move to info["final_obs"] and info["final_info"].
-            restart = terminated | truncated
-            if restart.any():
-                info["final_obs"], info["_final_obs"] = obs.copy(), restart.copy()
-                info["final_info"], info["_final_info"] = _masked(info, restart), restart.copy()
-                self._restart(restart, obs, info)
+            return obs, r, terminated, truncated, info
+        # SAME_STEP: the final observation and info move to info["final_obs"] and info["final_info"].
+        ended = terminated | truncated
+        idx = np.flatnonzero(ended)
+        if not idx.size:
+            return obs, r, terminated, truncated, self._info(ref, u, np.ones(n, dtype=bool), terminated)
+        final_obs = np.full(n, None, dtype=object)
+        for i in idx:
+            final_obs[i] = obs[i].copy()
+        final_info = _masked(self._info(ref, u, np.ones(n, dtype=bool), terminated), ended)
+        ref = self._restart(idx, obs, ref)
+        info = self._info(ref, u, ~ended, np.zeros(n, dtype=bool))
+        info.update(self._params_info(idx, ended))
+        info["final_obs"], info["_final_obs"] = final_obs, ended.copy()
+        info["final_info"], info["_final_info"] = final_info, ended.copy()
         return obs, r, terminated, truncated, info
 
-    def _restart(self, mask: np.ndarray, obs: np.ndarray, info: dict[str, Any]) -> None:
-        """Reset the copies in ``mask``, writing their first observation and reset info in place."""
-        self._reset_envs(np.flatnonzero(mask))
-        obs[mask] = self._observe()[mask]
-        for key, value in self._info(mask).items():
-            if key.startswith("_"):
-                info[key] = info[key] | mask
-            else:
-                info[key] = np.where(mask.reshape((-1,) + (1,) * (value.ndim - 1)), value, info[key])
-        for key in ("torque", "termination"):
-            if "_" + key in info:
-                info["_" + key] = info["_" + key] & ~mask
-        info.update(self._params_info(mask))
-
-    def render(self):
+    def render(self) -> tuple[np.ndarray, ...] | None:
+        """One frame per copy, as a tuple (as ``SyncVectorEnv`` returns them), with the time text."""
         if self.render_mode is None:
             return None
         if self._renderer is None:
@@ -220,20 +223,64 @@ class FlexibleJointVectorEnv(VectorEnv):
 
             self._renderer = Renderer(self.render_mode, fps=self.metadata["render_fps"])
         ref = self._reference()
-        return [
-            self._renderer.render(self._x[:, i], ref[i, 0], self._u[i], self.max_torque) for i in range(self.num_envs)
-        ]
+        times = (self._stride * self._k) * self._h2
+        return tuple(
+            self._renderer.render(self._x[:, i], ref[i, 0], self._u[i], self.max_torque, float(times[i]))
+            for i in range(self.num_envs)
+        )
 
     def close_extras(self, **kwargs: Any) -> None:
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+        self._x = None  # a step after close raises
 
     # -- internals --------------------------------------------------------------------------
+    def _option_initial_state(self, options: dict[str, Any] | None) -> np.ndarray | None:
+        """``options["initial_state"]`` as an ``(N, 4)`` array (4 numbers serve every copy), or None."""
+        if not options or "initial_state" not in options:
+            return None
+        value = options["initial_state"]
+        name = "options['initial_state']"
+        if np.ndim(value) == 2:
+            x0 = check_array("FlexibleJointVectorEnv.reset", name, value, (self.num_envs, 4), what="rows (x1..x4)")
+        else:
+            x0 = np.broadcast_to(check_state("FlexibleJointVectorEnv.reset", name, value), (self.num_envs, 4))
+        core.check_within_limits("FlexibleJointVectorEnv.reset", name, x0, self.scenario)
+        return x0
+
+    def _actions(self, actions) -> np.ndarray:
+        """The actions as float64 ``(N,)`` clipped to [−1, 1], or ValueError for a bad batch."""
+        n = self.num_envs
+        act = np.asarray(actions)
+        if act.shape != (n, 1):
+            raise ValueError(f"FlexibleJointVectorEnv.step: actions must have shape ({n}, 1), got shape {act.shape}")
+        if act.dtype.kind not in "fiu":
+            raise ValueError(
+                f"FlexibleJointVectorEnv.step: actions must be real numbers, got dtype {act.dtype} "
+                "(a complex action is not clipped into a real one)"
+            )
+        a = act[:, 0].astype(np.float64)
+        # One sum finds a NaN or an infinity (an overflow of finite values only costs the full check).
+        if not math.isfinite(a.sum()) and not np.all(np.isfinite(a)):
+            bad = np.flatnonzero(~np.isfinite(a))
+            raise ValueError(f"FlexibleJointVectorEnv.step: actions must be finite, got non-finite ones in envs {bad}")
+        np.minimum(a, 1.0, out=a)
+        np.maximum(a, -1.0, out=a)
+        return a
+
+    def _restart(self, idx: np.ndarray, obs: np.ndarray, ref: np.ndarray) -> np.ndarray:
+        """Reset the copies ``idx``, writing their first observation into ``obs``; the reference with their rows."""
+        self._reset_envs(idx)
+        ref = np.array(ref)
+        ref[idx] = self._reference(idx)
+        obs[idx] = self._observe(ref[idx], idx)
+        return ref
+
     def _reset_envs(self, idx: np.ndarray) -> None:
         sc = self.scenario
         ep = core.draw_episodes(sc, [self._gens[i] for i in idx])
-        self._x[:, idx] = ep.x0.T
+        self._x[:, idx] = (ep.x0 if self._initial_state is None else self._initial_state[idx]).T
         self._ref_prepared[idx] = sc.reference.prepare(ep.reference_theta)
         self._dist_theta[idx] = ep.disturbance_theta
         if self._randomized:
@@ -248,69 +295,115 @@ class FlexibleJointVectorEnv(VectorEnv):
         self._k[idx] = 0
         self._a_prev[idx] = 0.0
         self._u[idx] = 0.0
+        if not self._d_now.flags.writeable:
+            self._d_now = self._d_now.copy()
+        self._d_now[idx] = self._grid.at(self._dist_theta[idx], np.zeros(len(idx), dtype=np.int64))
 
-    def _disturbance_at_stages(self) -> np.ndarray:
-        """d at the 2S + 1 stage times of the step each copy is at, shape ``(2S + 1, N)``.
+    def _disturbance_at_stages(self) -> list[np.ndarray]:
+        """d at the 2S + 1 stage times of the step each copy is at: a list of ``(N,)`` arrays.
 
-        Copies at the same step share their stage times; each group of them is evaluated
-        with times of shape ``(2S + 1, 1)``, which a disturbance may exploit (the random
-        multi-sine computes its sines once per group).
+        Stage 0 is the last stage of the previous step (or the reset's d(0)). The copies at the
+        most common step share their grid rows; the others are looked up one by one. Both give
+        the same bits (:meth:`~flexjoint_gym.disturbances.Disturbance.grid`).
         """
-        k, dist, theta = self._k, self.scenario.disturbance, self._dist_theta
-        shape = (self._stride + 1, self.num_envs)
-        if k.min() == k.max():
-            return np.broadcast_to(dist.evaluate(theta, (self._stride * k[0] + self._offsets) * self._h2), shape)
-        groups = np.unique(k)
-        if len(groups) > 16:
-            return dist.evaluate(theta, (self._stride * k + self._offsets) * self._h2)
-        d = np.empty(shape)
-        for step in groups:
-            members = k == step
-            d[:, members] = dist.evaluate(theta[members], (self._stride * step + self._offsets) * self._h2)
-        return d
+        k, grid, theta, stride = self._k, self._grid, self._dist_theta, self._stride
+        k0 = int(k[0])
+        if k0 == k.min() == k.max():
+            new = grid.rows(theta, stride * k0 + 1, stride * k0 + stride + 1)
+        else:
+            counts = np.bincount(k)
+            common = int(counts.argmax())
+            if 2 * counts[common] >= self.num_envs:
+                new = np.array(grid.rows(theta, stride * common + 1, stride * common + stride + 1))
+                others = np.flatnonzero(k != common)
+                new[:, others] = grid.at(theta[others], stride * k[others] + self._offsets)
+            else:
+                new = grid.at(theta, stride * k + self._offsets)
+        return [self._d_now, *np.broadcast_to(new, (stride, self.num_envs))]
 
-    def _reference(self) -> np.ndarray:
-        t = (self._stride * self._k) * self._h2
-        return np.broadcast_to(self.scenario.reference.evaluate_prepared(self._ref_prepared, t), (self.num_envs, 5))
+    def _reference(self, idx: np.ndarray | None = None) -> np.ndarray:
+        """The reference rows ``(N, 5)`` (or those of the copies ``idx``) at the copies' current times."""
+        prepared, k = (self._ref_prepared, self._k) if idx is None else (self._ref_prepared[idx], self._k[idx])
+        t = (self._stride * k) * self._h2
+        return np.broadcast_to(self.scenario.reference.evaluate_prepared(prepared, t), (len(k), 5))
 
-    def _observe(self, ref: np.ndarray | None = None) -> np.ndarray:
+    def _observe(self, ref: np.ndarray | None = None, idx: np.ndarray | None = None) -> np.ndarray:
+        """The observations ``(N, 9)`` (or those of the copies ``idx``), float32."""
+        x, k = (self._x, self._k) if idx is None else (self._x[:, idx], self._k[idx])
         if ref is None:
-            ref = self._reference()
+            ref = self._reference(idx)
         # Filled row by row as (9, N), whose rows are contiguous like those of the state and the
         # reference, and returned as its (N, 9) transpose: the copies run 3x faster.
-        rows = np.empty((9, self.num_envs), dtype=np.float32)
-        rows[:4] = self._x
+        rows = np.empty((9, len(k)), dtype=np.float32)
+        rows[:4] = x
         rows[4:] = ref.T
         obs = rows.T
         if self._noise is not None:  # added in float32, as the single environment does
-            obs[:, :4] += self._noise[np.arange(self.num_envs), np.minimum(self._k, self._n_steps)]
+            which = np.arange(self.num_envs) if idx is None else idx
+            obs[:, :4] += self._noise[which, np.minimum(k, self._n_steps)]
             np.clip(obs, self.single_observation_space.low, self.single_observation_space.high, out=obs)
         return obs
 
-    def _info(self, mask: np.ndarray, ref: np.ndarray | None = None, d_now: np.ndarray | None = None) -> dict:
-        """The vector info at the current instant; ``ref`` and ``d_now`` are reused when given."""
-        if ref is None:
-            ref = self._reference()
+    def _info(
+        self,
+        ref: np.ndarray,
+        u: np.ndarray | None = None,
+        stepped: np.ndarray | None = None,
+        terminated: np.ndarray | None = None,
+    ) -> dict:
+        """The vector info at the current instant, keyed and masked as ``SyncVectorEnv`` builds it.
+
+        Every copy reports ``time``, ``reference``, ``disturbance`` and ``state``; the copies in
+        ``stepped`` report ``torque``; those in ``terminated`` the ``termination`` reason. A key
+        that no copy reports is absent, and masked-out entries hold 0 (None for the reasons).
+        """
+        n = self.num_envs
         t = (self._stride * self._k) * self._h2
-        d0 = self.scenario.disturbance.evaluate(self._dist_theta, t) if d_now is None else d_now
-        # Read-only views of arrays made for this step (a restart replaces its entries, see
-        # _restart, and the next step makes new ones), so no copy is needed.
+        # Read-only views of arrays made for this step (the next step makes new ones), so no copy is needed.
         info = {
             "time": t,
-            "reference": ref,
-            "disturbance": np.broadcast_to(d0, (self.num_envs,)),
+            "reference": _read_only(ref),
+            "disturbance": _read_only(self._d_now),
             "state": _read_only(self._x.T),
         }
-        info.update({"_" + key: mask.copy() for key in list(info)})
+        info.update({"_" + key: np.ones(n, dtype=bool) for key in list(info)})
+        if stepped is not None and stepped.any():
+            info["torque"], info["_torque"] = np.where(stepped, u, 0.0), stepped.copy()
+        if terminated is not None and terminated.any():
+            reasons = np.full(n, None, dtype=object)
+            for i in np.flatnonzero(terminated):
+                reasons[i] = core.termination_reason(self._x[:, i])
+            info["termination"], info["_termination"] = reasons, terminated.copy()
         return info
 
-    def _params_info(self, mask: np.ndarray) -> dict[str, Any]:
-        if not self._randomized:
+    def _params_info(self, idx: np.ndarray, mask: np.ndarray) -> dict[str, Any]:
+        """``params`` of the copies that were reset (``idx``, ``mask``): empty when nothing is randomized."""
+        if not idx.size:
             return {}
-        names = [name for name, _ in self.scenario.param_randomization.relative]
-        values = {name: np.array([self._drawn[i].get(name, 0.0) for i in range(self.num_envs)]) for name in names}
-        values.update({"_" + name: mask.copy() for name in names})
+        values: dict[str, np.ndarray] = {}
+        for name, _ in self.scenario.param_randomization.relative:
+            column = np.zeros(self.num_envs)
+            column[idx] = [self._drawn[i][name] for i in idx]
+            values[name], values["_" + name] = column, mask.copy()
         return {"params": values, "_params": mask.copy()}
+
+
+def _check_memory(owner: str, num_envs: int, sc: Scenario) -> None:
+    """Refuse a batch whose per-copy arrays (and noise tables) would not fit in MAX_BATCH_BYTES."""
+    per_copy = _BYTES_PER_COPY + (16 * (sc.n_steps + 1) if sc.has_noise else 0)
+    if num_envs * per_copy <= MAX_BATCH_BYTES:
+        return
+    raise ValueError(
+        f"{owner}.num_envs must be <= {MAX_BATCH_BYTES // per_copy} for this scenario (the copies' arrays must "
+        f"fit in {MAX_BATCH_BYTES / 2**30:g} GiB, {per_copy} bytes per copy), got {num_envs}, which would take "
+        f"{num_envs * per_copy / 2**30:.3g} GiB"
+    )
+
+
+#: The memory a vector env's per-copy arrays may take.
+MAX_BATCH_BYTES = 8 * 2**30
+#: Bytes per copy of the state, parameters and per-step temporaries (an upper estimate).
+_BYTES_PER_COPY = 2048
 
 
 def _read_only(a: np.ndarray) -> np.ndarray:
@@ -320,13 +413,23 @@ def _read_only(a: np.ndarray) -> np.ndarray:
 
 
 def _masked(info: dict[str, Any], mask: np.ndarray) -> dict[str, Any]:
-    """A copy of a vector info dict restricted to the copies in ``mask``."""
+    """A vector info dict restricted to the copies in ``mask``, as ``SyncVectorEnv`` would build it.
+
+    Entries outside ``mask`` hold 0 (None in object arrays); a key that no copy in ``mask``
+    reports is dropped.
+    """
     out: dict[str, Any] = {}
     for key, value in info.items():
         if key.startswith("_"):
-            out[key] = value & mask
-        elif isinstance(value, dict):
+            continue
+        keep = info["_" + key] & mask
+        if not keep.any():
+            continue
+        if isinstance(value, dict):
             out[key] = _masked(value, mask)
         else:
-            out[key] = value.copy()
+            array = np.full(value.shape, None, dtype=object) if value.dtype == object else np.zeros_like(value)
+            array[keep] = value[keep]
+            out[key] = array
+        out["_" + key] = keep
     return out

@@ -59,7 +59,7 @@ def test_n_steps_rounds_up_and_keeps_the_duration():
     assert base.n_steps == 1000
     assert base.with_overrides(dt=0.001).n_steps == 10000
     assert base.with_overrides(dt=0.03).n_steps == 334  # 10 / 0.03 = 333.3
-    assert base.with_overrides(episode_seconds=0.3, dt=0.1).n_steps == 3  # 2.9999... is 3
+    assert base.with_overrides(episode_seconds=0.3, dt=0.1, substeps=6).n_steps == 3  # 2.9999... is 3
 
 
 def test_with_overrides_converts_the_convenient_forms():
@@ -123,7 +123,7 @@ def test_param_randomization_draws_relative_uniforms_in_name_order():
         (lambda: _scenario(dt=0.0), ValueError, r"Scenario.dt must be > 0.0 and finite, got 0.0$"),
         (lambda: _scenario(dt=20.0), ValueError, r"Scenario.dt must be <= episode_seconds \(10.0 s\), got 20.0$"),
         (lambda: _scenario(substeps=1001), ValueError, r"Scenario.substeps must be an integer >= 1 and <= 1000"),
-        (lambda: _scenario(angle_limit=math.inf), ValueError, r"Scenario.angle_limit must be > 0.0 and finite"),
+        (lambda: _scenario(angle_limit=math.inf), ValueError, r"Scenario.angle_limit must be > 0.0 and <= 1e\+30 and finite"),
         (lambda: _scenario(observation_noise=(0.1, 0.1)), ValueError, r"Scenario.observation_noise must be one"),
         (lambda: _scenario(reference=object()), TypeError, r"Scenario.reference must provide \('sample'"),
         (lambda: _scenario(reward_weights={}), TypeError, r"Scenario.reward_weights must be a RewardWeights, got dict"),

@@ -27,20 +27,29 @@ CONFIGS = {
     ),
     "fine-dt": dict(scenario="paper-tracking-1hz", dt=0.004, substeps=3, episode_seconds=0.1),
 }
-STEP_KEYS = ("time", "reference", "disturbance", "state", "torque")
-# The random multi-sine disturbance contracts its sines with a matrix product in the vector
-# env (one basis per group of copies at the same step) and per copy in the single env; the
-# two round differently in the last bit. Everything else is bit-identical.
-ROUNDS_DIFFERENTLY = {"tracking", "randomized-noisy", "desync"}
 
 
-def _assert_equal(a, b, exact, err_msg=""):
-    a, b = np.asarray(a), np.asarray(b)
-    if exact or a.dtype == bool or a.dtype == object:
-        np.testing.assert_array_equal(a, b, err_msg=err_msg)
+def assert_same(a, b, path="") -> None:
+    """``a`` and ``b`` equal in everything: dict keys, array shapes, dtypes and every bit of the values."""
+    if isinstance(a, dict) or isinstance(b, dict):
+        assert isinstance(a, dict) and isinstance(b, dict), path
+        assert sorted(a) == sorted(b), f"{path}: keys {sorted(a)} != {sorted(b)}"
+        for key in a:
+            assert_same(a[key], b[key], f"{path}[{key!r}]")
+    elif isinstance(a, tuple) or isinstance(b, tuple):
+        assert type(a) is type(b) and len(a) == len(b), path
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            assert_same(x, y, f"{path}[{i}]")
+    elif isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        a, b = np.asarray(a), np.asarray(b)
+        assert a.shape == b.shape and a.dtype == b.dtype, f"{path}: {a.shape} {a.dtype} != {b.shape} {b.dtype}"
+        if a.dtype == object:
+            for i, (x, y) in enumerate(zip(a.tolist(), b.tolist(), strict=True)):
+                assert_same(x, y, f"{path}[{i}]")
+        else:
+            np.testing.assert_array_equal(a, b, err_msg=path, strict=True)
     else:
-        tol = 1e-6 if a.dtype == np.float32 else 1e-12
-        np.testing.assert_allclose(a, b, rtol=tol, atol=tol * 1e-2, err_msg=err_msg)
+        assert type(a) is type(b) and (a == b or (a != a and b != b)), f"{path}: {a!r} != {b!r}"
 
 
 def _actions(n_envs, n_steps, seed=0):
@@ -48,39 +57,72 @@ def _actions(n_envs, n_steps, seed=0):
     return rng.uniform(-1.0, 2.0, size=(n_steps, n_envs, 1)).astype(np.float32)  # biased: some run away
 
 
-def _assert_info_equal(vec_info, ref_info, keys, exact=True):
-    for key in keys:
-        if key not in ref_info:
-            assert key not in vec_info or not vec_info["_" + key].any(), key
-            continue
-        np.testing.assert_array_equal(vec_info["_" + key], ref_info["_" + key], err_msg=key)
-        mask = ref_info["_" + key]
-        _assert_equal(np.asarray(vec_info[key])[mask], np.asarray(ref_info[key])[mask], exact, err_msg=key)
+def _run_both(vec, ref, n, n_steps=120, seed=123):
+    """Step both vector envs with the same actions; every output must be the same. Returns the episode ends."""
+    assert_same(vec.reset(seed=seed), ref.reset(seed=seed), "reset")
+    n_done = 0
+    for t, actions in enumerate(_actions(n, n_steps)):
+        out_v, out_r = vec.step(actions), ref.step(actions)
+        assert_same(out_v, out_r, f"step {t}")
+        n_done += int(np.sum(out_r[2] | out_r[3]))
+    return n_done
 
 
 @pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
 @pytest.mark.parametrize("name", sorted(CONFIGS))
 def test_vector_env_equals_sync_vector_env_of_single_envs(name, mode):
-    kwargs, n, exact = CONFIGS[name], 5, name not in ROUNDS_DIFFERENTLY
+    """Bit for bit, info keys, masks and masked-out entries included, autoreset out of step included."""
+    kwargs, n = CONFIGS[name], 5
     vec = FlexibleJointVectorEnv(n, autoreset_mode=mode, **kwargs)
     ref = SyncVectorEnv([lambda: FlexibleJointEnv(**kwargs) for _ in range(n)], autoreset_mode=mode)
-    obs_v, info_v = vec.reset(seed=123)
-    obs_r, info_r = ref.reset(seed=123)
-    np.testing.assert_array_equal(obs_v, obs_r)
-    _assert_info_equal(info_v, info_r, ("time", "reference", "disturbance", "state"), exact)
-    n_done = 0
-    for actions in _actions(n, 120):
-        out_v, out_r = vec.step(actions), ref.step(actions)
-        for a, b in zip(out_v[:4], out_r[:4], strict=False):
-            _assert_equal(a, b, exact)
-        _assert_info_equal(out_v[4], out_r[4], STEP_KEYS, exact)
-        if mode is AutoresetMode.SAME_STEP and "final_obs" in out_r[4]:
-            mask = out_r[4]["_final_obs"]
-            np.testing.assert_array_equal(out_v[4]["_final_obs"], mask)
-            _assert_equal(out_v[4]["final_obs"][mask], np.stack(list(out_r[4]["final_obs"][mask])), exact)
-            _assert_info_equal(out_v[4]["final_info"], out_r[4]["final_info"], STEP_KEYS, exact)
-        n_done += int(np.sum(out_r[2] | out_r[3]))
-    assert n_done >= n  # autoreset really was exercised
+    assert _run_both(vec, ref, n) >= n  # autoreset really was exercised
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_make_vec_vector_entry_point_equals_sync_with_frames(mode):
+    """gym.make_vec's two modes under the random disturbance, copies terminating out of step; frames too."""
+    kwargs = dict(episode_seconds=0.3, max_torque=3000.0, render_mode="rgb_array")
+    n = 4
+    native = gym.make_vec("FlexibleJoint-v0", n, "vector_entry_point", autoreset_mode=mode, **kwargs)
+    sync = gym.make_vec("FlexibleJoint-v0", n, "sync", vector_kwargs={"autoreset_mode": mode}, **kwargs)
+    assert isinstance(native.unwrapped, FlexibleJointVectorEnv)
+    assert native.metadata["render_fps"] == sync.metadata["render_fps"] == 100.0
+    assert_same(native.reset(seed=7), sync.reset(seed=7), "reset")
+    assert_same(native.render(), sync.render(), "first frames")
+    kinds = set()
+    for t, actions in enumerate(_actions(n, 70, seed=3)):
+        out_n, out_s = native.step(actions), sync.step(actions)
+        assert_same(out_n, out_s, f"step {t}")
+        kinds |= {("terminated", bool(out_s[2].any())), ("truncated", bool(out_s[3].any()))}
+        if t % 20 == 0:
+            assert_same(native.render(), sync.render(), f"frames {t}")
+    assert ("terminated", True) in kinds and ("truncated", True) in kinds
+    native.close(), sync.close()
+
+
+def test_reset_options_set_every_copys_initial_state():
+    kwargs = dict(scenario="tracking", episode_seconds=0.2)
+    x0 = [0.1, -0.2, 0.05, 0.3]
+    vec = FlexibleJointVectorEnv(3, **kwargs)
+    ref = SyncVectorEnv([lambda: FlexibleJointEnv(**kwargs) for _ in range(3)])
+    out_v, out_r = vec.reset(seed=1, options={"initial_state": x0}), ref.reset(seed=1, options={"initial_state": x0})
+    assert_same(out_v, out_r)
+    np.testing.assert_array_equal(vec.state, np.tile(x0, (3, 1)))
+    rows = np.arange(12.0).reshape(3, 4) * 0.01
+    vec.reset(seed=1, options={"initial_state": rows})
+    np.testing.assert_array_equal(vec.state, rows)
+    with pytest.raises(ValueError, match=r"^FlexibleJointVectorEnv.reset.options\['initial_state'\] must lie within"):
+        vec.reset(options={"initial_state": [100.0, 0.0, 0.0, 0.0]})
+    with pytest.raises(ValueError, match=r"^FlexibleJointVectorEnv.reset.options\['initial_state'\] must be 4"):
+        vec.reset(options={"initial_state": [0.0, 0.0]})
+
+
+def test_step_after_close_raises():
+    vec = FlexibleJointVectorEnv(2)
+    vec.reset(seed=0)
+    vec.close()
+    with pytest.raises(RuntimeError, match="closed"):
+        vec.step(np.zeros((2, 1), np.float32))
 
 
 def test_runaway_config_really_terminates():
@@ -118,6 +160,8 @@ def test_max_episode_steps_sets_the_episode_length():
         (np.zeros((3, 2), np.float32), "shape"),
         (np.zeros((2, 1), np.float32), "shape"),
         (np.array([[0.0], [np.nan], [0.0]], np.float32), "finite"),
+        (np.array([[0.5 + 1j], [0.0], [0.0]]), "real numbers"),
+        (np.array([["0.5"], ["0"], ["0"]]), "real numbers"),
     ],
 )
 def test_bad_actions_raise(bad, match):
