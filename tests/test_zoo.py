@@ -1,4 +1,6 @@
-"""Every hyperparameter file runs unchanged in rl-zoo3 (slow: a short training run per file)."""
+"""The hyperparameter files: every algorithm has a recipe on every action design, each file builds
+its model and env in ``flexjoint train``, and runs unchanged in rl-zoo3 (slow: a short training
+run per file)."""
 
 from __future__ import annotations
 
@@ -8,13 +10,55 @@ from pathlib import Path
 
 import pytest
 
-from baselines.rl.hyperparams import HYPERPARAMS_DIR
+from baselines.rl.hyperparams import HYPERPARAMS_DIR, HyperParams, load_hyperparams
 
-pytest.importorskip("rl_zoo3")
 FILES = sorted(HYPERPARAMS_DIR.glob("*.yml"))
+ALGOS = ("ppo", "sac", "td3")
+DESIGNS = ("direct", "feedforward", "smc_residual")
+
+
+def test_every_algorithm_has_a_recipe_on_every_design():
+    names = {f.stem for f in FILES}
+    missing = [f"{a}_{d}.yml" for a in ALGOS for d in DESIGNS if f"{a}_{d}" not in names]
+    assert not missing
+    for algo in ALGOS:
+        for design in DESIGNS:
+            hp = HyperParams.parse(load_hyperparams(algo, HYPERPARAMS_DIR / f"{algo}_{design}.yml"))
+            assert hp.action_map.design.value == design.replace("_", "-")
+    robust = HyperParams.parse(load_hyperparams("ppo", HYPERPARAMS_DIR / "ppo_smc_residual_robust.yml"))
+    assert dict(robust.env_kwargs["param_randomization"]) == {"k": 0.4, "I": 0.4, "J": 0.4, "m": 0.4}
+    assert robust.env_kwargs["observation_noise"] == [1e-3, 1e-2, 1e-3, 1e-2]  # the benchmark's noise condition
+
+
+@pytest.mark.parametrize("conf", FILES, ids=[f.stem for f in FILES])
+def test_every_file_builds_its_model_and_a_zero_actor_starts_at_zero(conf):
+    """flexjoint train understands every key (the model and its env build); a file naming a
+    ZeroActor policy starts with an actor that commands 0, i.e. the design's zero action."""
+    torch = pytest.importorskip("torch")
+    pytest.importorskip("stable_baselines3")
+    import numpy as np
+
+    from baselines.rl.agents import Algo
+    from baselines.rl.inference import export_actor
+    from baselines.rl.model import build_model
+    from baselines.rl.vec_env import make_training_env
+
+    torch.set_num_threads(1)
+    algo = Algo(conf.stem.split("_")[0])
+    hp = HyperParams.parse(load_hyperparams(algo, conf))
+    venv = make_training_env(hp, "tracking", 0)
+    try:
+        model = build_model(algo, hp, venv, seed=0)
+    finally:
+        venv.close()
+    assert model.n_envs == hp.n_envs and model.observation_space.shape == (12,)
+    f = np.random.default_rng(0).uniform(-3, 3, (16, 12)).astype(np.float32)
+    starts_at_zero = not np.any(export_actor(model)(f))
+    assert starts_at_zero == ("ZeroActor" in hp.policy)
 
 
 def zoo(tmp_path: Path, algo: str, conf: Path, steps: int) -> subprocess.CompletedProcess:
+    pytest.importorskip("rl_zoo3")
     argv = [sys.executable, "-m", "rl_zoo3.train", "--algo", algo, "--env", "FlexibleJoint-v0"]
     argv += ["--gym-packages", "flexjoint_gym", "-conf", str(conf), "-n", str(steps), "--seed", "0"]
     argv += ["-f", str(tmp_path / "logs"), "--eval-freq", "-1", "--device", "cpu"]

@@ -1,0 +1,27 @@
+# An rl-zoo3 hyperparameter file (baselines/rl/hyperparams.py explains the keys), run by either of
+#   flexjoint train --algo ALGO --hyperparams FILE --out runs/NAME
+#   python -m rl_zoo3.train --algo ALGO --env FlexibleJoint-v0 --gym-packages flexjoint_gym -conf FILE
+# SAC commanding the torque directly (ActionMap "direct"): the same block as sac.yml, which
+# trained the shipped SAC agent and keeps its name because that agent's manifest names it.
+# sac.yml's comments give its starting point (the zoo's Pendulum-v1 block) and what was changed.
+# Use: flexjoint train --algo sac --hyperparams baselines/hyperparams/sac_direct.yml --out runs/sac-direct
+FlexibleJoint-v0:
+  n_envs: 1
+  n_timesteps: !!float 3.0e5
+  policy: MlpPolicy
+  learning_rate: 1.0e-3
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 5000
+  gamma: 0.99
+  tau: 0.005
+  train_freq: 1
+  gradient_steps: 1
+  env_wrapper:
+    - baselines.rl.wrappers.FeatureWrapper:
+        action: {design: direct}
+        features: {integral: true}
+  policy_kwargs:
+    net_arch: [128, 128]
+  env_kwargs:
+    reward_weights: {error: 100.0, abs_error: 10.0, velocity_error: 0.1, effort: 1.0, action_change: 100.0, error_clip: 1.0}

@@ -1,0 +1,28 @@
+# An rl-zoo3 hyperparameter file (baselines/rl/hyperparams.py explains the keys), run by either of
+#   flexjoint train --algo ALGO --hyperparams FILE --out runs/NAME
+#   python -m rl_zoo3.train --algo ALGO --env FlexibleJoint-v0 --gym-packages flexjoint_gym -conf FILE
+# TD3 commanding the torque directly (ActionMap "direct"): the same block as td3.yml, which
+# trained the shipped TD3 agent and keeps its name because that agent's manifest names it.
+# td3.yml's comments give its starting point (the zoo's Pendulum-v1 block) and what was changed.
+# Use: flexjoint train --algo td3 --hyperparams baselines/hyperparams/td3_direct.yml --out runs/td3-direct
+FlexibleJoint-v0:
+  n_envs: 1
+  n_timesteps: !!float 3.0e5
+  policy: MlpPolicy
+  learning_rate: 1.0e-3
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 10000
+  gamma: 0.99
+  train_freq: 1
+  gradient_steps: 1
+  noise_type: normal
+  noise_std: 0.1
+  env_wrapper:
+    - baselines.rl.wrappers.FeatureWrapper:
+        action: {design: direct}
+        features: {integral: true}
+  policy_kwargs:
+    net_arch: [400, 300]
+  env_kwargs:
+    reward_weights: {error: 100.0, abs_error: 10.0, velocity_error: 0.1, effort: 1.0, action_change: 10.0, error_clip: 1.0}
