@@ -1,10 +1,9 @@
 """Tests of baselines.benchmark.batch: N episodes side by side equal N single-env episodes.
 
 The oracle is :func:`baselines.benchmark.metrics.rollout` of the same policy in a single env
-reset with each seed. Without the random multi-sine disturbance every episode is bit-identical,
-for the controllers and for an agent with memory. With it, the vector env sums the disturbance's
-sines with a matrix product (BLAS) and the single env with einsum, which differ in the last bits;
-the episodes then agree to 1e-12.
+reset with each seed: every episode is bit-identical, for the controllers and for an agent with
+memory, in every kind of condition (random references and disturbances, plant mismatch,
+observation noise, another control period, the paper's deterministic experiments).
 """
 
 from __future__ import annotations
@@ -20,7 +19,6 @@ from baselines.controllers.feedback_linearization import FeedbackLinearizationCo
 from baselines.controllers.lqr import LQRController
 from baselines.controllers.smc import TUNED_10MS_GAINS, SlidingModeController
 from baselines.rl.agents import load_shipped
-from flexjoint_gym.disturbances import ZeroDisturbance
 
 BUILDERS = {
     "smc": lambda env: SlidingModeController.for_env(env, **TUNED_10MS_GAINS),
@@ -43,34 +41,20 @@ def both(name: str, condition):
 FIELDS = ("t", "state", "reference", "torque", "reward")
 
 
+CONDITIONS = ["tracking", "mismatch-40%", "noise", "disturbance-x2", "dt-20ms", "paper-tracking-1hz"]
+
+
 @pytest.mark.parametrize("name", list(BUILDERS))
-@pytest.mark.parametrize(
-    "condition",
-    [
-        get_condition("tracking").with_env(
-            "tracking, no disturbance", disturbance=ZeroDisturbance(), episode_seconds=3.0
-        ),
-        get_condition("mismatch-40%").with_env(
-            "mismatch, no disturbance", disturbance=ZeroDisturbance(), episode_seconds=3.0
-        ),
-        "paper-tracking-1hz",
-    ],
-    ids=["tracking-no-disturbance", "mismatch-no-disturbance", "paper-tracking-1hz"],
-)
+@pytest.mark.parametrize("condition", CONDITIONS)
 def test_batched_episodes_are_bit_identical_to_single_env_episodes(name, condition):
-    batch, single = both(name, condition)
+    cond = get_condition(condition)
+    if not cond.deterministic:
+        cond = cond.with_env(cond.name, episode_seconds=1.5)
+    batch, single = both(name, cond)
     for b, s in zip(batch, single, strict=True):
         for field in FIELDS:
             assert np.array_equal(getattr(b, field), getattr(s, field)), field
         assert (b.terminated, b.termination) == (s.terminated, s.termination)
-
-
-@pytest.mark.parametrize("name", ["smc", "ppo"])
-def test_under_the_random_disturbance_they_agree_to_1e_12(name):
-    batch, single = both(name, get_condition("tracking").with_env(episode_seconds=3.0))
-    for b, s in zip(batch, single, strict=True):
-        np.testing.assert_allclose(b.state, s.state, rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(b.torque, s.torque, rtol=1e-10, atol=1e-10)
 
 
 def test_an_episode_that_terminates_early_ends_its_trajectory_there():
