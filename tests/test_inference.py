@@ -32,10 +32,11 @@ ACTORS = {
         "ppo",
         {"policy": "baselines.rl.policies.ZeroActorPolicy", "policy_kwargs": {"net_arch": {"pi": [], "vf": [8]}}},
     ),
+    "ppo-odd-zero": ("ppo", {"policy": "baselines.rl.policies.OddZeroActorPolicy"}),
     "sac-zero": ("sac", {"policy": "baselines.rl.policies.ZeroActorSACPolicy"}),
     "td3-zero": ("td3", {"policy": "baselines.rl.policies.ZeroActorTD3Policy"}),
 }
-ZERO_ACTORS = {name: ACTORS[name] for name in ("ppo-zero-linear", "sac-zero", "td3-zero")}
+ZERO_ACTORS = {name: ACTORS[name] for name in ("ppo-zero-linear", "ppo-odd-zero", "sac-zero", "td3-zero")}
 
 
 @pytest.fixture(scope="module", params=sorted(ACTORS))

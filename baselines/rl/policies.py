@@ -8,6 +8,7 @@ policy                      algorithm  what it changes in SB3's ``MlpPolicy``
 ==========================  =========  ========================================================
 :class:`OddMlpPolicy`       PPO        the actor is odd: no biases, an odd activation
 :class:`ZeroActorPolicy`    PPO        the actor's last layer starts at zero: μ(f) = 0
+:class:`OddZeroActorPolicy` PPO        both: an odd actor whose last layer starts at zero
 :class:`ZeroActorSACPolicy` SAC        the actor's mean layer starts at zero: tanh(μ) = 0
 :class:`ZeroActorTD3Policy` TD3        the actor's last layer starts at zero (actor and target)
 ==========================  =========  ========================================================
@@ -35,6 +36,7 @@ except ImportError as err:  # pragma: no cover
 __all__ = [
     "ODD_ACTIVATIONS",
     "OddMlpPolicy",
+    "OddZeroActorPolicy",
     "ZeroActorPolicy",
     "ZeroActorSACPolicy",
     "ZeroActorTD3Policy",
@@ -85,6 +87,15 @@ class OddMlpPolicy(ActorCriticPolicy):
 class ZeroActorPolicy(ActorCriticPolicy):
     """PPO's ``MlpPolicy`` whose action mean starts at zero: ``action_net`` (weights and bias) is
     zeroed after SB3's initialization (which, with ``ortho_init``, would give it gain 0.01)."""
+
+    def _build(self, lr_schedule) -> None:
+        super()._build(lr_schedule)
+        zero_last_linear(self.action_net)
+
+
+class OddZeroActorPolicy(OddMlpPolicy):
+    """:class:`OddMlpPolicy` whose ``action_net`` weights also start at zero: an odd actor (no
+    biases, so no constant torque) that starts as the design's zero action."""
 
     def _build(self, lr_schedule) -> None:
         super()._build(lr_schedule)

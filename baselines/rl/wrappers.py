@@ -8,6 +8,7 @@ uses (one :class:`~baselines.rl.features.FeatureTracker`), so rl-zoo3, CleanRL o
 hand-written loop train on exactly the same designs::
 
     env = FeatureWrapper(gym.make("FlexibleJoint-v0"), action={"design": "feedforward"})
+    env = FeatureWrapper(gym.make("FlexibleJoint-v0"), action={"design": "smc-residual"})  # a = 0: the tuned SMC
 
 In an rl-zoo3 hyperparameter file (``baselines/hyperparams/*.yml``)::
 
