@@ -303,13 +303,16 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
         self._x = x
         self._k = k = k + 1
         self._u = u
-        ref = self._ref[k]
         x1, x2, x3, x4 = x
-        r = reward(x1 - ref[0], x2 - ref[1], a, self._a_prev, self._weights)
+        r = reward(x1 - self._xd[k], x2 - self._xd1[k], a, self._a_prev, self._weights)
         self._a_prev = a
         lim, vlim = self._angle_limit, self._velocity_limit  # core.within_limits, written out (hot path)
         terminated = not (abs(x1) <= lim and abs(x3) <= lim and abs(x2) <= vlim and abs(x4) <= vlim)
-        obs, info = self._observe_with_info()
+        if terminated:  # the state may be beyond float32: its observation is clipped below
+            with np.errstate(over="ignore", invalid="ignore"):
+                obs, info = self._observe_with_info()
+        else:
+            obs, info = self._observe_with_info()
         info["torque"] = u
         if terminated:
             info["termination"] = core.termination_reason(info["state"])
@@ -330,7 +333,7 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
             from flexjoint_gym.rendering import Renderer
 
             self._renderer = Renderer(self.render_mode, fps=self.metadata["render_fps"])
-        return self._renderer.render(self.state, self._ref[self._k][0], self._u, self.max_torque, self.time)
+        return self._renderer.render(self.state, self._xd[self._k], self._u, self.max_torque, self.time)
 
     def close(self):
         if self._renderer is not None:
@@ -358,7 +361,7 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
         ref = np.broadcast_to(sc.reference.evaluate(ep.reference_theta, times), (n_steps + 1, 5))
         self._ref_rows = np.array(ref, dtype=np.float64)  # info["reference"]: read-only rows of it
         self._ref_rows.flags.writeable = False
-        self._ref = [tuple(row) for row in self._ref_rows.tolist()]
+        self._xd, self._xd1 = self._ref_rows[:, 0].tolist(), self._ref_rows[:, 1].tolist()  # the reward's
         # the observations: row k is returned at step k, its state entries filled in then (a
         # fresh row each step, so no observation is ever reused or overwritten)
         self._obs_rows = np.zeros((n_steps + 1, 9), np.float32)

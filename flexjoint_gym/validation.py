@@ -155,7 +155,7 @@ def check_instance(owner: str, name: str, value: Any, cls: type[_T]) -> _T:
     """``value`` if it is an instance of ``cls``, else TypeError naming the type given."""
     if not isinstance(value, cls):
         article = "an" if cls.__name__[0] in "AEIOUaeiou" else "a"
-        raise TypeError(f"{owner}.{name} must be {article} {cls.__name__}, got {type(value).__name__}: {value!r}")
+        raise TypeError(f"{owner}.{name} must be {article} {cls.__name__}, got {type(value).__name__}: {_show(value)}")
     return value
 
 

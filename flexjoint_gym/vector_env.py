@@ -174,12 +174,12 @@ class FlexibleJointVectorEnv(VectorEnv):
             ref = self._reference()
             r = reward(x[0] - ref[:, 0], x[1] - ref[:, 1], a, self._a_prev, self._weights, np.minimum)
             within = core.within_limits(*x, sc.angle_limit, sc.velocity_limit)
-        self._d_now = d[-1]
-        self._a_prev = a
-        self._u = u
-        terminated = ~within
-        truncated = self._k >= self._n_steps
-        obs = self._observe(ref)
+            self._d_now = d[-1]
+            self._a_prev = a
+            self._u = u
+            terminated = ~within
+            truncated = self._k >= self._n_steps
+            obs = self._observe(ref)  # a runaway state may be beyond float32: clipped below
         done = np.flatnonzero(terminated)
         if done.size:
             obs[done] = core.clip_observation(obs[done], self.single_observation_space)

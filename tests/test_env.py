@@ -13,6 +13,7 @@ from scipy.integrate import solve_ivp
 import flexjoint_gym  # noqa: F401
 from flexjoint_gym.disturbances import SineDisturbance
 from flexjoint_gym.env import FlexibleJointEnv
+from flexjoint_gym.params import FlexibleJointParams
 from flexjoint_gym.scenarios import ScenarioName
 
 ALL_SCENARIOS = [s.value for s in ScenarioName]
@@ -315,3 +316,151 @@ def test_observations_are_fresh_and_info_reference_is_read_only():
     again = gym.make("FlexibleJoint-v0")
     np.testing.assert_array_equal(again.reset(seed=2)[0], kept)
     np.testing.assert_array_equal(again.step(np.zeros(1, np.float32))[0], obs1)
+
+
+# -- the issue-12 input table: each bad input refused at once, by name ---------------------------
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"observation_noise": "0.1"}, "Scenario.observation_noise must be real numbers, got '0.1'"),
+        ({"observation_noise": [0.1, 0.2]}, r"Scenario.observation_noise must be one number or 4 numbers, got shape"),
+        ({"observation_noise": 1e38}, r"Scenario.observation_noise must be <= 1e\+30 .*got 1e\+38"),
+        ({"max_torque": 10**400}, r"Scenario.max_torque must be > 0.0 and finite, got 1000000.*\(401 characters\)"),
+        ({"substeps": 10**400}, r"Scenario.substeps must be an integer >= 1 and <= 1000, got 1000"),
+        ({"dt": 1e-9}, r"Scenario.episode_seconds / dt must be <= \d+ steps at substeps = 2 .*1e\+10 steps.* GiB"),
+        ({"episode_seconds": 1e9}, r"Scenario.episode_seconds / dt must be <= \d+ steps .*GiB"),
+        ({"render_mode": 3}, "FlexibleJointEnv.render_mode must be one of 'human', 'rgb_array' or None, got 3"),
+        ({"initial_state": [1e39, 0, 0, 0]}, r"Scenario.initial_state must lie within the runaway limits"),
+        ({"initial_state": [0, 300.0, 0, 0]}, r"Scenario.initial_state must lie within the runaway limits"),
+        ({"initial_state": ["0", 0, 0, 0]}, r"Scenario.initial_state must be 4 finite numbers"),
+        ({"params": FlexibleJointParams(k=1e5)}, r"Scenario.substeps must be >= 18 for this plant .*got 2: use"),
+    ],
+)
+def test_bad_inputs_of_the_table_are_refused_by_name(kwargs, message):
+    with pytest.raises(ValueError, match=f"^{message}"):
+        gym.make("FlexibleJoint-v0", **kwargs)
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"k": []}, "FlexibleJointParams.k must be a number or a non-empty array, got"),
+        ({"m": "1"}, "FlexibleJointParams.m must be real numbers, got '1'"),
+        ({"J": True}, "FlexibleJointParams.J must be real numbers, got True"),
+        ({"I": 1 + 1j}, r"FlexibleJointParams.I must be real numbers, got \(1\+1j\)"),
+        ({"l": [[1.0]]}, r"FlexibleJointParams.l must be a scalar or a 1-D array, got shape \(1, 1\)"),
+        ({"g": 10**400}, "FlexibleJointParams.g must be > 0.0 and finite"),
+    ],
+)
+def test_bad_params_are_refused_by_name(changes, message):
+    with pytest.raises(ValueError, match=f"^{message}"):
+        FlexibleJointParams(**changes)
+
+
+def test_params_lists_become_read_only_arrays():
+    p = FlexibleJointParams(k=[90, 110])
+    assert isinstance(p.k, np.ndarray) and not p.k.flags.writeable and isinstance(p.m, float)
+    np.testing.assert_array_equal(p.link_stiffness, [90.0, 110.0])
+
+
+@pytest.mark.parametrize(
+    "action",
+    [np.array([0.5 + 0.5j]), np.array(["0.5"]), "0.5", np.array([True]), [0.1j]],
+)
+def test_complex_string_and_bool_actions_are_refused(action):
+    env = FlexibleJointEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="^FlexibleJointEnv.step: action must"):
+        env.step(action)
+
+
+def test_overflow_terminates_with_non_finite_state_like_the_vector_env():
+    """An overflow ends the episode with "non-finite state" in both envs (no math domain error), bit for bit."""
+    from flexjoint_gym.vector_env import FlexibleJointVectorEnv
+
+    kwargs = dict(scenario="paper-regulation", max_torque=1e308)
+    env, vec = FlexibleJointEnv(**kwargs), FlexibleJointVectorEnv(1, **kwargs)
+    env.reset(seed=0), vec.reset(seed=0)
+    obs, r, term, _, info = env.step(np.ones(1, np.float32))
+    v_obs, v_r, v_term, _, v_info = vec.step(np.ones((1, 1), np.float32))
+    np.testing.assert_array_equal(obs, v_obs[0])
+    np.testing.assert_array_equal(info["state"], v_info["state"][0])
+    assert r == v_r[0] == env.scenario.reward_weights.lower_bound and term and v_term[0]
+    assert info["termination"] == "non-finite state" == v_info["termination"][0]
+    assert env.observation_space.contains(obs)
+    for _ in range(3):  # stepping on meets math.sin(inf): still a terminated step, never a ValueError
+        obs, r, term, _, info = env.step(np.ones(1, np.float32))
+        assert term and info["termination"] == "non-finite state" and env.observation_space.contains(obs)
+
+
+def test_step_after_close_raises_and_reset_reopens():
+    env = gym.make("FlexibleJoint-v0")
+    env.reset(seed=0)
+    env.close()
+    with pytest.raises(gym.error.ResetNeeded, match="closed"):
+        env.step(np.zeros(1, np.float32))
+    env.reset(seed=0)
+    env.step(np.zeros(1, np.float32))
+
+
+def test_reset_option_initial_state_beyond_the_limits_is_refused():
+    with pytest.raises(ValueError, match=r"^FlexibleJointEnv.reset.options\['initial_state'\] must lie within"):
+        FlexibleJointEnv().reset(options={"initial_state": [0.0, 0.0, 1e39, 0.0]})
+
+
+def test_stiff_plant_refused_at_the_default_substeps_and_right_at_the_substeps_named():
+    """k = 1e5 at 2 substeps lost the undamped plant's energy; at the substeps the rule names RK4 matches solve_ivp."""
+    from flexjoint_gym.dynamics import energy
+
+    p = FlexibleJointParams(k=1e5)
+    with pytest.raises(ValueError, match="substeps must be >= 18"):
+        FlexibleJointEnv("paper-regulation", params=p)
+    env = FlexibleJointEnv(
+        "paper-regulation", params=p, substeps=18, disturbance=_zero_disturbance(), episode_seconds=1.0
+    )
+    x0 = [0.3, 0.0, 0.3 + 1e-3, 0.0]
+    _, info = env.reset(seed=0, options={"initial_state": x0})
+    states = [info["state"]]
+    for _ in range(100):
+        states.append(env.step(np.zeros(1, np.float32))[4]["state"])
+    a, ki, kj = p.m * p.g * p.l / p.I, p.k / p.I, p.k / p.J
+
+    def f(t, y):
+        return [y[1], -a * math.sin(y[0]) - ki * (y[0] - y[2]), y[3], kj * (y[0] - y[2])]
+
+    sol = solve_ivp(f, (0, 1.0), x0, method="DOP853", rtol=1e-12, atol=1e-12, t_eval=np.arange(101) * 0.01)
+    err = np.max(np.abs(np.array(states) - sol.y.T), axis=0)
+    scale = np.max(np.abs(sol.y), axis=1)
+    assert np.all(err[[0, 2]] < 2e-5) and np.all(err[[1, 3]] < 0.01 * scale[[1, 3]])  # the 447 rad/s mode's phase
+    e = energy(np.array(states), p)
+    assert abs(e[-1] / e[0] - 1.0) < 1e-3  # at 2 substeps it kept 2.45e-5 of it after 10 s
+
+
+def _zero_disturbance():
+    from flexjoint_gym.disturbances import ZeroDisturbance
+
+    return ZeroDisturbance()
+
+
+def test_render_fps_follows_dt_and_time_aware_observation_works():
+    from gymnasium.wrappers import TimeAwareObservation
+
+    for dt, steps in ((0.01, 1000), (0.02, 500)):
+        env = gym.make("FlexibleJoint-v0", dt=dt)
+        assert env.metadata["render_fps"] == pytest.approx(1.0 / dt)
+        assert env.spec.max_episode_steps == steps
+        wrapped = TimeAwareObservation(env)
+        obs, _ = wrapped.reset(seed=0)
+        assert obs.shape == (10,) and wrapped.observation_space.contains(obs)
+    assert gym.spec("FlexibleJoint-v0").max_episode_steps is None
+
+
+def test_stepping_past_the_time_limit_tabulates_by_doubling():
+    env = FlexibleJointEnv("paper-regulation", episode_seconds=0.05)
+    env.reset(seed=0)
+    calls = []
+    original = env._tabulate
+    env._tabulate = lambda n: (calls.append(n), original(n))
+    truncs = [env.step(np.zeros(1, np.float32))[3] for _ in range(40)]
+    assert not any(truncs[:4]) and all(truncs[4:])
+    assert calls == [11, 23, 47][: len(calls)] and len(calls) <= 3

@@ -123,7 +123,11 @@ def test_param_randomization_draws_relative_uniforms_in_name_order():
         (lambda: _scenario(dt=0.0), ValueError, r"Scenario.dt must be > 0.0 and finite, got 0.0$"),
         (lambda: _scenario(dt=20.0), ValueError, r"Scenario.dt must be <= episode_seconds \(10.0 s\), got 20.0$"),
         (lambda: _scenario(substeps=1001), ValueError, r"Scenario.substeps must be an integer >= 1 and <= 1000"),
-        (lambda: _scenario(angle_limit=math.inf), ValueError, r"Scenario.angle_limit must be > 0.0 and <= 1e\+30 and finite"),
+        (
+            lambda: _scenario(angle_limit=math.inf),
+            ValueError,
+            r"Scenario.angle_limit must be > 0.0 and <= 1e\+30 and finite",
+        ),
         (lambda: _scenario(observation_noise=(0.1, 0.1)), ValueError, r"Scenario.observation_noise must be one"),
         (lambda: _scenario(reference=object()), TypeError, r"Scenario.reference must provide \('sample'"),
         (lambda: _scenario(reward_weights={}), TypeError, r"Scenario.reward_weights must be a RewardWeights, got dict"),
