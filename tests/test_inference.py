@@ -136,7 +136,12 @@ def test_a_zero_actor_starts_as_the_tuned_smc_under_smc_residual(name):
     want = SlidingModeController.for_env(env, **TUNED_10MS_GAINS).predict(obs)[0]
     np.testing.assert_array_equal(agent.predict(obs)[0].view(np.uint32), want.view(np.uint32))
     # the actor can learn: the gradient of its output reaches the zeroed layer
-    head = m.policy.action_net if algo == "ppo" else m.policy.actor.mu
-    out = (m.policy.action_net(torch.as_tensor(f)) if algo == "ppo" else m.policy.actor(torch.as_tensor(f))).sum()
+    x = torch.as_tensor(f)
+    if algo == "ppo":
+        head = m.policy.action_net
+        out = head(m.policy.mlp_extractor.forward_actor(x)).sum()
+    else:
+        head = m.policy.actor.mu
+        out = m.policy.actor(x).sum()
     out.backward()
     assert any(torch.count_nonzero(p.grad) > 0 for p in head.parameters())

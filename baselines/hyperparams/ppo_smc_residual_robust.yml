@@ -2,7 +2,7 @@
 #   flexjoint train --algo ALGO --hyperparams FILE --out runs/NAME
 #   python -m rl_zoo3.train --algo ALGO --env FlexibleJoint-v0 --gym-packages flexjoint_gym -conf FILE
 # PPO on smc-residual trained under domain randomization, for the benchmark's robustness conditions.
-# Starting point: ppo_smc_residual.yml. Changed (env_kwargs):
+# Starting point: ppo_smc_residual.yml. Not trained yet. Changed (env_kwargs):
 # - param_randomization: each training episode draws the plant's k, I, J and m uniformly in
 #   ±40% of nominal (the benchmark's mismatch-40% condition), while the features and the SMC
 #   inside the action keep the nominal model, as they do in the benchmark;
@@ -14,7 +14,7 @@
 # Use: flexjoint train --algo ppo --hyperparams baselines/hyperparams/ppo_smc_residual_robust.yml --out runs/ppo-robust
 FlexibleJoint-v0:
   n_envs: 16
-  n_timesteps: !!float 1.2e6
+  n_timesteps: !!float 6.0e5
   policy: baselines.rl.policies.ZeroActorPolicy
   n_steps: 256
   batch_size: 512
@@ -34,7 +34,7 @@ FlexibleJoint-v0:
     - baselines.rl.callbacks.SelectBest: {every: 50000, episodes: 20, metric: e1_rmse_after}
   env_wrapper:
     - baselines.rl.wrappers.FeatureWrapper:
-        action: {design: smc-residual, residual_torque: 20.0, expo: 0.0, smoothing: 0.0, change_weight: 1.0}
+        action: {design: smc-residual, residual_torque: 20.0, expo: 0.9, smoothing: 0.0, change_weight: 1.0}
         features: {integral: true}
   env_kwargs:
     reward_weights: {error: 100.0, abs_error: 100.0, velocity_error: 10.0, effort: 0.0, action_change: 0.0, error_clip: 1.0}
