@@ -412,7 +412,7 @@ def fig_ppo(out: Path, run: Path) -> None:
         (axes[1], "e1_rmse_after", f"steady RMSE e1, t ≥ {STEADY_FROM:g} s [rad]"),
         (axes[2], "torque_tv_rate", "total variation of u [N·m/s]"),
     ):
-        ax.semilogy(steps, [r[key] for r in rows], "o-", ms=3, label="PPO, deterministic, held-out seeds")
+        ax.semilogy(steps, [r[key] for r in rows], "o-", ms=3, label="PPO, deterministic, validation seeds")
         for (name, score), ls in zip(smc.items(), ("--", ":"), strict=False):
             ax.axhline(score[key], color="k", ls=ls, label=name)
         ax.set(title=label, xlabel="environment steps")
@@ -450,7 +450,7 @@ def fig_ppo(out: Path, run: Path) -> None:
         note(f"{tag}_torque_peak_seed10000", float(np.max(np.abs(traj.torque))))
         ax_e.semilogy(traj.t, np.maximum(np.abs(traj.e1), 1e-6), lw=1, label=name)
         ax_u.step(traj.t[:-1], traj.torque, where="post", lw=0.8, label=name)
-    ax_e.set(ylabel="|e1| [rad]", title="one held-out tracking episode (seed 10000)")
+    ax_e.set(ylabel="|e1| [rad]", title="one tracking episode (seed 10000), never trained on")
     ax_e.legend(fontsize=8)
     ax_u.set(xlabel="t [s]", ylabel="u [N·m]", xlim=(6, 8))
     ax_u.legend(fontsize=8)
