@@ -27,6 +27,7 @@ import argparse
 import glob
 import json
 import re
+import statistics
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -42,6 +43,7 @@ PRODUCERS = {
     "docs/results/smc_tuning": "python scripts/tune_smc.py --out docs/results",
     "docs/results/teaching/": "python scripts/teaching_figures.py",
     "baselines/agents/": "flexjoint train (the command in each manifest.json)",
+    "docs/results/sweep_benchmark.json": "OMP_NUM_THREADS=1 python scripts/benchmark_sweep.py",
 }
 
 BLOCK = re.compile(r"(<!-- generated: (?P<src>\S+) -->)\n(?P<body>.*?)(<!-- end generated -->)", re.S)
@@ -107,16 +109,24 @@ def speed_single(data: dict[str, Any]) -> str:
     s, v = data["single"], data["vector_episodes"]
     lo, hi = v["range"]
     rows = [
-        ["`env.step` through `gym.make`, default settings", f"{s['flexjoint_step_us']:.2f} µs"],
-        ["Pendulum-v1 `env.step`, same run", f"{s['pendulum_step_us']:.2f} µs"],
+        [
+            "`env.step` through `gym.make`, whole `tracking` episodes, resets counted",
+            f"{s['flexjoint_step_us']:.2f} µs",
+        ],
+        ["Pendulum-v1 `env.step`, whole episodes, resets counted, same run", f"{s['pendulum_step_us']:.2f} µs"],
         ["ratio FlexibleJoint-v0 / Pendulum-v1", f"{s['ratio']:.2f}"],
+    ]
+    if "flexjoint_reset_us" in s:
+        rows.append(["one `tracking` reset", f"{s['flexjoint_reset_us']:.0f} µs"])
+    rows += [
         ["a 10 s `paper-regulation` episode, zero action (1000 steps, reset included)", f"{data['episode_ms']:.1f} ms"],
         [
-            f"vector env, N = {v['num_envs']}, whole episodes with their autoreset",
+            f"vector env, N = {v['num_envs']}, whole episodes, copies resetting out of step",
             f"{v['env_steps_per_s'] / 1e6:.2f} M env-steps/s ({lo / 1e6:.2f}–{hi / 1e6:.2f} M over envs)",
         ],
     ]
-    return _table(["measure", "value"], rows) + f"\n\nMachine: {data['machine']}."
+    note = "A fixed random action in ±0.2 per episode (single env) or per copy (vector env): some copies run away."
+    return _table(["measure", "value"], rows) + f"\n\n{note} Machine: {data['machine']}."
 
 
 def speed_vector(data: dict[str, Any]) -> str:
@@ -131,7 +141,7 @@ def speed_vector(data: dict[str, Any]) -> str:
                 f"{lo / 1e6:.2f}–{hi / 1e6:.2f} M",
             ]
         )
-    header = ["num_envs", "one batched step (median, between resets)", "env-steps per second", "range over envs"]
+    header = ["num_envs", "one batched step (whole episode, resets counted)", "env-steps per second", "range over envs"]
     return _table(header, rows, "|---:|---:|---:|---:|")
 
 
@@ -147,6 +157,8 @@ def _agent_action(m: dict[str, Any]) -> str:
     design = action.get("design", "torque")
     if design == "feedforward":
         return f"feedforward + correction (≤ {num(action.get('residual_torque'))} N·m)"
+    if design == "smc-residual":
+        return f"tuned SMC + residual (≤ {num(action.get('residual_torque'))} N·m)"
     return design
 
 
@@ -242,6 +254,45 @@ def paper_steady_amplitude(data: dict[str, Any]) -> str:
     return _table(header, rows)
 
 
+def sweep_runs(data: dict[str, Any]) -> str:
+    w = data["wall_seconds"]
+    n, cpus = data["runs"], data["cpus"]
+    rows = [
+        ["one after the other, `flexjoint train`, no Ray", f"{w['serial']:.0f} s", "1"],
+        ["`flexjoint sweep --cpus 1`", f"{w['sweep_1_cpu']:.0f} s", f"{w['sweep_1_cpu'] / w['serial']:.2f}"],
+        [f"`flexjoint sweep --cpus {cpus}`", f"{w['sweep_n_cpus']:.0f} s", f"{data['ratio_parallel_to_serial']:.2f}"],
+    ]
+    ray = data["ray_seconds"][f"sweep{cpus}"]
+    note = (
+        f"\n\n{n} PPO runs of {data['timesteps_per_run']:,} env-steps each (`baselines/hyperparams/ppo.yml`). "
+        f"Ray's start-up took {ray['start']:.1f} s and its shut-down {ray['shutdown']:.1f} s."
+    )
+    return _table(["way", "wall time", "ratio to one after the other"], rows, "|---|---:|---:|") + note
+
+
+#: Steps of a full run of the shipped PPO recipe, and the runs a lab's study reaches.
+FULL_RUN_STEPS = 2_400_000
+LAB_RUNS = 300
+
+
+def sweep_plan(data: dict[str, Any]) -> str:
+    rate = statistics.median(data["env_steps_per_second"]["sweep_n_cpus"])
+    run_min = FULL_RUN_STEPS / rate / 60
+    rows = []
+    for nodes, cores in ((1, data["cpus"]), (1, 32), (4, 32), (10, 32)):
+        at_once = nodes * cores
+        waves = -(-LAB_RUNS // at_once)
+        rows.append(
+            [f"{nodes} × {cores} cores", str(at_once), f"{60 * at_once / run_min:.0f}", f"{waves * run_min / 60:.1f} h"]
+        )
+    note = (
+        f"Measured: {rate:,.0f} env-steps/s per run with {data['cpus']} runs at once, so a full run of "
+        f"{FULL_RUN_STEPS:,} steps takes {run_min:.1f} min on one core. Assuming that rate per core holds on "
+        f"larger nodes (one run per core, one torch thread each), {LAB_RUNS} such runs take:\n\n"
+    )
+    return note + _table(["cluster", "runs at once", "runs per hour", f"{LAB_RUNS} runs"], rows, "|---|---:|---:|---:|")
+
+
 #: ``(path glob, view) -> renderer``; the renderer takes the loaded JSON (a list for a glob).
 RENDERERS: dict[tuple[str, str], Callable[[Any], str]] = {
     ("docs/results/benchmark_env.json", "single"): speed_single,
@@ -250,6 +301,8 @@ RENDERERS: dict[tuple[str, str], Callable[[Any], str]] = {
     ("baselines/agents/*/manifest.json", "training"): training,
     ("baselines/agents/*/manifest.json", "evaluation"): training_evaluation,
     ("docs/results/paper/metrics.json", "steady-amplitude"): paper_steady_amplitude,
+    ("docs/results/sweep_benchmark.json", "runs"): sweep_runs,
+    ("docs/results/sweep_benchmark.json", "plan"): sweep_plan,
 }
 
 

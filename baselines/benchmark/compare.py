@@ -146,11 +146,9 @@ def _agent_builder(folder: Path) -> Callable:
 
 def _run_folders(folder: Path) -> list[Path]:
     """A run folder itself, or the run folders directly inside it (a recipe's seeds)."""
-    from baselines.rl.agents import is_agent_folder
+    from baselines.rl.agents import shipped_runs
 
-    if is_agent_folder(folder):
-        return [folder]
-    return sorted(p for p in folder.iterdir() if p.is_dir() and is_agent_folder(p)) if folder.is_dir() else []
+    return shipped_runs(folder)
 
 
 def _agent_spec(name: str, folders: Sequence[Path]) -> PolicySpec:

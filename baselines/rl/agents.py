@@ -205,18 +205,31 @@ def read_manifest(folder: str | Path) -> dict[str, Any]:
 
 
 def shipped() -> dict[str, Path]:
-    """The shipped agents: name → folder."""
+    """The shipped agents: name → folder. A folder is one run (``manifest.json`` and its weights) or
+    a recipe's runs, one subfolder each (``baselines/agents/ppo/seed_0/``, ...)."""
     if not SHIPPED_DIR.is_dir():
         return {}
-    return {p.name: p for p in sorted(SHIPPED_DIR.iterdir()) if (p / "manifest.json").is_file()}
+    return {p.name: p for p in sorted(SHIPPED_DIR.iterdir()) if shipped_runs(p)}
 
 
-def load_shipped(name: str) -> AgentPolicy:
-    """Load a shipped agent by name (``ppo``, ``sac``, ``td3``)."""
+def shipped_runs(folder: str | Path) -> list[Path]:
+    """The run folders of a shipped agent's folder: itself if it is one run, else its run subfolders."""
+    folder = Path(folder)
+    if is_agent_folder(folder):
+        return [folder]
+    return sorted(p for p in folder.iterdir() if p.is_dir() and is_agent_folder(p)) if folder.is_dir() else []
+
+
+def load_shipped(name: str, run: int = 0) -> AgentPolicy:
+    """Load a shipped agent by name (``ppo``, ``sac``, ``td3``): its run ``run`` (in folder order)
+    when it ships several training runs of one recipe."""
     agents = shipped()
     if name not in agents:
         raise ValueError(f"no shipped agent {name!r}; shipped agents are {sorted(agents)}")
-    return AgentPolicy.load(agents[name])
+    runs = shipped_runs(agents[name])
+    if not 0 <= run < len(runs):
+        raise ValueError(f"run must be in [0, {len(runs)}) for the shipped agent {name!r}, got {run!r}")
+    return AgentPolicy.load(runs[run])
 
 
 def export_weights(model: Any, folder: str | Path, *, write: bool = True) -> dict[str, Any]:
