@@ -10,7 +10,7 @@
 #   learned linear state feedback. MLP actors of 2 x 256 held a steady error of 4.5-20 mrad
 #   in fourteen variants; the linear one holds about 1 mrad at the SMC's torque;
 # - `SelectBest` (the `callback`): every 50k steps the deterministic policy is scored on 20 validation
-#   episodes (seeds 20000+), and the checkpoint with the lowest median steady RMSE is shipped.
+#   episodes (validation seeds 1,000,000+), and the checkpoint with the lowest median steady RMSE is shipped.
 #   The steady error wanders by 10x between checkpoints while the return barely moves;
 # - observations are already scaled features (baselines/rl/features.py): no observation
 #   normalization, only the reward's (`normalize`);
