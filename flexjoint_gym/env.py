@@ -17,6 +17,10 @@ from flexjoint_gym.reward import reward
 from flexjoint_gym.scenarios import Scenario, ScenarioName, resolve_scenario
 from flexjoint_gym.validation import check_choice, check_state
 
+#: Steps that a reset tabulates; the step extends the tables to _TABLE_GROWTH times the steps reached.
+_FIRST_TABLE_STEPS = 128
+_TABLE_GROWTH = 4
+
 #: The render modes of the single environment.
 RENDER_MODES = ("human", "rgb_array")
 
@@ -268,7 +272,8 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
         self._episode = ep
         self._coeffs = ep.params.coefficients()
         self._n_steps = sc.n_steps
-        self._tabulate(self._n_steps)
+        self._table_steps = -1  # nothing tabulated yet: the tables start with the first steps
+        self._tabulate(min(_FIRST_TABLE_STEPS, self._n_steps))
         self._x = tuple(float(v) for v in ep.x0)
         self._k = 0
         self._a_prev = 0.0
@@ -294,8 +299,8 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
             a = action_to_unit(action)
         u = self.max_torque * a
         k = self._k
-        if k >= self._table_steps:  # stepping past the time limit: the tables grow by doubling
-            self._tabulate(2 * k + 1)
+        if k >= self._table_steps:  # the tables grow: to the time limit in chunks, then by doubling
+            self._tabulate(min(_TABLE_GROWTH * k, self._n_steps) if k < self._n_steps else 2 * k + 1)
         try:
             x = integrate_floats(self._x, u, self._d, self.dt, self._substeps, self._coeffs, self._stride * k)
         except ValueError:  # math.sin of an infinity: an overflow, finished in numpy as the vector env does
@@ -353,17 +358,33 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
         return tuple(float(v) for v in x)
 
     def _tabulate(self, n_steps: int) -> None:
-        """Evaluate the reference at every step time and d at every stage time of n_steps."""
+        """Extend the tables to steps 0 .. n_steps: the reference at each step time, d at each stage time.
+
+        A reset tabulates the first steps only and the step extends the tables when it reaches
+        their end, so that an episode that ends early never computes the rest. Every value is
+        computed as a whole-episode table would compute it (elementwise in the step index).
+        """
         sc, ep = self.scenario, self._episode
-        n_stages = self._stride * n_steps + 1
-        self._d = np.broadcast_to(self._grid.rows(ep.disturbance_theta, 0, n_stages), (n_stages,)).tolist()
-        times = np.arange(0, n_stages, self._stride) * self._h2
-        ref = np.broadcast_to(sc.reference.evaluate(ep.reference_theta, times), (n_steps + 1, 5))
-        self._ref_rows = np.array(ref, dtype=np.float64)  # info["reference"]: read-only rows of it
-        self._ref_rows.flags.writeable = False
-        self._xd, self._xd1 = self._ref_rows[:, 0].tolist(), self._ref_rows[:, 1].tolist()  # the reward's
+        first = self._table_steps + 1  # the first step not yet tabulated
+        stride = self._stride
+        start = stride * first - (stride - 1) if first else 0  # stages after the tabulated ones
+        stop = stride * n_steps + 1
+        d = np.broadcast_to(self._grid.rows(ep.disturbance_theta, start, stop), (stop - start,)).tolist()
+        times = np.arange(stride * first, stop, stride) * self._h2
+        ref = np.broadcast_to(sc.reference.evaluate(ep.reference_theta, times), (n_steps + 1 - first, 5))
+        if first:
+            self._d.extend(d)
+            self._ref_rows = np.concatenate([self._ref_rows, ref])
+            self._xd.extend(ref[:, 0].tolist())
+            self._xd1.extend(ref[:, 1].tolist())
+        else:
+            self._d = d
+            self._ref_rows = np.array(ref, dtype=np.float64)
+            self._xd, self._xd1 = self._ref_rows[:, 0].tolist(), self._ref_rows[:, 1].tolist()  # the reward's
+        self._ref_rows.flags.writeable = False  # info["reference"]: read-only rows of it
         # the observations: row k is returned at step k, its state entries filled in then (a
-        # fresh row each step, so no observation is ever reused or overwritten)
+        # fresh row each step, so no observation is ever reused or overwritten; an extension
+        # makes a new array, leaving the rows already returned alone)
         self._obs_rows = np.zeros((n_steps + 1, 9), np.float32)
         self._obs_rows[:, 4:] = self._ref_rows
         self._table_steps = n_steps

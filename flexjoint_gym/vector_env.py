@@ -272,7 +272,7 @@ class FlexibleJointVectorEnv(VectorEnv):
     def _restart(self, idx: np.ndarray, obs: np.ndarray, ref: np.ndarray) -> np.ndarray:
         """Reset the copies ``idx``, writing their first observation into ``obs``; the reference with their rows."""
         self._reset_envs(idx)
-        ref = np.array(ref)
+        ref = np.array(ref.T).T  # a writable copy, made in ref's own layout (the (5, N) rows of the step)
         ref[idx] = self._reference(idx)
         obs[idx] = self._observe(ref[idx], idx)
         return ref
@@ -306,7 +306,10 @@ class FlexibleJointVectorEnv(VectorEnv):
         most common step share their grid rows; the others are looked up one by one. Both give
         the same bits (:meth:`~flexjoint_gym.disturbances.Disturbance.grid`).
         """
-        k, grid, theta, stride = self._k, self._grid, self._dist_theta, self._stride
+        grid, theta, stride = self._grid, self._dist_theta, self._stride
+        # A copy at the limit restarts at this step and ignores its d: it reads the last step's
+        # (which the grid tabulates), not stages beyond the episode that would be computed.
+        k = np.minimum(self._k, self._n_steps - 1)
         k0 = int(k[0])
         if k0 == k.min() == k.max():
             new = grid.rows(theta, stride * k0 + 1, stride * k0 + stride + 1)
@@ -371,8 +374,9 @@ class FlexibleJointVectorEnv(VectorEnv):
             info["torque"], info["_torque"] = np.where(stepped, u, 0.0), stepped.copy()
         if terminated is not None and terminated.any():
             reasons = np.full(n, None, dtype=object)
-            for i in np.flatnonzero(terminated):
-                reasons[i] = core.termination_reason(self._x[:, i])
+            ended = np.flatnonzero(terminated)
+            finite = np.isfinite(self._x[:, ended]).all(axis=0)
+            reasons[ended] = _REASONS[(~finite).astype(np.intp)]  # core.termination_reason of each state
             info["termination"], info["_termination"] = reasons, terminated.copy()
         return info
 
@@ -399,6 +403,9 @@ def _check_memory(owner: str, num_envs: int, sc: Scenario) -> None:
         f"{num_envs * per_copy / 2**30:.3g} GiB"
     )
 
+
+#: core.termination_reason of a finite state (0) and of a non-finite one (1).
+_REASONS = np.array([core.TerminationReason.RUNAWAY, core.TerminationReason.NON_FINITE], dtype=object)
 
 #: The memory a vector env's per-copy arrays may take.
 MAX_BATCH_BYTES = 8 * 2**30

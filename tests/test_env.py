@@ -464,3 +464,28 @@ def test_stepping_past_the_time_limit_tabulates_by_doubling():
     truncs = [env.step(np.zeros(1, np.float32))[3] for _ in range(40)]
     assert not any(truncs[:4]) and all(truncs[4:])
     assert calls == [11, 23, 47][: len(calls)] and len(calls) <= 3
+
+
+@pytest.mark.parametrize("scenario", ["tracking", "paper-tracking-1hz"])
+def test_tables_extended_in_chunks_equal_whole_episode_tables(monkeypatch, scenario):
+    """A reset tabulates the first steps only; extending at the chunk boundaries gives the same bits."""
+    import flexjoint_gym.env as env_module
+
+    def run(first, growth):
+        monkeypatch.setattr(env_module, "_FIRST_TABLE_STEPS", first)
+        monkeypatch.setattr(env_module, "_TABLE_GROWTH", growth)
+        env = FlexibleJointEnv(scenario, episode_seconds=0.5)
+        rng = np.random.default_rng(3)
+        out = []
+        for episode in range(2):
+            obs, info = env.reset(seed=episode)
+            out.append((obs.tobytes(), info["reference"].tobytes(), info["disturbance"]))
+            for _ in range(60):  # past the 50-step limit, too
+                obs, r, term, trunc, info = env.step(rng.uniform(-1, 1, 1).astype(np.float32))
+                out.append((obs.tobytes(), r, term, trunc, info["reference"].tobytes(), info["disturbance"]))
+                out.append(info["state"].tobytes())
+        return out
+
+    whole = run(10**6, 4)
+    assert run(1, 2) == whole
+    assert run(3, 4) == whole

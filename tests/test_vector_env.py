@@ -217,3 +217,21 @@ def test_vector_info_arrays_cannot_be_written_into_the_env():
         with pytest.raises(ValueError, match="read-only"):
             info[key][(0,) * info[key].ndim] = 1.0
     np.testing.assert_array_equal(vec.state, before)
+
+
+def test_termination_reasons_of_runaway_and_non_finite_copies_in_one_batch():
+    """Each terminated copy reports core.termination_reason of its state; the others None."""
+    from flexjoint_gym import core
+
+    env = FlexibleJointVectorEnv(3, "paper-regulation", max_torque=1e308)
+    env.reset(seed=0)
+    actions = np.array([[1.0], [1e-305], [0.0]])  # float64: an overflow, a runaway (u = 1000 N·m), neither
+    seen = set()
+    for _ in range(40):
+        _, _, terminated, _, info = env.step(actions)
+        if terminated.any():
+            for i in range(3):
+                expected = core.termination_reason(info["state"][i]) if terminated[i] else None
+                assert info["termination"][i] == expected and info["_termination"][i] == terminated[i]
+                seen.add(expected)
+    assert {core.TerminationReason.RUNAWAY, core.TerminationReason.NON_FINITE} <= seen
