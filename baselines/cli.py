@@ -94,7 +94,7 @@ def _compare(args: argparse.Namespace, argv: Sequence[str]) -> int:
 def _sweep(args: argparse.Namespace, argv: Sequence[str]) -> int:
     from baselines.rl.sweep import main as sweep_main
 
-    return sweep_main(args)
+    return sweep_main(args, list(argv))
 
 
 def build_parser() -> argparse.ArgumentParser:

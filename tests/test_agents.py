@@ -13,32 +13,44 @@ pytest.importorskip("stable_baselines3")
 import torch  # noqa: E402
 
 from baselines.benchmark.seeds import MANIFEST_VALIDATION_OFFSET, validation_seeds  # noqa: E402
-from baselines.rl.agents import SHIPPED_DIR, AgentFileError, AgentPolicy, load_shipped, shipped  # noqa: E402
+from baselines.rl.agents import (  # noqa: E402
+    SHIPPED_DIR,
+    AgentFileError,
+    AgentPolicy,
+    load_shipped,
+    shipped,
+    shipped_runs,
+)
 from baselines.rl.inference import NumpyActor, sha256_file  # noqa: E402
 from baselines.rl.train import evaluation_record  # noqa: E402
 
 AGENTS = sorted(shipped())
+#: every shipped run: a recipe ships one folder per training seed
+RUNS = [run for name in AGENTS for run in shipped_runs(SHIPPED_DIR / name)]
+RUN_IDS = [str(run.relative_to(SHIPPED_DIR)) for run in RUNS]
 
 
 def test_the_three_algorithms_are_shipped_small_as_weights_only():
     assert AGENTS == ["ppo", "sac", "td3"], AGENTS
-    for name in AGENTS:  # no SB3 zip, no pickle, no optimizer state, critic or replay buffer
-        assert sorted(p.name for p in (SHIPPED_DIR / name).iterdir()) == ["manifest.json", "policy.npz"]
+    assert len(shipped_runs(SHIPPED_DIR / "ppo")) >= 5  # PPO: five training seeds of its recipe
+    for run in RUNS:  # no SB3 zip, no pickle, no optimizer state, critic or replay buffer
+        assert sorted(p.name for p in run.iterdir()) == ["manifest.json", "policy.npz"]
     total = sum(p.stat().st_size for p in SHIPPED_DIR.rglob("*") if p.is_file())
     assert total < 1e6
 
 
-@pytest.mark.parametrize("name", AGENTS)
-def test_manifest_lists_the_sha256_of_every_shipped_file(name):
-    manifest = json.loads((SHIPPED_DIR / name / "manifest.json").read_text())
+@pytest.mark.parametrize("run", RUNS, ids=RUN_IDS)
+def test_manifest_lists_the_sha256_of_every_shipped_file(run):
+    manifest = json.loads((run / "manifest.json").read_text())
     assert set(manifest["files"]) == {"policy.npz"}
-    assert manifest["files"]["policy.npz"] == sha256_file(SHIPPED_DIR / name / "policy.npz")
-    assert manifest["evaluation"]["seeds"] == validation_seeds(5, offset=MANIFEST_VALIDATION_OFFSET)
+    assert manifest["files"]["policy.npz"] == sha256_file(run / "policy.npz")
+    n = len(manifest["evaluation"]["seeds"])
+    assert manifest["evaluation"]["seeds"] == validation_seeds(n, offset=MANIFEST_VALIDATION_OFFSET)
 
 
-@pytest.mark.parametrize("name", AGENTS)
-def test_manifest_records_how_the_agent_was_made(name):
-    manifest = json.loads((SHIPPED_DIR / name / "manifest.json").read_text())
+@pytest.mark.parametrize("run", RUNS, ids=RUN_IDS)
+def test_manifest_records_how_the_agent_was_made(run):
+    manifest = json.loads((run / "manifest.json").read_text())
     for key in ("algo", "seed", "timesteps", "command", "wall_seconds", "env_steps_per_second", "evaluation"):
         assert key in manifest, key
     assert manifest["command"].startswith("flexjoint train --algo " + manifest["algo"])
@@ -46,11 +58,11 @@ def test_manifest_records_how_the_agent_was_made(name):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", AGENTS)
-def test_shipped_agent_reaches_its_manifest_figures(name):
+@pytest.mark.parametrize("run", RUNS, ids=RUN_IDS)
+def test_shipped_agent_reaches_its_manifest_figures(run):
     torch.set_num_threads(1)
-    manifest = json.loads((SHIPPED_DIR / name / "manifest.json").read_text())
-    policy = load_shipped(name)
+    manifest = json.loads((run / "manifest.json").read_text())
+    policy = AgentPolicy.load(run)
     assert isinstance(policy, AgentPolicy)
     expected = manifest["evaluation"]
     got = evaluation_record(policy, manifest["scenario"], expected["seeds"])
@@ -67,7 +79,8 @@ def test_shipped_agent_reaches_its_manifest_figures(name):
 # memory of the first, two copies starting a new episode): pinned bit for bit, so that any
 # change to the features, the action map or the loading is caught. PINNED are the numpy
 # actor's (baselines.rl.inference); TORCH_PINNED were SB3's torch forward pass on the same
-# weights, before the agents were converted: they agree to float32 rounding.
+# weights (PPO: its run of seed 0, from the run folder's model.zip): they agree to float32
+# rounding.
 _RNG = np.random.default_rng(2024)
 _SCALE = np.array([0.05, 0.2, 0.05, 0.2, 0.3, 0.5, 2.0, 10.0, 50.0])
 PIN_OBS = (_RNG.normal(0, 1, (6, 9)) * _SCALE, _RNG.normal(0, 1, (6, 9)) * _SCALE)
@@ -88,9 +101,9 @@ TORCH_PINNED = {
             0.20366685092449188,
             0.2147352397441864,
             -0.21795912086963654,
-            0.014839613810181618,
+            0.03835823014378548,
         ],
-        [1.0, 1.0, 1.0, 1.0, -1.0, 0.252287358045578],
+        [1.0, 1.0, 1.0, 1.0, -1.0, 0.36988043785095215],
     ),
     "sac": (
         [
@@ -145,8 +158,8 @@ PINNED = {
         [-0.19471822679042816, 0.2739274799823761, -0.2447757124900818, 0.2879730761051178, -0.3051548898220062,
          0.20724089443683624],
         [0.18889041244983673, 0.22932790219783783, 0.20366685092449188, 0.2147352397441864, -0.21795912086963654,
-         0.014839625917375088],
-        [1.0, 1.0, 1.0, 1.0, -1.0, 0.2522874176502228],
+         0.03835823014378548],
+        [1.0, 1.0, 1.0, 1.0, -1.0, 0.36988043785095215],
     ),
     "sac": (
         [-0.9963358640670776, 0.858718752861023, -0.6779230833053589, 0.6708917617797852, -0.8358144760131836,
@@ -230,7 +243,7 @@ def test_a_crafted_model_zip_is_refused_and_never_runs(tmp_path):
 
 def test_crafted_weights_are_refused(tmp_path):
     marker = tmp_path / "PWNED"
-    folder = Path(shutil.copytree(SHIPPED_DIR / "ppo", tmp_path / "agent"))
+    folder = Path(shutil.copytree(shipped_runs(SHIPPED_DIR / "ppo")[0], tmp_path / "agent"))
     good = (folder / "policy.npz").read_bytes()
     # a pickle in place of the weights: the sha256 differs, nothing is read
     (folder / "policy.npz").write_bytes(_crafted_pickle(marker))

@@ -49,6 +49,7 @@ import argparse
 import dataclasses
 import json
 import os
+import shlex
 import socket
 import sys
 import time
@@ -105,6 +106,7 @@ class SweepSpec:
     search: str = SearchMode.GRID.value
     trials: int = 0
     max_failures: int = 3
+    command: str = ""  # the command that started the sweep
 
     def __post_init__(self):
         if not self.algos:
@@ -242,6 +244,18 @@ def _trial_run(config: dict[str, Any], sweep: Path, spec: SweepSpec) -> tuple[Pa
     return sweep / algo / f"trial_{trial}", file
 
 
+def train_command(algo: str, seed: int, run: Path, hyperparams: Path | None, spec: SweepSpec) -> str:
+    """The ``flexjoint train`` command that makes the same run as a trial, for its manifest."""
+    parts = ["flexjoint train", f"--algo {algo}", f"--seed {seed}", f"--out {shlex.quote(str(run))}"]
+    if hyperparams is not None:
+        parts.append(f"--hyperparams {shlex.quote(str(hyperparams))}")
+    if spec.timesteps is not None:
+        parts.append(f"--timesteps {spec.timesteps}")
+    parts += [f"--checkpoint-every {spec.checkpoint_every}", f"--eval-seeds {spec.eval_seeds}"]
+    line = " ".join(parts)
+    return f"{line}  # a trial of: {spec.command}" if spec.command else line
+
+
 def run_trial(config: dict[str, Any]) -> None:
     """Tune's trainable: train (or continue) one run, reporting each checkpoint and the final score."""
     import torch
@@ -277,7 +291,7 @@ def run_trial(config: dict[str, Any]) -> None:
             hyperparams=hyperparams,
             progress_bar=False,
             evaluate_seeds=spec.eval_seeds,
-            command=f"flexjoint sweep (trial of {sweep})",
+            command=train_command(config["algo"], int(config["seed"]), run, hyperparams, spec),
             on_checkpoint=report,
         )
     ev = manifest.get("evaluation") or {}
@@ -459,7 +473,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--resume", action="store_true", help="continue the sweep in --out")
 
 
-def spec_from_args(args: argparse.Namespace) -> SweepSpec:
+def spec_from_args(args: argparse.Namespace, argv: list[str] | None = None) -> SweepSpec:
     if args.hyperparams and len(args.hyperparams) != len(args.algos):
         raise RunError(f"--hyperparams: give one file per algorithm ({len(args.algos)}), got {len(args.hyperparams)}")
     for path in args.hyperparams:
@@ -480,15 +494,16 @@ def spec_from_args(args: argparse.Namespace) -> SweepSpec:
         search=args.search,
         trials=args.trials,
         max_failures=args.max_failures,
+        command="flexjoint " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:])),
     )
 
 
-def main(args: argparse.Namespace) -> int:
+def main(args: argparse.Namespace, argv: list[str] | None = None) -> int:
     if args.out is None:
         raise RunError("--out is required: the sweep folder (new, or the one to --resume)")
     if args.address is not None:
         check_address(args.address)
-    spec = None if args.resume else spec_from_args(args)
+    spec = None if args.resume else spec_from_args(args, argv)
     summary = run_sweep(spec, args.out, address=args.address, cpus=args.cpus, resume=args.resume)
     print((Path(args.out) / "summary.md").read_text())
     print(
