@@ -63,7 +63,7 @@ class SB3VecEnv(VecEnv):
         self.venv = FlexibleJointVectorEnv(num_envs, autoreset_mode=AutoresetMode.SAME_STEP, **env_kwargs)
         self.render_mode = self.venv.render_mode
         super().__init__(num_envs, self.venv.single_observation_space, self.venv.single_action_space)
-        self._actions: np.ndarray | None = None
+        self.actions: np.ndarray | None = None  # of the last step_async, as DummyVecEnv's
         self._seeds: list[int | None] = [None] * num_envs
 
     # -- VecEnv API -------------------------------------------------------------------------
@@ -77,10 +77,10 @@ class SB3VecEnv(VecEnv):
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
-        self._actions = np.asarray(actions, dtype=np.float32).reshape(self.num_envs, -1)
+        self.actions = np.asarray(actions, dtype=np.float32).reshape(self.num_envs, -1)
 
     def step_wait(self):
-        obs, rewards, terminated, truncated, info = self.venv.step(self._actions)
+        obs, rewards, terminated, truncated, info = self.venv.step(self.actions)
         dones = terminated | truncated
         infos = []
         for i in range(self.num_envs):

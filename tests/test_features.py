@@ -186,7 +186,7 @@ def test_batched_agent_with_episode_starts_equals_feature_vec_env(action_map, fe
             np.testing.assert_array_equal(action, np.clip(f_action, -1.0, 1.0))
         wrapped.step_async(f_action)
         # what FeatureVecEnv sent, as the env applies it
-        np.testing.assert_array_equal(np.clip(wrapped.venv._actions, -1.0, 1.0), action)
+        np.testing.assert_array_equal(np.clip(wrapped.venv.actions, -1.0, 1.0), action)
         saturated += int(np.sum(np.abs(action) == 1.0))
         raw_obs, raw_rew, starts, raw_infos = raw.step(action)
         f_obs, f_rew, f_dones, f_infos = wrapped.step_wait()
