@@ -35,7 +35,7 @@ import numpy as np
 from example_cli import example_parser  # noqa: E402 - examples/example_cli.py, beside this script
 
 from baselines.benchmark import compare
-from baselines.benchmark.compare import METRIC_KEYS
+from baselines.benchmark.compare import TABLE_KEYS
 from baselines.benchmark.conditions import CONDITIONS
 from baselines.benchmark.statistics import summarize
 from baselines.reporting import trajectory_overlay
@@ -75,7 +75,7 @@ def main() -> None:
     # All the episodes of a policy run side by side; the paper's deterministic scenarios run once.
     results, overlays = compare.run_suite(specs, conditions, list(range(n_seeds)), progress=False)
     deterministic = [c for c in conditions if CONDITIONS[c].deterministic]
-    summary = summarize(results, METRIC_KEYS, references=compare.REFERENCES, deterministic=deterministic)
+    summary = summarize(results, TABLE_KEYS, references=compare.REFERENCES, deterministic=deterministic)
     table = compare.markdown(summary)
     print(table)
     write_atomic(args.out / "summary.md", table)

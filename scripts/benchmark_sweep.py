@@ -56,20 +56,26 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--timesteps", type=int, default=150_000, help="env steps per run (default 150000)")
     p.add_argument("--cpus", type=int, default=os.cpu_count(), help="CPUs of the parallel sweep (default: all)")
     p.add_argument("--out", type=Path, default=ROOT / "docs" / "results" / "sweep_benchmark.json")
+    p.add_argument("--no-one-cpu", action="store_true", help="leave out the 1-CPU sweep (Ray's own overhead)")
     args = p.parse_args(argv)
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         serial = sum(_run(_train(tmp / "serial" / f"seed_{s}", s, args.timesteps), env) for s in SEEDS)
-        one = _run(_sweep(tmp / "sweep1", 1, args.timesteps), env)
+        one = None if args.no_one_cpu else _run(_sweep(tmp / "sweep1", 1, args.timesteps), env)
         many = _run(_sweep(tmp / f"sweep{args.cpus}", args.cpus, args.timesteps), env)
-        summaries = {k: json.loads((tmp / k / "summary.json").read_text()) for k in ("sweep1", f"sweep{args.cpus}")}
+        kinds = [f"sweep{args.cpus}"] + ([] if one is None else ["sweep1"])
+        summaries = {k: json.loads((tmp / k / "summary.json").read_text()) for k in kinds}
         result = {
             "command": "python scripts/benchmark_sweep.py " + " ".join(argv or sys.argv[1:]),
             "runs": len(SEEDS),
             "timesteps_per_run": args.timesteps,
             "cpus": args.cpus,
-            "wall_seconds": {"serial": round(serial, 1), "sweep_1_cpu": round(one, 1), "sweep_n_cpus": round(many, 1)},
+            "wall_seconds": {
+                "serial": round(serial, 1),
+                "sweep_1_cpu": None if one is None else round(one, 1),
+                "sweep_n_cpus": round(many, 1),
+            },
             "ratio_parallel_to_serial": round(many / serial, 3),
             "ray_seconds": {k: s["ray_seconds"] for k, s in summaries.items()},
             "env_steps_per_second": {
@@ -82,7 +88,8 @@ def main(argv: list[str] | None = None) -> int:
     w = result["wall_seconds"]
     print(f"{len(SEEDS)} PPO runs of {args.timesteps:,} steps")
     print(f"| way | wall [s] |\n|---|---:|\n| one after the other, no Ray | {w['serial']} |")
-    print(f"| flexjoint sweep --cpus 1 | {w['sweep_1_cpu']} |")
+    if one is not None:
+        print(f"| flexjoint sweep --cpus 1 | {w['sweep_1_cpu']} |")
     print(f"| flexjoint sweep --cpus {args.cpus} | {w['sweep_n_cpus']} |")
     print(f"ratio, {args.cpus} at once / one after the other: {result['ratio_parallel_to_serial']}")
     print(f"Ray start / shut-down [s]: {result['ray_seconds']}")

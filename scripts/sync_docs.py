@@ -12,7 +12,7 @@ Sources:
   its heading to the next heading of the same or a higher level). ``SECTION`` is the heading's
   text up to `` — ``, or its GitHub anchor (``tracking-f--05-hz-a--1-rad``).
 * ``PATH.json#VIEW``: a table rendered from a JSON results file by one of :data:`RENDERERS`.
-  ``PATH`` may be a glob (``baselines/agents/*/manifest.json``).
+  ``PATH`` may be a glob (``baselines/agents/**/manifest.json``).
 
 Each results file is written by the command that measures it (:data:`PRODUCERS`); rerun that
 command, then this script::
@@ -257,11 +257,14 @@ def paper_steady_amplitude(data: dict[str, Any]) -> str:
 def sweep_runs(data: dict[str, Any]) -> str:
     w = data["wall_seconds"]
     n, cpus = data["runs"], data["cpus"]
-    rows = [
-        ["one after the other, `flexjoint train`, no Ray", f"{w['serial']:.0f} s", "1"],
-        ["`flexjoint sweep --cpus 1`", f"{w['sweep_1_cpu']:.0f} s", f"{w['sweep_1_cpu'] / w['serial']:.2f}"],
-        [f"`flexjoint sweep --cpus {cpus}`", f"{w['sweep_n_cpus']:.0f} s", f"{data['ratio_parallel_to_serial']:.2f}"],
-    ]
+    rows = [["one after the other, `flexjoint train`, no Ray", f"{w['serial']:.0f} s", "1"]]
+    if w.get("sweep_1_cpu") is not None:
+        rows.append(
+            ["`flexjoint sweep --cpus 1`", f"{w['sweep_1_cpu']:.0f} s", f"{w['sweep_1_cpu'] / w['serial']:.2f}"]
+        )
+    rows.append(
+        [f"`flexjoint sweep --cpus {cpus}`", f"{w['sweep_n_cpus']:.0f} s", f"{data['ratio_parallel_to_serial']:.2f}"]
+    )
     ray = data["ray_seconds"][f"sweep{cpus}"]
     note = (
         f"\n\n{n} PPO runs of {data['timesteps_per_run']:,} env-steps each (`baselines/hyperparams/ppo.yml`). "
@@ -298,8 +301,8 @@ RENDERERS: dict[tuple[str, str], Callable[[Any], str]] = {
     ("docs/results/benchmark_env.json", "single"): speed_single,
     ("docs/results/benchmark_env.json", "vector"): speed_vector,
     ("docs/results/benchmark_env.json", "controllers"): speed_controllers,
-    ("baselines/agents/*/manifest.json", "training"): training,
-    ("baselines/agents/*/manifest.json", "evaluation"): training_evaluation,
+    ("baselines/agents/**/manifest.json", "training"): training,
+    ("baselines/agents/**/manifest.json", "evaluation"): training_evaluation,
     ("docs/results/paper/metrics.json", "steady-amplitude"): paper_steady_amplitude,
     ("docs/results/sweep_benchmark.json", "runs"): sweep_runs,
     ("docs/results/sweep_benchmark.json", "plan"): sweep_plan,
@@ -320,7 +323,7 @@ def render(source: str, root: Path = ROOT) -> str:
     if (path, anchor) not in RENDERERS:
         raise KeyError(f"no renderer for {source!r}; known: {sorted('#'.join(k) for k in RENDERERS)}")
     if any(c in path for c in "*?["):
-        files = sorted(glob.glob(str(root / path)))
+        files = sorted(glob.glob(str(root / path), recursive=True))
         if not files:
             raise _missing(path)
         data = [json.loads(Path(f).read_text(encoding="utf-8")) for f in files]

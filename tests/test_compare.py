@@ -20,7 +20,7 @@ from baselines.benchmark import compare
 from baselines.benchmark.evaluation import evaluate
 from baselines.benchmark.statistics import summarize
 from baselines.controllers.smc import SlidingModeController
-from baselines.rl.agents import shipped
+from baselines.rl.agents import shipped, shipped_runs
 
 
 def hand_summary():
@@ -97,7 +97,7 @@ def test_policies_are_resolved_and_checked_before_anything_runs(tmp_path):
 
 
 def test_a_recipe_is_all_its_run_folders(tmp_path):
-    ppo = shipped()["ppo"]
+    ppo = shipped_runs(shipped()["ppo"])[0]
     for seed in (0, 1):
         shutil.copytree(ppo, tmp_path / "ppo" / f"seed_{seed}")
     (spec,) = compare.resolve_policies([f"mine={tmp_path}/ppo/*"])

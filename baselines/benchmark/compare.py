@@ -65,7 +65,7 @@ __all__ = [
 DEFAULT_EPISODES = 100
 #: The condition whose first seed is drawn in ``trajectories.png``.
 OVERLAY_CONDITION = "tracking"
-#: The columns of ``summary.md``.
+#: The metrics of ``summary.md``, ``summary.json`` and the bar charts (``episodes.csv`` holds every metric).
 TABLE_KEYS = ("e1_rmse", "e1_rmse_after", "torque_rms", "torque_tv_rate")
 #: The controllers every policy is paired against.
 REFERENCES = ("smc-tuned", "lqr")
@@ -350,7 +350,7 @@ def write_outputs(
         if plots:
             from baselines.reporting import bar_charts, trajectory_overlay
 
-            bar_charts(summary, METRICS, tmp)
+            bar_charts(summary, [(k, label) for k, label in METRICS if k in TABLE_KEYS], tmp)
             trajectory_overlay(overlays, tmp / "trajectories.png")
         write_atomic(tmp / "run.json", json.dumps(json_safe(dict(run)), indent=2))
         _replace_folder(tmp, out)
@@ -461,7 +461,7 @@ def main(args: argparse.Namespace, argv: Sequence[str] = ()) -> int:
         raise ValueError(f"unknown conditions {unknown}; conditions: {list(CONDITIONS)}")
     deterministic = [c for c in args.conditions if CONDITIONS[c].deterministic]
     results, overlays = run_suite(policies, args.conditions, seeds, progress=not args.no_progress)
-    summary = summarize(results, METRIC_KEYS, references=REFERENCES, deterministic=deterministic)
+    summary = summarize(results, TABLE_KEYS, references=REFERENCES, deterministic=deterministic)
     wall = time.time() - started
     write_outputs(out, results, summary, overlays, run_record(argv, seeds, policies, wall), plots=not args.no_plots)
     print(markdown(summary))

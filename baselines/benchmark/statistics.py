@@ -95,6 +95,14 @@ def bootstrap_ci(values: Sequence[float], n_resamples: int = BOOTSTRAP_RESAMPLES
     return float(res.confidence_interval.low), float(res.confidence_interval.high)
 
 
+def _trim_means(sorted_rows: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """``scipy.stats.trim_mean(row[:c], 0.25)`` of each sorted row, its first ``c`` entries valid."""
+    low = (0.25 * counts).astype(np.int64)  # scipy cuts int(0.25 n) from each end
+    cums = np.concatenate([np.zeros((len(counts), 1)), np.cumsum(sorted_rows, axis=1)], axis=1)
+    rows = np.arange(len(counts))
+    return (cums[rows, counts - low] - cums[rows, low]) / (counts - 2 * low)
+
+
 def stratified_ci(
     groups: Sequence[np.ndarray], n_resamples: int = BOOTSTRAP_RESAMPLES, seed: int = 0
 ) -> tuple[float, float]:
@@ -104,12 +112,17 @@ def stratified_ci(
     if len(groups) <= 1:
         return bootstrap_ci(groups[0] if groups else [], n_resamples, seed)
     rng = np.random.default_rng(seed)
-    draws = np.empty(n_resamples)
-    for b in range(n_resamples):
-        runs = rng.integers(0, len(groups), len(groups))
-        draws[b] = stats.trim_mean(
-            np.concatenate([g[rng.integers(0, g.size, g.size)] for g in (groups[r] for r in runs)]), 0.25
-        )
+    sizes = np.array([g.size for g in groups])
+    width = int(sizes.max())
+    padded = np.full((len(groups), width), np.inf)  # +inf sorts last and is never counted
+    for i, g in enumerate(groups):
+        padded[i, : g.size] = g
+    runs = rng.integers(0, len(groups), (n_resamples, len(groups)))  # the runs of each resample
+    picks = (rng.random((n_resamples, len(groups), width)) * sizes[runs][..., None]).astype(np.int64)
+    values = padded[runs[..., None], picks]  # episodes drawn within each drawn run
+    values[np.arange(width)[None, None, :] >= sizes[runs][..., None]] = np.inf  # a run draws its own count
+    pooled = np.sort(values.reshape(n_resamples, -1), axis=1)
+    draws = _trim_means(np.where(np.isinf(pooled), 0.0, pooled), sizes[runs].sum(axis=1))
     low, high = np.percentile(draws, [2.5, 97.5])
     return float(low), float(high)
 
