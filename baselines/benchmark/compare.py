@@ -343,6 +343,7 @@ def write_outputs(
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
+    tmp.chmod(0o755)  # mkdtemp's folder is private; the report is not
     try:
         write_atomic(tmp / "episodes.csv", _episodes_csv(episode_rows(results)))
         write_atomic(tmp / "summary.json", json.dumps(json_safe(summary), indent=2, allow_nan=False))
