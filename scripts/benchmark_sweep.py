@@ -53,7 +53,7 @@ def _throughput(folder: Path) -> list[float]:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--timesteps", type=int, default=150_000, help="env steps per run (default 150000)")
+    p.add_argument("--timesteps", type=int, default=800_000, help="env steps per run (default 800000)")
     p.add_argument("--cpus", type=int, default=os.cpu_count(), help="CPUs of the parallel sweep (default: all)")
     p.add_argument("--out", type=Path, default=ROOT / "docs" / "results" / "sweep_benchmark.json")
     p.add_argument("--no-one-cpu", action="store_true", help="leave out the 1-CPU sweep (Ray's own overhead)")

@@ -43,7 +43,7 @@ PRODUCERS = {
     "docs/results/smc_tuning": "python scripts/tune_smc.py --out docs/results",
     "docs/results/teaching/": "python scripts/teaching_figures.py",
     "baselines/agents/": "flexjoint train (the command in each manifest.json)",
-    "docs/results/sweep_benchmark.json": "OMP_NUM_THREADS=1 python scripts/benchmark_sweep.py",
+    "docs/results/sweep_benchmark.json": "OMP_NUM_THREADS=1 python scripts/benchmark_sweep.py --no-one-cpu",
 }
 
 BLOCK = re.compile(r"(<!-- generated: (?P<src>\S+) -->)\n(?P<body>.*?)(<!-- end generated -->)", re.S)
