@@ -108,7 +108,8 @@ class _SumGrid(DisturbanceGrid):
         self._grids = [c.grid(spacing, size) for c in disturbance.components]
 
     def rows(self, theta: np.ndarray, start: int, stop: int) -> np.ndarray:
-        return self._sum(theta, lambda g, th: g.rows(th, start, stop), (stop - start,))
+        # rows come first, then the batch axes: (stop − start, 1, ...) broadcasts with theta's batch
+        return self._sum(theta, lambda g, th: g.rows(th, start, stop), (stop - start,) + (1,) * (np.ndim(theta) - 1))
 
     def at(self, theta: np.ndarray, j: np.ndarray) -> np.ndarray:
         return self._sum(theta, lambda g, th: g.at(th, j), np.shape(j))

@@ -256,3 +256,22 @@ def test_random_disturbance_batch_draw_equals_single_draws(n_components, bound, 
 def test_sample_many_draws_each_generators_sample(name):
     two = RandomDisturbance() + RandomDisturbance(bound=0.1, n_components=3)  # one stream serves both, in order
     assert_sample_many_draws_each_sample(DISTURBANCES.get(name, two), 9)
+
+
+@pytest.mark.parametrize("n", [None, 1, 3])
+def test_the_grid_of_a_sum_gives_rows_then_copies_as_evaluate_does(n):
+    """A sum's grid rows have the shape (rows, copies) of its components' grids, and the values of
+    ``evaluate`` at the grid times, bit for bit (a deterministic sum, theta of width 0, included)."""
+    from flexjoint_gym.disturbances import RandomDisturbance, SineDisturbance, StepDisturbance
+
+    spacing = 0.0025
+    for dist in (
+        SineDisturbance(0.4, 3.0) + StepDisturbance(2.0, 3.0),
+        RandomDisturbance(bound=0.4) + StepDisturbance(1.0, 0.01),
+    ):
+        rngs = [np.random.default_rng(i) for i in range(n or 1)]
+        theta = dist.sample_many(rngs) if n else dist.sample(rngs[0])
+        rows = dist.grid(spacing, 4001).rows(theta, 5, 9)
+        assert rows.shape == ((4,) if n is None else (4, n))
+        t = (np.arange(5, 9) * spacing).reshape((4,) + ((1,) if n else ()))
+        np.testing.assert_array_equal(rows, dist.evaluate(theta, t))
