@@ -93,10 +93,14 @@ class FlexibleJointParams:
                 value = arr.copy()
                 value.flags.writeable = False
             object.__setattr__(self, name, value)
-        sizes = {np.size(getattr(self, f.name)) for f in dataclasses.fields(self)} - {1}
-        if len(sizes) > 1:
+        lengths = {f.name: np.size(getattr(self, f.name)) for f in dataclasses.fields(self)}
+        arrays = {name: n for name, n in lengths.items() if n != 1}
+        if len(set(arrays.values())) > 1:
+            first, *others = arrays
+            odd = next(name for name in others if arrays[name] != arrays[first])
             raise ValueError(
-                f"FlexibleJointParams fields given as arrays must share one length, got lengths {sorted(sizes)}"
+                f"FlexibleJointParams.{odd} must have the length of the other array fields "
+                f"({first}: {arrays[first]}), got {arrays[odd]}"
             )
 
     # -- derived coefficients of the state equations -------------------------------------

@@ -75,7 +75,7 @@ def test_replace_and_scaled_validate_again():
         ({"J": np.ones((2, 2))}, "FlexibleJointParams.J must be a scalar or a 1-D array, got shape (2, 2)"),
         (
             {"k": np.ones(2), "J": np.ones(3)},
-            "FlexibleJointParams fields given as arrays must share one length, got lengths [2, 3]",
+            "FlexibleJointParams.J must have the length of the other array fields (k: 2), got 3",
         ),
     ],
 )
