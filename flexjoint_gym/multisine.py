@@ -1,4 +1,4 @@
-"""Sums of sinusoids and field validation, shared by :mod:`references` and :mod:`disturbances`.
+"""Sums of sinusoids, shared by :mod:`references` and :mod:`disturbances`.
 
 A multi-sine of ``n`` components is stored as a flat parameter vector
 
