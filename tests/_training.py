@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
 import yaml
 
 import baselines.rl.train as tr
@@ -75,3 +76,14 @@ def run_tiny(folder: Path, algo: str, timesteps: int, name: str = "run", changes
 
 def temporary_files(folder: Path) -> list[Path]:
     return [p for p in folder.rglob("*") if ".tmp" in p.name]
+
+
+@pytest.fixture(scope="module")
+def finished_run(tmp_path_factory) -> Path:
+    """One finished tiny PPO run (a checkpoint after each of its two rollouts), copied by the tests that need one."""
+    import torch
+
+    torch.set_num_threads(1)
+    folder = tmp_path_factory.mktemp("finished")
+    run_tiny(folder, "ppo", 2 * ROLLOUT, checkpoint_every=ROLLOUT)
+    return folder / "run"

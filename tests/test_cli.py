@@ -15,18 +15,9 @@ import pytest
 pytest.importorskip("stable_baselines3")
 torch = pytest.importorskip("torch")
 
-from _training import ROLLOUT, run_tiny  # noqa: E402
+from _training import ROLLOUT, finished_run, run_tiny  # noqa: E402, F401
 
 from baselines import cli  # noqa: E402
-
-
-@pytest.fixture(scope="module")
-def finished_run(tmp_path_factory) -> Path:
-    """One finished tiny PPO run, copied by the tests that need one."""
-    torch.set_num_threads(1)
-    folder = tmp_path_factory.mktemp("finished")
-    run_tiny(folder, "ppo", 2 * ROLLOUT, checkpoint_every=ROLLOUT)
-    return folder / "run"
 
 
 @pytest.fixture

@@ -14,7 +14,7 @@ import pytest
 pytest.importorskip("stable_baselines3")
 torch = pytest.importorskip("torch")
 
-from _training import ROLLOUT, run_tiny, temporary_files, tiny_yaml  # noqa: E402
+from _training import ROLLOUT, finished_run, run_tiny, temporary_files, tiny_yaml  # noqa: E402, F401
 
 import baselines.rl.train as tr  # noqa: E402
 from baselines import cli  # noqa: E402
@@ -26,14 +26,6 @@ def fingerprint(folder: Path) -> dict[str, str]:
     return {
         str(p.relative_to(folder)): hashlib.sha256(p.read_bytes()).hexdigest() for p in folder.rglob("*") if p.is_file()
     }
-
-
-@pytest.fixture(scope="module")
-def finished_run(tmp_path_factory) -> Path:
-    torch.set_num_threads(1)
-    folder = tmp_path_factory.mktemp("finished")
-    run_tiny(folder, "ppo", 2 * ROLLOUT, checkpoint_every=ROLLOUT)
-    return folder / "run"
 
 
 @pytest.fixture
