@@ -407,7 +407,7 @@ def test_select_best_ships_the_best_validation_checkpoint(tmp_path, monkeypatch)
 
     total = 6 * ROLLOUT
     select = {"callback": [{SELECT_BEST: {"every": 2 * ROLLOUT, "episodes": 2, "metric": "e1_rmse"}}]}
-    validation = fake_validation(monkeypatch, {2 * ROLLOUT: 0.3, 4 * ROLLOUT: 0.1, 6 * ROLLOUT: math.nan})
+    validation = fake_validation(monkeypatch, {0: 0.5, 2 * ROLLOUT: 0.3, 4 * ROLLOUT: 0.1, 6 * ROLLOUT: math.nan})
     manifest = run_tiny(tmp_path, "ppo", total, changes=select, evaluate_seeds=1)
     run = tmp_path / "run"
     sel = manifest["selection"]
@@ -415,9 +415,10 @@ def test_select_best_ships_the_best_validation_checkpoint(tmp_path, monkeypatch)
     assert sel["seeds"] == [1_000_000, 1_000_001] and sel["metric"] == "e1_rmse"
     steps = [step for step, _ in sel["history"]]
     assert steps == sorted(steps) and steps[-1] == total and len(steps) >= 3
-    assert sel["history"] == [[2 * ROLLOUT, 0.3], [4 * ROLLOUT, 0.1], [6 * ROLLOUT, None]]  # all failed: None
+    history = [[0, 0.5], [2 * ROLLOUT, 0.3], [4 * ROLLOUT, 0.1], [6 * ROLLOUT, None]]  # all failed: None
+    assert sel["history"] == history  # step 0 is scored: the policy training starts from
     assert sel["best"] == {"step": 4 * ROLLOUT, "value": 0.1}
-    assert validation == [("paper-regulation", [1_000_000, 1_000_001])] * 3
+    assert validation == [("paper-regulation", [1_000_000, 1_000_001])] * 4
 
     # the shipped model and weights are the selected ones
     with zipfile.ZipFile(run / "model.zip") as a, zipfile.ZipFile(run / "best" / "model.zip") as b:
@@ -460,14 +461,14 @@ def test_select_best_survives_an_interruption(tmp_path, monkeypatch):
     run appends to the same history and ships the best over both parts."""
     total = 8 * ROLLOUT
     select = {"callback": [{SELECT_BEST: {"every": ROLLOUT, "episodes": 1, "metric": "e1_rmse"}}]}
-    scores = {ROLLOUT * i: v for i, v in enumerate([0.5, 0.4, 0.6, 0.3, 0.7, 0.45, 0.2, 0.35, 0.9], start=1)}
+    scores = {ROLLOUT * i: v for i, v in enumerate([0.8, 0.5, 0.4, 0.6, 0.3, 0.7, 0.45, 0.2, 0.35, 0.9])}
     fake_validation(monkeypatch, scores)
     instrument(monkeypatch, stop_at=5 * ROLLOUT + 10)
     with pytest.raises(Interrupted):
         run_tiny(tmp_path, "ppo", total, changes=select, checkpoint_every=2 * ROLLOUT)
     run = tmp_path / "run"
     before = json.loads((run / "selection.json").read_text())["history"]
-    assert [step for step, _ in before] == [ROLLOUT * i for i in range(1, 6)]
+    assert [step for step, _ in before] == [ROLLOUT * i for i in range(6)]  # step 0 once, not on resume
     assert (run / "best" / "model.zip").is_file() and not (run / "model.zip").exists()
 
     monkeypatch.undo()

@@ -122,7 +122,9 @@ def agent_of(model: Any, name: str = "agent") -> AgentPolicy:
 class SelectBest(EveryNSteps):
     """Every ``every`` steps, score the deterministic policy on ``episodes`` validation episodes
     (:func:`baselines.benchmark.seeds.validation_seeds`, never benchmark seeds) and keep the
-    checkpoint with the lowest median ``metric``.
+    checkpoint with the lowest median ``metric``. A fresh run is scored at step 0 too, so that a
+    zero-start actor (:mod:`baselines.rl.policies`, the tuned SMC at step 0) never ships a
+    policy worse on these episodes than the controller it started as.
 
     Args:
         every, episodes, metric: the :class:`~baselines.rl.hyperparams.Selection`.
@@ -192,6 +194,11 @@ class SelectBest(EveryNSteps):
             write_atomic(self._path("selection.json"), json.dumps(self.record, indent=2))
         self.logger.record("select_best/value", stored)
         self.logger.record("select_best/failed", failed)
+
+    def _on_training_start(self) -> None:
+        super()._on_training_start()
+        if self.model.num_timesteps == 0 and not self.record["history"]:
+            self.consider(self.model)  # step 0: a zero-start actor is the tuned SMC, never lost
 
     def _on_every(self) -> None:
         self.consider(self.model)
