@@ -10,6 +10,10 @@ class                       signal                                        ``thet
 :class:`SumDisturbance`     the sum of its components (also ``a + b``)    the components' thetas, concatenated
 ==========================  ============================================  ====================================
 
+:func:`from_spec` builds one from the plain form a YAML or JSON file can hold (rl-zoo3's
+``env_kwargs``), ``{"random": {"bound": 0.8}}``, a list of such forms being their sum; the env's
+``disturbance`` keyword accepts it.
+
 Each disturbance is a frozen *spec* that validates its fields and never reads an
 environment. Randomness is functional: :meth:`Disturbance.sample` draws one episode's
 parameter vector ``theta`` from a generator, and :meth:`Disturbance.evaluate` is a pure,
@@ -21,11 +25,14 @@ from __future__ import annotations
 
 import abc
 import functools
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from flexjoint_gym import multisine as ms
+from flexjoint_gym.enums import ChoiceEnum
 from flexjoint_gym.validation import check_count, check_real
 
 
@@ -406,3 +413,47 @@ class SumDisturbance(Disturbance):
             total = total + c.evaluate(theta[..., start : start + c.n_params], t)
             start += c.n_params
         return total
+
+
+class DisturbanceKind(ChoiceEnum):
+    """The names of the disturbances in the plain form of :func:`from_spec`."""
+
+    ZERO = "zero"
+    SINE = "sine"
+    RANDOM = "random"
+    STEP = "step"
+
+
+_KINDS = {
+    DisturbanceKind.ZERO: ZeroDisturbance,
+    DisturbanceKind.SINE: SineDisturbance,
+    DisturbanceKind.RANDOM: RandomDisturbance,
+    DisturbanceKind.STEP: StepDisturbance,
+}
+
+
+def from_spec(spec: Any) -> Disturbance:
+    """A disturbance from its plain form: a :class:`Disturbance` as it is; ``{kind: {field: value}}``
+    with one kind of :class:`DisturbanceKind` (``{"random": {"bound": 0.8}}`` is
+    ``RandomDisturbance(bound=0.8)``, ``{"zero": {}}`` no disturbance); a list of forms, their sum.
+
+    Raises:
+        ValueError: for any other form or an unknown kind; a field's own check names a bad field.
+    """
+    if isinstance(spec, Disturbance) or all(hasattr(spec, n) for n in ("sample", "evaluate")):
+        return spec  # a disturbance, or an object of the same protocol (Scenario checks it)
+    if isinstance(spec, (list, tuple)) and spec:
+        return SumDisturbance(tuple(from_spec(s) for s in spec))
+    kinds = [k.value for k in DisturbanceKind]
+    if not (isinstance(spec, Mapping) and len(spec) == 1):
+        forms = f"a Disturbance, {{kind: {{field: value}}}} with kind in {kinds}, or a list of them"
+        raise ValueError(f"Scenario.disturbance must be {forms}, got {spec!r}")
+    ((kind, fields),) = spec.items()
+    cls = _KINDS[DisturbanceKind.coerce(kind, "Scenario", "disturbance kind")]
+    if not isinstance(fields, Mapping):
+        raise ValueError(f"Scenario.disturbance {kind!r} must map field names to values, got {fields!r}")
+    try:
+        return cls(**fields)
+    except TypeError:
+        names = [f for f in cls.__dataclass_fields__]
+        raise ValueError(f"Scenario.disturbance {kind!r}: unknown field in {sorted(fields)}; the fields are {names}") from None

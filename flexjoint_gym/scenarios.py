@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from flexjoint_gym import multisine as ms
-from flexjoint_gym.disturbances import RandomDisturbance, SineDisturbance
+from flexjoint_gym.disturbances import RandomDisturbance, SineDisturbance, from_spec
 from flexjoint_gym.enums import ChoiceEnum
 from flexjoint_gym.params import FlexibleJointParams
 from flexjoint_gym.references import Constant, RandomSine, Sine
@@ -214,7 +214,8 @@ class Scenario:
 
         Convenient forms are converted: an array-like ``initial_state`` becomes a fixed
         :class:`InitialState`, a dict ``reward_weights`` or ``param_randomization`` becomes
-        the dataclass, a scalar ``observation_noise`` applies to all four states.
+        the dataclass, a plain ``disturbance`` (:func:`flexjoint_gym.disturbances.from_spec`,
+        e.g. ``{"random": {"bound": 0.8}}``) the disturbance, a scalar ``observation_noise`` applies to all four states.
         """
         changes = {k: v for k, v in overrides.items() if v is not None}
         fields = [f.name for f in dataclasses.fields(self)]
@@ -226,6 +227,8 @@ class Scenario:
             changes["initial_state"] = InitialState.fixed(x0)
         if isinstance(changes.get("reward_weights"), Mapping):
             changes["reward_weights"] = RewardWeights(**changes["reward_weights"])
+        if "disturbance" in changes:
+            changes["disturbance"] = from_spec(changes["disturbance"])
         if isinstance(changes.get("param_randomization"), Mapping):
             changes["param_randomization"] = ParamRandomization(changes["param_randomization"])
         if "observation_noise" in changes:

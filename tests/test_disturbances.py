@@ -18,6 +18,7 @@ from flexjoint_gym.disturbances import (
     StepDisturbance,
     SumDisturbance,
     ZeroDisturbance,
+    from_spec,
 )
 
 DISTURBANCES = {
@@ -275,3 +276,44 @@ def test_the_grid_of_a_sum_gives_rows_then_copies_as_evaluate_does(n):
         assert rows.shape == ((4,) if n is None else (4, n))
         t = (np.arange(5, 9) * spacing).reshape((4,) + ((1,) if n else ()))
         np.testing.assert_array_equal(rows, dist.evaluate(theta, t))
+
+
+def test_from_spec_builds_each_kind_and_sums_from_plain_data():
+    """The plain form (what a YAML file holds) gives the same spec as the classes."""
+    assert from_spec({"random": {"bound": 0.8}}) == RandomDisturbance(bound=0.8)
+    assert from_spec({"sine": {"amplitude": 0.2, "angular_frequency": 1.0}}) == SineDisturbance(0.2, 1.0)
+    assert from_spec({"zero": {}}) == ZeroDisturbance()
+    summed = from_spec([{"step": {"magnitude": -0.1, "time": 2.0}}, {"sine": {}}])
+    assert summed == StepDisturbance(-0.1, 2.0) + SineDisturbance()
+    spec = RandomDisturbance()
+    assert from_spec(spec) is spec
+
+
+def test_env_takes_the_plain_form_and_draws_as_with_the_class():
+    import gymnasium as gym
+
+    import flexjoint_gym
+
+    plain = gym.make(flexjoint_gym.ENV_ID, disturbance={"random": {"bound": 0.8}})
+    built = gym.make(flexjoint_gym.ENV_ID, disturbance=RandomDisturbance(bound=0.8))
+    a, b = plain.reset(seed=3)[0], built.reset(seed=3)[0]
+    np.testing.assert_array_equal(a, b)
+    for _ in range(50):
+        np.testing.assert_array_equal(plain.step([0.1])[0], built.step([0.1])[0])
+
+
+@pytest.mark.parametrize(
+    "spec, message",
+    [
+        ({"rand": {}}, r"Scenario\.disturbance kind must be .*'random'.*got 'rand'"),
+        ({"random": {"bond": 1}}, r"Scenario\.disturbance 'random': unknown field in \['bond'\]; the fields are \['bound'"),
+        ({"random": {"bound": -1}}, r"RandomDisturbance\.bound must be >= 0"),
+        ({"random": 3}, r"Scenario\.disturbance 'random' must map field names to values"),
+        ("random", r"Scenario\.disturbance must be a Disturbance, \{kind: \{field: value\}\}"),
+        ([], r"Scenario\.disturbance must be a Disturbance"),
+        ({"random": {}, "sine": {}}, r"Scenario\.disturbance must be a Disturbance"),
+    ],
+)
+def test_from_spec_refuses_other_forms_naming_the_problem(spec, message):
+    with pytest.raises(ValueError, match=message):
+        from_spec(spec)
