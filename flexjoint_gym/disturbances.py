@@ -455,5 +455,6 @@ def from_spec(spec: Any) -> Disturbance:
     try:
         return cls(**fields)
     except TypeError:
-        names = [f for f in cls.__dataclass_fields__]
-        raise ValueError(f"Scenario.disturbance {kind!r}: unknown field in {sorted(fields)}; the fields are {names}") from None
+        names = list(cls.__dataclass_fields__)
+        message = f"Scenario.disturbance {kind!r}: unknown field in {sorted(fields)}; the fields are {names}"
+        raise ValueError(message) from None

@@ -119,6 +119,8 @@ def test_action_map_settings_round_trip_and_check():
         ActionMap("feedforward", smoothing=-0.1)
     with pytest.raises(ValueError, match="ActionMap.change_weight must be >= 0.0 and finite, got nan"):
         ActionMap(change_weight=float("nan"))
+    with pytest.raises(ValueError, match="ActionMap.size_weight must be >= 0.0 and finite, got -1"):
+        ActionMap(size_weight=-1)
     with pytest.raises(
         ValueError, match=r"ActionMap.residual_torque must be a real number \(> 0.0 and finite\), got 'x'"
     ):

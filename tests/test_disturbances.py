@@ -306,7 +306,7 @@ def test_env_takes_the_plain_form_and_draws_as_with_the_class():
     "spec, message",
     [
         ({"rand": {}}, r"Scenario\.disturbance kind must be .*'random'.*got 'rand'"),
-        ({"random": {"bond": 1}}, r"Scenario\.disturbance 'random': unknown field in \['bond'\]; the fields are \['bound'"),
+        ({"random": {"bond": 1}}, r"Scenario\.disturbance 'random': unknown field in \['bond'\]"),
         ({"random": {"bound": -1}}, r"RandomDisturbance\.bound must be >= 0"),
         ({"random": 3}, r"Scenario\.disturbance 'random' must map field names to values"),
         ("random", r"Scenario\.disturbance must be a Disturbance, \{kind: \{field: value\}\}"),

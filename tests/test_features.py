@@ -154,8 +154,9 @@ def test_agent_rollout_sees_the_training_features():
         (dataclasses.replace(RESIDUAL, expo=0.5, smoothing=0.6), None),
         (RESIDUAL, feat.FeatureSet(integral=False)),
         (ActionMap("smc-residual", residual_torque=60.0, expo=0.3, smoothing=0.5), None),
+        (ActionMap("smc-residual", residual_torque=60.0, expo=0.95), feat.FeatureSet(reference=False)),
     ],
-    ids=["direct", "feedforward", "expo-smoothed", "no-integral", "smc-residual"],
+    ids=["direct", "feedforward", "expo-smoothed", "no-integral", "smc-residual", "no-reference"],
 )
 def test_batched_agent_with_episode_starts_equals_feature_vec_env(action_map, feature_set):
     """Three copies, several episodes each, ending at different steps (runaway terminations):
@@ -206,6 +207,8 @@ def test_batched_agent_with_episode_starts_equals_feature_vec_env(action_map, fe
     assert saturated > 0  # the torque limit was reached, so the memory's "applied" action was exercised
     if feature_set is not None and not feature_set.integral:
         assert np.all(f_obs[:, 10] == 0.0) and np.any(wrapped.memory.integral != 0.0)
+    if feature_set is not None and not feature_set.reference:
+        assert np.all(f_obs[:, 5:10] == 0.0)
 
 
 def test_change_weight_penalizes_the_change_of_the_agents_action():
@@ -225,6 +228,36 @@ def test_change_weight_penalizes_the_change_of_the_agents_action():
         np.testing.assert_allclose(r1, r0 - 3.0 * (applied - prev) ** 2, rtol=1e-6)
         assert np.all(applied != prev)
         prev = applied.copy()
+
+
+def test_size_weight_penalizes_the_agents_action_and_adds_to_the_change_penalty():
+    """FeatureVecEnv's reward = the env's − w_c (a − a⁻)² − w_s a², a the applied action."""
+    weighted = dataclasses.replace(RESIDUAL, change_weight=2.0, size_weight=5.0)
+    plain = FeatureVecEnv(SB3VecEnv(2, scenario=SCENARIO), action_map=RESIDUAL)
+    penalized = FeatureVecEnv(SB3VecEnv(2, scenario=SCENARIO), action_map=weighted)
+    plain.seed(4)
+    penalized.seed(4)
+    plain.reset(), penalized.reset()
+    prev = np.zeros(2)
+    for action in (np.array([[0.5], [-0.2]]), np.array([[0.1], [0.4]])):
+        _, r0, _, _ = plain.step(action.astype(np.float32))
+        _, r1, _, _ = penalized.step(action.astype(np.float32))
+        a = penalized.memory.prev_action
+        np.testing.assert_allclose(r1, r0 - 2.0 * (a - prev) ** 2 - 5.0 * a**2, rtol=1e-6)
+        assert np.all(a != 0.0)
+        prev = a.copy()
+
+
+def test_the_reference_features_can_be_left_out():
+    obs = np.array([[0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]])
+    memory = feat.Memory(np.array([0.01]), np.array([0.2]))
+    coeffs = FlexibleJointParams().coefficients()
+    full = feat.features(obs, memory, coeffs)
+    errors_only = feat.features(obs, memory, coeffs, feat.FeatureSet(reference=False))
+    assert np.all(full[:, 5:10] != 0.0) and np.all(errors_only[:, 5:10] == 0.0)
+    np.testing.assert_array_equal(np.delete(full, range(5, 10), axis=1), np.delete(errors_only, range(5, 10), axis=1))
+    with pytest.raises(ValueError, match="FeatureSet.reference must be true or false, got 1"):
+        feat.FeatureSet(reference=1)
 
 
 def test_episode_start_resets_the_memory():

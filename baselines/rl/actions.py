@@ -103,6 +103,8 @@ class ActionMap:
             from each reward, a penalty on the change of what the agent commands. (The env's own
             ``action_change`` term sees the whole torque, whose feedforward part the agent cannot
             and should not smooth.)
+        size_weight: training only: the wrappers also subtract ``size_weight · a²``, a penalty on
+            what the agent commands (under ``smc-residual``, the size of its correction to the SMC).
 
     Under ``smc-residual``, :meth:`to_config` also records the SMC's gains (``smc_gains``), and
     :meth:`from_config` refuses settings whose gains are not :data:`SMC_GAINS`: an agent trained
@@ -114,6 +116,7 @@ class ActionMap:
     expo: float = 0.0
     smoothing: float = 0.0
     change_weight: float = 0.0
+    size_weight: float = 0.0
 
     def __post_init__(self):
         object.__setattr__(self, "design", ActionDesign.coerce(self.design))
@@ -122,6 +125,7 @@ class ActionMap:
             "expo": {"low": 0.0, "high": 1.0},
             "smoothing": {"low": 0.0, "high": 1.0},
             "change_weight": {"low": 0.0},
+            "size_weight": {"low": 0.0},
         }
         for name, kwargs in bounds.items():
             object.__setattr__(self, name, check_real("ActionMap", name, getattr(self, name), **kwargs))
@@ -149,6 +153,16 @@ class ActionMap:
         if self.design is ActionDesign.SMC_RESIDUAL:
             out["smc_gains"] = _gains_config()
         return out
+
+    def penalized(self, rewards: np.ndarray, applied: np.ndarray, previous: np.ndarray) -> np.ndarray:
+        """The training rewards less ``change_weight · (a − a⁻)²`` and ``size_weight · a²``, for the
+        applied actions ``applied`` after ``previous`` (each ``(N,)``)."""
+        if self.change_weight:
+            change = applied - previous
+            rewards = rewards - (self.change_weight * change * change).astype(rewards.dtype)
+        if self.size_weight:
+            rewards = rewards - (self.size_weight * applied * applied).astype(rewards.dtype)
+        return rewards
 
     @property
     def passes_through(self) -> bool:

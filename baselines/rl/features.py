@@ -81,13 +81,20 @@ class FeatureSet:
             feedforward design has no constant load for an integral to remove, and PPO never
             learned a useful gain on it (|w| < 0.01 of either sign over runs): a small positive
             one is a slow unstable mode, whose offset reached 6 mrad by the end of an episode.
+        reference: features 5–9 carry the reference xd … xd⁗; if False they are 0, so that the
+            policy acts on the errors (and their integral) alone. Under ``smc-residual`` the SMC
+            already holds the reference's feedforward, and a linear residual that reads the
+            reference adds a torque that never vanishes in the steady state, which the SMC then
+            rejects as a disturbance.
     """
 
     integral: bool = True
+    reference: bool = True
 
     def __post_init__(self):
-        if not isinstance(self.integral, bool):
-            raise ValueError(f"FeatureSet.integral must be true or false, got {self.integral!r}")
+        for name in ("integral", "reference"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"FeatureSet.{name} must be true or false, got {getattr(self, name)!r}")
 
     @classmethod
     def from_config(cls, raw: dict[str, Any] | FeatureSet | None) -> FeatureSet:
@@ -122,7 +129,7 @@ def features(obs: np.ndarray, memory: Memory, coeffs: tuple, feature_set: Featur
     out = np.empty((x.shape[0], N_FEATURES))
     out[:, 0:4] = e / ERROR_SCALES
     out[:, 4] = np.tanh(e[:, 0] / FINE_SCALE)
-    out[:, 5:10] = ref / REFERENCE_SCALES
+    out[:, 5:10] = ref / REFERENCE_SCALES if feature_set is None or feature_set.reference else 0.0
     out[:, 10] = memory.integral / INTEGRAL_SCALE if feature_set is None or feature_set.integral else 0.0
     out[:, 11] = memory.prev_action
     return np.clip(out, -CLIP, CLIP).astype(np.float32)
@@ -147,7 +154,7 @@ class FeatureTracker:
 
     The one bookkeeping of both training wrappers: :meth:`reset` at the start, then per step
     :meth:`act` (the agent's actions → the env's actions, through the :class:`ActionMap`) and
-    :meth:`observe` (the memory after the step; the reward less the action-change penalty).
+    :meth:`observe` (the memory after the step; the reward less the action map's penalties).
 
     Args:
         n: number of copies.
@@ -200,7 +207,7 @@ class FeatureTracker:
     def observe(
         self, after: np.ndarray, rewards: np.ndarray, dones: np.ndarray, next_obs: np.ndarray | None = None
     ) -> tuple[np.ndarray, Memory]:
-        """After a step: the rewards less the action-change penalty, and the memory each episode ended
+        """After a step: the rewards less the action map's penalties, and the memory each episode ended
         the step with (``finished``).
 
         ``after`` are the raw observations the step ended at (terminal ones where ``dones``);
@@ -208,9 +215,7 @@ class FeatureTracker:
         memory of the copies that are done is zeroed for their next episode.
         """
         finished = advance(self.memory, after, self._applied, self.dt)
-        if self.action_map.change_weight:
-            change = finished.prev_action - self.memory.prev_action
-            rewards = rewards - (self.action_map.change_weight * change * change).astype(rewards.dtype)
+        rewards = self.action_map.penalized(rewards, finished.prev_action, self.memory.prev_action)
         self.memory = reset_where(finished, dones)
         self._obs = np.asarray(after if next_obs is None else next_obs).reshape(-1, obs_layout.SIZE)
         return rewards, finished

@@ -44,7 +44,7 @@ class FeatureWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         params: the nominal model the features and the feedforward use (the env's own
             nominal parameters if omitted, as the controllers use them).
 
-    The reward is the env's less ``change_weight · (a − a⁻)²``. ``tracker`` holds the memory
+    The reward is the env's less the action map's penalties (:meth:`ActionMap.penalized`). ``tracker`` holds the memory
     and the settings (``params``, ``dt``, ``max_torque``, ``action_map``, ``feature_set``),
     which evaluation callbacks read to act as the trained agent.
     """
