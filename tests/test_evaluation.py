@@ -16,7 +16,7 @@ from _episodes import episode, episodes
 
 import flexjoint_gym  # noqa: F401 - registers FlexibleJoint-v0
 from baselines.benchmark.conditions import CONDITIONS, get_condition
-from baselines.benchmark.evaluation import LOST_TRACK_RMSE, STEADY_FROM, evaluate, score
+from baselines.benchmark.evaluation import GEOMEAN, LOST_TRACK_RMSE, STEADY_FROM, evaluate, score
 from baselines.benchmark.metrics import episode_metrics, rollout
 from baselines.controllers.lqr import LQRController
 from baselines.controllers.smc import TUNED_10MS_GAINS, SlidingModeController
@@ -57,6 +57,8 @@ def test_golden_values_of_the_tuned_smc():
     ]
     np.testing.assert_allclose(got, expected, rtol=1e-9)
     assert eps.n_failed == 0 and eps.condition is CONDITIONS["tracking"]
+    for e, (rmse, steady, *_) in zip(eps, expected, strict=True):  # the selection score: √(RMSE · steady)
+        assert e.value(GEOMEAN) == pytest.approx(math.sqrt(rmse * steady), rel=1e-9)
     assert isinstance(eps.policy, SlidingModeController) and eps.policy.epsilon == TUNED_10MS_GAINS["epsilon"]
     assert eps[0].metrics.sigma_stays is False and math.isfinite(eps[0].metrics.sigma_entry_time)  # σ of the SMC
 

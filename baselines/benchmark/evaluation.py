@@ -40,10 +40,14 @@ from baselines.benchmark.metrics import (
     sliding_surface,
 )
 
-__all__ = ["LOST_TRACK_RMSE", "STEADY_FROM", "Episode", "Episodes", "evaluate", "score"]
+__all__ = ["GEOMEAN", "LOST_TRACK_RMSE", "STEADY_FROM", "Episode", "Episodes", "evaluate", "score"]
 
 #: An episode whose steady RMSE of e1 exceeds this [rad] has lost track: it fails.
 LOST_TRACK_RMSE = 0.1
+
+#: The geometric mean of the whole-episode and the steady RMSE of e1 [rad], a score that weighs
+#: a fast transient and a precise steady state alike (halving either one divides it by √2).
+GEOMEAN = "e1_rmse_geomean"
 
 
 @dataclass(frozen=True)
@@ -81,9 +85,12 @@ class Episode:
         return self.diverged or self.lost_track
 
     def value(self, key: str) -> float:
-        """A metric by name (``episode_return`` included); a never-settled ``settling_time`` is the duration."""
+        """A metric by name (``episode_return`` and :data:`GEOMEAN` included); a never-settled
+        ``settling_time`` is the duration."""
         if key == "episode_return":
             return self.episode_return
+        if key == GEOMEAN:
+            return math.sqrt(self.metrics.e1_rmse * self.metrics.e1_rmse_after)
         v = getattr(self.metrics, key)
         if key == "settling_time" and not math.isfinite(v):
             return self.metrics.duration

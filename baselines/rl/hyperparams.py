@@ -61,7 +61,7 @@ HYPERPARAMS_DIR = Path(__file__).resolve().parents[1] / "hyperparams"
 FEATURE_WRAPPER = "baselines.rl.wrappers.FeatureWrapper"
 SELECT_BEST = "baselines.rl.callbacks.SelectBest"
 #: the metrics ``SelectBest`` can minimize (medians over the validation episodes that did not fail)
-SELECT_METRICS = ("e1_rmse", "e1_rmse_after", "steady_amplitude", "torque_rms", "torque_tv_rate")
+SELECT_METRICS = ("e1_rmse", "e1_rmse_after", "e1_rmse_geomean", "steady_amplitude", "torque_rms", "torque_tv_rate")
 NOISE_TYPES = ("normal", "ornstein-uhlenbeck")
 #: zoo keys that ``flexjoint train`` does not carry out
 UNSUPPORTED = ("frame_stack", "vec_env_wrapper", "monitor_kwargs", "replay_buffer_class", "replay_buffer_kwargs")
