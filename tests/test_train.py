@@ -379,8 +379,8 @@ def test_odd_policy_trains_saves_and_loads_an_odd_actor(tmp_path):
 class _Scored:
     """Stands for the Episodes of a validation: a median, given per training step."""
 
-    def __init__(self, value: float):
-        self.value, self.n_failed = value, int(math.isnan(value))
+    def __init__(self, value: float | tuple[float, int]):
+        self.value, self.n_failed = value if isinstance(value, tuple) else (value, int(math.isnan(value)))
 
     def median(self, key: str) -> float:
         return self.value
@@ -407,17 +407,18 @@ def test_select_best_ships_the_best_validation_checkpoint(tmp_path, monkeypatch)
 
     total = 6 * ROLLOUT
     select = {"callback": [{SELECT_BEST: {"every": 2 * ROLLOUT, "episodes": 2, "metric": "e1_rmse"}}]}
-    validation = fake_validation(monkeypatch, {0: 0.5, 2 * ROLLOUT: 0.3, 4 * ROLLOUT: 0.1, 6 * ROLLOUT: math.nan})
+    scores = {0: 0.5, 2 * ROLLOUT: 0.3, 4 * ROLLOUT: 0.1, 6 * ROLLOUT: math.nan}
+    validation = fake_validation(monkeypatch, scores)
     manifest = run_tiny(tmp_path, "ppo", total, changes=select, evaluate_seeds=1)
     run = tmp_path / "run"
     sel = manifest["selection"]
     assert sel == json.loads((run / "selection.json").read_text())
     assert sel["seeds"] == [1_000_000, 1_000_001] and sel["metric"] == "e1_rmse"
-    steps = [step for step, _ in sel["history"]]
+    steps = [step for step, *_ in sel["history"]]
     assert steps == sorted(steps) and steps[-1] == total and len(steps) >= 3
-    history = [[0, 0.5], [2 * ROLLOUT, 0.3], [4 * ROLLOUT, 0.1], [6 * ROLLOUT, None]]  # all failed: None
+    history = [[0, 0.5, 0], [2 * ROLLOUT, 0.3, 0], [4 * ROLLOUT, 0.1, 0], [6 * ROLLOUT, None, 1]]  # all failed: None
     assert sel["history"] == history  # step 0 is scored: the policy training starts from
-    assert sel["best"] == {"step": 4 * ROLLOUT, "value": 0.1}
+    assert sel["best"] == {"step": 4 * ROLLOUT, "value": 0.1, "failed": 0}
     assert validation == [("paper-regulation", [1_000_000, 1_000_001])] * 4
 
     # the shipped model and weights are the selected ones
@@ -439,6 +440,14 @@ def test_select_best_ships_the_best_validation_checkpoint(tmp_path, monkeypatch)
     reference = Algo.PPO.model_class.load(tmp_path / "plain" / "model.zip", device="cpu").policy.state_dict()
     for key, value in reference.items():
         assert torch.equal(final[key], value), key
+
+
+def test_select_best_prefers_fewer_failures_to_a_lower_median(tmp_path, monkeypatch):
+    """A checkpoint that fails a validation episode never wins over one that fails none."""
+    select = {"callback": [{SELECT_BEST: {"every": ROLLOUT, "episodes": 3, "metric": "e1_rmse"}}]}
+    fake_validation(monkeypatch, {0: (0.5, 0), ROLLOUT: (0.1, 1), 2 * ROLLOUT: (0.4, 0), 3 * ROLLOUT: (0.05, 2)})
+    manifest = run_tiny(tmp_path, "ppo", 3 * ROLLOUT, changes=select, evaluate_seeds=0)
+    assert manifest["selection"]["best"] == {"step": 2 * ROLLOUT, "value": 0.4, "failed": 0}
 
 
 @pytest.mark.parametrize(
@@ -468,7 +477,7 @@ def test_select_best_survives_an_interruption(tmp_path, monkeypatch):
         run_tiny(tmp_path, "ppo", total, changes=select, checkpoint_every=2 * ROLLOUT)
     run = tmp_path / "run"
     before = json.loads((run / "selection.json").read_text())["history"]
-    assert [step for step, _ in before] == [ROLLOUT * i for i in range(6)]  # step 0 once, not on resume
+    assert [step for step, *_ in before] == [ROLLOUT * i for i in range(6)]  # step 0 once, not on resume
     assert (run / "best" / "model.zip").is_file() and not (run / "model.zip").exists()
 
     monkeypatch.undo()
@@ -476,7 +485,7 @@ def test_select_best_survives_an_interruption(tmp_path, monkeypatch):
     manifest = tr.train("ppo", out=run, resume=True, progress_bar=False, evaluate_seeds=0)
     history = manifest["selection"]["history"]
     assert history[: len(before)] == before and history[-1][0] == total  # appended, through the end
-    assert manifest["selection"]["best"]["value"] == min(v for _, v in history)
+    assert manifest["selection"]["best"]["value"] == min(v for _, v, _ in history)
     best = Algo.PPO.model_class.load(run / "best" / "model.zip", device="cpu")
     assert best.num_timesteps == manifest["selection"]["best"]["step"]
     assert (run / "policy.npz").read_bytes() == (run / "best" / "policy.npz").read_bytes()

@@ -119,12 +119,18 @@ def agent_of(model: Any, name: str = "agent") -> AgentPolicy:
     return AgentPolicy(model, t.params, t.dt, t.max_torque, name, action_map=t.action_map, feature_set=t.feature_set)
 
 
+def _rank(value: float | None, failed: int) -> tuple[int, float]:
+    """The order of checkpoints: fewer failed validation episodes first, then the lower median."""
+    return failed, math.inf if value is None or not math.isfinite(value) else value
+
+
 class SelectBest(EveryNSteps):
     """Every ``every`` steps, score the deterministic policy on ``episodes`` validation episodes
     (:func:`baselines.benchmark.seeds.validation_seeds`, never benchmark seeds) and keep the
-    checkpoint with the lowest median ``metric``. A fresh run is scored at step 0 too, so that a
-    zero-start actor (:mod:`baselines.rl.policies`, the tuned SMC at step 0) never ships a
-    policy worse on these episodes than the controller it started as.
+    checkpoint with the fewest failed episodes and, among those, the lowest median ``metric``.
+    A fresh run is scored at step 0 too, so that a zero-start actor (:mod:`baselines.rl.policies`,
+    the tuned SMC at step 0) never ships a policy worse on these episodes than the controller
+    it started as.
 
     Args:
         every, episodes, metric: the :class:`~baselines.rl.hyperparams.Selection`.
@@ -136,6 +142,7 @@ class SelectBest(EveryNSteps):
 
     The medians follow :func:`baselines.benchmark.evaluation.evaluate`'s rule: failed
     episodes are left out and counted; a checkpoint whose every episode failed scores +inf.
+    The history holds ``[step, median, failed]`` per checkpoint.
     Evaluating does not change the training: the same seed gives the same run with or without it.
     """
 
@@ -181,10 +188,10 @@ class SelectBest(EveryNSteps):
     def consider(self, model: Any) -> None:
         step, (value, failed) = int(model.num_timesteps), self.score(model)
         stored = value if math.isfinite(value) else None  # JSON has no infinity
-        self.record["history"].append([step, stored])
+        self.record["history"].append([step, stored, failed])
         best = self.record["best"]
-        if best is None or (stored is not None and (best["value"] is None or value < best["value"])):
-            self.record["best"] = {"step": step, "value": stored}
+        if best is None or _rank(value, failed) < _rank(best["value"], best.get("failed", 0)):
+            self.record["best"] = {"step": step, "value": stored, "failed": failed}
             if self.save_path is None:
                 self.best_parameters = model.get_parameters()
             else:

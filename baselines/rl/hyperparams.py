@@ -90,7 +90,7 @@ def load_hyperparams(algo: Any, path: Path | None = None, env_id: str = ENV_ID) 
 @dataclass(frozen=True)
 class Selection:
     """``SelectBest``'s keywords: evaluate every ``every`` steps on ``episodes`` validation
-    episodes and keep the checkpoint with the lowest median ``metric``."""
+    episodes and keep the checkpoint with the fewest failed episodes, then the lowest median ``metric``."""
 
     every: int
     episodes: int = 10
