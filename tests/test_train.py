@@ -450,11 +450,19 @@ def test_select_best_prefers_fewer_failures_to_a_lower_median(tmp_path, monkeypa
     assert manifest["selection"]["best"] == {"step": 2 * ROLLOUT, "value": 0.4, "failed": 0}
 
 
+def test_select_best_evaluates_in_the_condition_it_names(tmp_path, monkeypatch):
+    select = {"callback": [{SELECT_BEST: {"every": ROLLOUT, "episodes": 2, "condition": "mismatch-40%"}}]}
+    calls = fake_validation(monkeypatch, {0: 0.3, ROLLOUT: 0.2})
+    run_tiny(tmp_path, "ppo", ROLLOUT, changes=select, evaluate_seeds=0)
+    assert [condition for condition, _ in calls] == ["mismatch-40%"] * 2
+
+
 @pytest.mark.parametrize(
     "block, message",
     [
         ({"every": 0}, "SelectBest.every must be a positive integer"),
         ({"every": 100, "metric": "return"}, "SelectBest.metric must be one of"),
+        ({"every": 100, "condition": "mismatch"}, "SelectBest.condition must be one of .*'mismatch-40%'"),
         ({"every": 100, "patience": 3}, "SelectBest: .*patience"),
         ([100], "callback: each entry must be a dotted name"),
     ],

@@ -14,7 +14,7 @@ key                 meaning (as the zoo reads it)
                     :class:`~baselines.rl.actions.ActionMap`) and ``features`` (the
                     :class:`~baselines.rl.features.FeatureSet`): what the agent sees and commands
 ``callback``        ``baselines.rl.callbacks.SelectBest`` with ``every``, ``episodes``, ``metric``
-                    (:class:`Selection`): early stopping on validation episodes
+                    and ``condition`` (:class:`Selection`): early stopping on validation episodes
 ``normalize``       ``VecNormalize``'s keywords, e.g. ``{norm_obs: false, norm_reward: true}``
                     (the algorithm's ``gamma`` is added), ``true`` for both, or absent
 ``policy_kwargs``   a mapping, or the zoo's string ``"dict(activation_fn=nn.Tanh, ...)"``, which
@@ -90,11 +90,15 @@ def load_hyperparams(algo: Any, path: Path | None = None, env_id: str = ENV_ID) 
 @dataclass(frozen=True)
 class Selection:
     """``SelectBest``'s keywords: evaluate every ``every`` steps on ``episodes`` validation
-    episodes and keep the checkpoint with the fewest failed episodes, then the lowest median ``metric``."""
+    episodes and keep the checkpoint with the fewest failed episodes, then the lowest median ``metric``.
+    ``condition`` names the benchmark condition of those episodes
+    (:data:`baselines.benchmark.conditions.CONDITIONS`, e.g. ``mismatch-40%`` for a robust
+    recipe); without one they are the training env's nominal scenario."""
 
     every: int
     episodes: int = 10
     metric: str = "e1_rmse_after"
+    condition: str | None = None
 
     def __post_init__(self):
         for name in ("every", "episodes"):
@@ -103,11 +107,16 @@ class Selection:
                 raise RunError(f"SelectBest.{name} must be a positive integer, got {value!r}")
         if self.metric not in SELECT_METRICS:
             raise RunError(f"SelectBest.metric must be one of {SELECT_METRICS}, got {self.metric!r}")
+        if self.condition is not None:
+            from baselines.benchmark.conditions import CONDITIONS
+
+            if self.condition not in CONDITIONS:
+                raise RunError(f"SelectBest.condition must be one of {list(CONDITIONS)}, got {self.condition!r}")
 
     @classmethod
     def from_config(cls, raw: Any) -> Selection:
         if not isinstance(raw, dict):
-            raise RunError(f"SelectBest's keywords must be a mapping (every, episodes, metric), got {raw!r}")
+            raise RunError(f"SelectBest's keywords must be a mapping (every, episodes, metric, condition), got {raw!r}")
         try:
             return cls(**raw)
         except TypeError as err:
