@@ -102,7 +102,6 @@ POLICIES: dict[str, Callable] = {
     "lqr": _lqr,
     "feedback-lin": _fl,
 }
-SHIPPED = ("ppo", "sac", "td3")
 #: The metrics of the summary and the bar charts: field and label (lower is better, but the return).
 METRICS = (
     ("e1_rmse", "RMSE e1 [rad]"),
@@ -196,7 +195,7 @@ def available_policies() -> list[str]:
     """The default policies: every controller, and the shipped agents."""
     from baselines.rl.agents import shipped
 
-    return [*POLICIES, *(a for a in SHIPPED if a in shipped())]
+    return [*POLICIES, *shipped()]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -398,8 +397,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--policies",
         nargs="+",
         default=None,
-        help=f"names of {list(POLICIES) + list(SHIPPED)}, run folders of flexjoint train, or NAME=DIR_GLOB "
-        "(all run folders of one recipe); default: every controller and shipped agent",
+        help=f"names of {list(POLICIES)} or of shipped agents (baselines/agents/), run folders of "
+        "flexjoint train, or NAME=DIR_GLOB (all run folders of one recipe); default: every controller "
+        "and shipped agent",
     )
     conditions = ", ".join(CONDITIONS).replace("%", "%%")  # argparse formats help with %
     parser.add_argument("--conditions", nargs="+", default=list(CONDITIONS), help=f"default: all of {conditions}")

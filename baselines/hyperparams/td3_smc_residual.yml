@@ -1,39 +1,40 @@
 # An rl-zoo3 hyperparameter file (baselines/rl/hyperparams.py explains the keys), run by either of
 #   flexjoint train --algo ALGO --hyperparams FILE --out runs/NAME
 #   python -m rl_zoo3.train --algo ALGO --env FlexibleJoint-v0 --gym-packages flexjoint_gym -conf FILE
-# TD3 commanding a correction to the tuned SMC's torque (ActionMap "smc-residual").
-# Starting point: td3.yml (the shipped TD3's block, from the zoo's Pendulum-v1 block). Changed:
-# - the action design, the reward (error 100, abs_error 100, velocity_error 10, no effort or
-#   action-change term: they would penalize the model's part of the torque too), the penalty
-#   change_weight 1 on the change of the correction, gamma 0.995 and the SelectBest selection on
-#   validation episodes, all as in ppo.yml (with SelectBest every 10k steps of this shorter run);
+# TD3 commanding a correction to the tuned SMC's torque (ActionMap "smc-residual"), the design,
+# reward and selection of ppo_smc_residual.yml (whose comments give the reasons and the
+# validation runs they were chosen on).
+# Starting point: td3.yml (the shipped direct TD3's block, from the zoo's Pendulum-v1 block). Changed:
+# - the action design, reward, gamma 0.995 and SelectBest of ppo_smc_residual.yml (every 20k
+#   steps of this shorter run);
 # - a linear actor (`pi: []`) as PPO's, with the critics of td3.yml (there [400, 300]) at [128, 128];
-# - 1e5 steps (the shipped TD3's run length).
 # - policy ZeroActorTD3Policy: the actor (and its target) start at zero, so that the policy
-#   starts as exactly the tuned SMC (exploration adds normal noise of 0.1 · 20 N·m, and the first
-#   learning_starts steps are uniform random actions of ±20 N·m on top of it).
-# Not tuned yet: no run of this block has been measured.
+#   starts as exactly the tuned SMC, and SelectBest scores that step 0 too (exploration adds
+#   normal noise of std 0.1 to the action, before the expo curve, and the first
+#   learning_starts steps are uniform random corrections);
+# - 4 copies with 2 gradient steps per 4 env steps, and 1.6e5 steps: a run fits in 10 minutes
+#   of one core.
 # Use: flexjoint train --algo td3 --hyperparams baselines/hyperparams/td3_smc_residual.yml --out runs/td3-smc-residual
 FlexibleJoint-v0:
-  n_envs: 1
-  n_timesteps: !!float 1.0e5
+  n_envs: 4
+  n_timesteps: !!float 1.6e5
   policy: baselines.rl.policies.ZeroActorTD3Policy
   learning_rate: 1.0e-3
-  buffer_size: 300000
+  buffer_size: 200000
   batch_size: 256
-  learning_starts: 10000
+  learning_starts: 5000
   gamma: 0.995
   train_freq: 1
-  gradient_steps: 1
+  gradient_steps: 2
   noise_type: normal
   noise_std: 0.1
   policy_kwargs:
     net_arch: {pi: [], qf: [128, 128]}
   callback:
-    - baselines.rl.callbacks.SelectBest: {every: 10000, episodes: 20, metric: e1_rmse_after}
+    - baselines.rl.callbacks.SelectBest: {every: 20000, episodes: 20, metric: e1_rmse_geomean}
   env_wrapper:
     - baselines.rl.wrappers.FeatureWrapper:
-        action: {design: smc-residual, residual_torque: 20.0, expo: 0.0, smoothing: 0.0, change_weight: 1.0}
+        action: {design: smc-residual, residual_torque: 60.0, expo: 0.95, smoothing: 0.0, change_weight: 1.0, size_weight: 5.0}
         features: {integral: true}
   env_kwargs:
-    reward_weights: {error: 100.0, abs_error: 100.0, velocity_error: 10.0, effort: 0.0, action_change: 0.0, error_clip: 1.0}
+    reward_weights: {error: 100.0, abs_error: 100.0, log_error: 2.0, log_error_scale: 5.0e-5, velocity_error: 10.0, effort: 0.0, action_change: 0.0, error_clip: 1.0}

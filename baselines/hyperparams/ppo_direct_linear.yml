@@ -1,0 +1,40 @@
+# An rl-zoo3 hyperparameter file (baselines/rl/hyperparams.py explains the keys), run by either of
+#   flexjoint train --algo ALGO --hyperparams FILE --out runs/NAME
+#   python -m rl_zoo3.train --algo ALGO --env FlexibleJoint-v0 --gym-packages flexjoint_gym -conf FILE
+# Pure RL: PPO commanding the torque itself (ActionMap "direct", no model inside the action),
+# with a linear actor. The benchmark's row of what RL does without the SMC or the feedforward.
+# Starting point: ppo_direct.yml (the teaching block, an MLP actor). Changed:
+# - a linear actor (`pi: []`) that starts at zero (ZeroActorPolicy: zero torque at step 0) and
+#   an exploration std of e^-3 (5 N·m);
+# - the reward of ppo_smc_residual.yml (with its logarithmic error term) plus the env's
+#   effort (1) and action-change (10) terms, which under `direct` see only the agent's torque;
+# - gamma 0.995, a linearly decaying learning rate and SelectBest on e1_rmse_geomean;
+# - 1.5e6 steps. One validation run (seed 0, selection on whole-episode RMSE, no
+#   logarithmic term) reached 0.92x LQR's whole-episode RMSE with 4 of 40 episodes lost.
+# Use: flexjoint train --algo ppo --hyperparams baselines/hyperparams/ppo_direct_linear.yml --out runs/ppo-direct-linear
+FlexibleJoint-v0:
+  n_envs: 16
+  n_timesteps: !!float 1.5e6
+  policy: baselines.rl.policies.ZeroActorPolicy
+  n_steps: 256
+  batch_size: 512
+  gae_lambda: 0.95
+  gamma: 0.995
+  n_epochs: 10
+  ent_coef: 0.0
+  learning_rate: lin_3.0e-4
+  clip_range: 0.2
+  use_sde: true
+  sde_sample_freq: 4
+  normalize: {norm_obs: false, norm_reward: true}
+  policy_kwargs:
+    net_arch: {pi: [], vf: [256, 256]}
+    log_std_init: -3.0
+  callback:
+    - baselines.rl.callbacks.SelectBest: {every: 50000, episodes: 20, metric: e1_rmse_geomean}
+  env_wrapper:
+    - baselines.rl.wrappers.FeatureWrapper:
+        action: {design: direct}
+        features: {integral: true}
+  env_kwargs:
+    reward_weights: {error: 100.0, abs_error: 100.0, log_error: 2.0, log_error_scale: 5.0e-5, velocity_error: 10.0, effort: 1.0, action_change: 10.0, error_clip: 1.0}

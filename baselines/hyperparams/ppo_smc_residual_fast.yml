@@ -1,0 +1,34 @@
+# An rl-zoo3 hyperparameter file (baselines/rl/hyperparams.py explains the keys), run by either of
+#   flexjoint train --algo ALGO --hyperparams FILE --out runs/NAME
+#   python -m rl_zoo3.train --algo ALGO --env FlexibleJoint-v0 --gym-packages flexjoint_gym -conf FILE
+# The fast recipe: ppo_smc_residual.yml in about two minutes of one core.
+# Starting point: ppo_smc_residual.yml. Changed: 64 copies of the native vector env (one
+# batched step for all of them), rollouts of 64 steps (4096 samples), batches of 1024, 5
+# epochs, a learning rate of 1e-3 decaying linearly, and 4e5 steps.
+# Use: flexjoint train --algo ppo --hyperparams baselines/hyperparams/ppo_smc_residual_fast.yml --out runs/ppo-fast
+FlexibleJoint-v0:
+  n_envs: 64
+  n_timesteps: !!float 4.0e5
+  policy: baselines.rl.policies.ZeroActorPolicy
+  n_steps: 64
+  batch_size: 1024
+  gae_lambda: 0.95
+  gamma: 0.995
+  n_epochs: 5
+  ent_coef: 0.0
+  learning_rate: lin_1.0e-3
+  clip_range: 0.2
+  use_sde: true
+  sde_sample_freq: 4
+  normalize: {norm_obs: false, norm_reward: true}
+  policy_kwargs:
+    net_arch: {pi: [], vf: [256, 256]}
+    log_std_init: -2.0
+  callback:
+    - baselines.rl.callbacks.SelectBest: {every: 40000, episodes: 20, metric: e1_rmse_geomean}
+  env_wrapper:
+    - baselines.rl.wrappers.FeatureWrapper:
+        action: {design: smc-residual, residual_torque: 60.0, expo: 0.95, smoothing: 0.0, change_weight: 1.0, size_weight: 5.0}
+        features: {integral: true}
+  env_kwargs:
+    reward_weights: {error: 100.0, abs_error: 100.0, log_error: 2.0, log_error_scale: 5.0e-5, velocity_error: 10.0, effort: 0.0, action_change: 0.0, error_clip: 1.0}
