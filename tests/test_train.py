@@ -417,7 +417,9 @@ def test_select_best_ships_the_best_validation_checkpoint(tmp_path, monkeypatch)
     steps = [step for step, *_ in sel["history"]]
     assert steps == sorted(steps) and steps[-1] == total and len(steps) >= 3
     history = [[0, 0.5, 0], [2 * ROLLOUT, 0.3, 0], [4 * ROLLOUT, 0.1, 0], [6 * ROLLOUT, None, 1]]  # all failed: None
-    assert sel["history"] == history  # step 0 is scored: the policy training starts from
+    assert [h[:3] for h in sel["history"]] == history  # step 0 is scored: the policy training starts from
+    seconds = [h[3] for h in sel["history"]]
+    assert seconds == sorted(seconds) and seconds[0] >= 0.0  # the learning curve's wall clock
     assert sel["best"] == {"step": 4 * ROLLOUT, "value": 0.1, "failed": 0}
     assert validation == [("paper-regulation", [1_000_000, 1_000_001])] * 4
 
@@ -493,7 +495,9 @@ def test_select_best_survives_an_interruption(tmp_path, monkeypatch):
     manifest = tr.train("ppo", out=run, resume=True, progress_bar=False, evaluate_seeds=0)
     history = manifest["selection"]["history"]
     assert history[: len(before)] == before and history[-1][0] == total  # appended, through the end
-    assert manifest["selection"]["best"]["value"] == min(v for _, v, _ in history)
+    assert manifest["selection"]["best"]["value"] == min(v for _, v, *_ in history)
+    seconds = [h[3] for h in history]
+    assert seconds == sorted(seconds)  # the wall clock continues across the resume
     best = Algo.PPO.model_class.load(run / "best" / "model.zip", device="cpu")
     assert best.num_timesteps == manifest["selection"]["best"]["step"]
     assert (run / "policy.npz").read_bytes() == (run / "best" / "policy.npz").read_bytes()

@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 import math
 import shutil
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -142,7 +143,9 @@ class SelectBest(EveryNSteps):
 
     The medians follow :func:`baselines.benchmark.evaluation.evaluate`'s rule: failed
     episodes are left out and counted; a checkpoint whose every episode failed scores +inf.
-    The history holds ``[step, median, failed]`` per checkpoint.
+    The history holds ``[step, median, failed, seconds]`` per checkpoint, ``seconds`` the wall
+    time of training so far (evaluations included, continued across a resume): the learning
+    curve against wall time.
     Evaluating does not change the training: the same seed gives the same run with or without it.
     """
 
@@ -160,6 +163,7 @@ class SelectBest(EveryNSteps):
         self.save_path = None if save_path is None else Path(save_path)
         self.condition = condition
         self.best_parameters: dict | None = None
+        self._clock = time.perf_counter()
         path = self._path("selection.json")
         self.record = json.loads(path.read_text()) if path is not None and path.is_file() else self._new_record()
 
@@ -188,7 +192,8 @@ class SelectBest(EveryNSteps):
     def consider(self, model: Any) -> None:
         step, (value, failed) = int(model.num_timesteps), self.score(model)
         stored = value if math.isfinite(value) else None  # JSON has no infinity
-        self.record["history"].append([step, stored, failed])
+        seconds = round(time.perf_counter() - self._clock, 3)
+        self.record["history"].append([step, stored, failed, seconds])
         best = self.record["best"]
         if best is None or _rank(value, failed) < _rank(best["value"], best.get("failed", 0)):
             self.record["best"] = {"step": step, "value": stored, "failed": failed}
@@ -204,7 +209,10 @@ class SelectBest(EveryNSteps):
 
     def _on_training_start(self) -> None:
         super()._on_training_start()
-        if self.model.num_timesteps == 0 and not self.record["history"]:
+        history = self.record["history"]
+        # the wall clock of the history: seconds of training, continued across a resume
+        self._clock = time.perf_counter() - (history[-1][3] if history and len(history[-1]) > 3 else 0.0)
+        if self.model.num_timesteps == 0 and not history:
             self.consider(self.model)  # step 0: a zero-start actor is the tuned SMC, never lost
 
     def _on_every(self) -> None:
