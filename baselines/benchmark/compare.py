@@ -289,13 +289,13 @@ def _paired_table(per: Mapping[str, Any]) -> list[str]:
     refs = list(dict.fromkeys(r for d in per["_paired"].values() for r in d))
     if not refs:
         return []
-    head = [f"{k} / {r}" for r in refs for k in ("RMSE", "steady RMSE")]
+    head = [f"{label} / {r}" for r in refs for label in _PAIRED_LABELS.values()]
     lines = ["", "Paired ratios (IQM [95% CI] of per-episode ratios; < 1: the policy is better):", ""]
     lines += ["| policy | " + " | ".join(head) + " |", "|---|" + "---:|" * len(head)]
     for pol, d in per["_paired"].items():
         cells = []
         for r in refs:
-            for k in ("e1_rmse", "e1_rmse_after"):
+            for k in _PAIRED_LABELS:
                 m = d.get(r, {}).get(k)
                 cells.append("—" if m is None else f"{_cell(m)} {_VERDICT_MARK[m['verdict']]}".rstrip())
         lines.append(f"| {pol} | " + " | ".join(cells) + " |")
@@ -303,6 +303,13 @@ def _paired_table(per: Mapping[str, Any]) -> list[str]:
 
 
 _VERDICT_MARK = {"lower": "(better)", "higher": "(worse)", "not separated": ""}
+#: The metrics of the paired ratios (every one of TABLE_KEYS), by their short label.
+_PAIRED_LABELS = {
+    "e1_rmse": "RMSE",
+    "e1_rmse_after": "steady RMSE",
+    "torque_rms": "RMS torque",
+    "torque_tv_rate": "TV(u)/s",
+}
 
 
 def markdown(summary: Mapping[str, Any], keys: Sequence[str] = TABLE_KEYS) -> str:
@@ -462,7 +469,9 @@ def main(args: argparse.Namespace, argv: Sequence[str] = ()) -> int:
         raise ValueError(f"unknown conditions {unknown}; conditions: {list(CONDITIONS)}")
     deterministic = [c for c in args.conditions if CONDITIONS[c].deterministic]
     results, overlays = run_suite(policies, args.conditions, seeds, progress=not args.no_progress)
-    summary = summarize(results, TABLE_KEYS, references=REFERENCES, deterministic=deterministic)
+    summary = summarize(
+        results, TABLE_KEYS, references=REFERENCES, deterministic=deterministic, paired_keys=tuple(_PAIRED_LABELS)
+    )
     wall = time.time() - started
     write_outputs(out, results, summary, overlays, run_record(argv, seeds, policies, wall), plots=not args.no_plots)
     print(markdown(summary))
