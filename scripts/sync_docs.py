@@ -44,6 +44,7 @@ PRODUCERS = {
     "docs/results/teaching/": "python scripts/teaching_figures.py",
     "baselines/agents/": "flexjoint train (the command in each manifest.json)",
     "docs/results/sweep_benchmark.json": "OMP_NUM_THREADS=1 python scripts/benchmark_sweep.py --no-one-cpu",
+    "docs/results/learning_curves.json": "python scripts/learning_curves.py",
 }
 
 BLOCK = re.compile(r"(<!-- generated: (?P<src>\S+) -->)\n(?P<body>.*?)(<!-- end generated -->)", re.S)
@@ -297,7 +298,109 @@ def sweep_plan(data: dict[str, Any]) -> str:
 
 
 #: ``(path glob, view) -> renderer``; the renderer takes the loaded JSON (a list for a glob).
+#: The controllers of the benchmark; every other policy of a report is a learned one.
+CLASSICAL = ("smc-paper", "smc-tuned", "lqr", "feedback-lin")
+
+
+def _ratio(summary: dict[str, Any], policy: str, ref: str, key: str, cond: str = "tracking") -> str:
+    m = summary[cond]["_paired"].get(policy, {}).get(ref, {}).get(key)
+    if m is None:
+        return "—"
+    lo, hi = m["ci95"] if m.get("ci95") else (None, None)
+    return f"{num(m['iqm'])} [{num(lo)}, {num(hi)}]" if lo is not None else num(m["iqm"])
+
+
+def scorecard(summary: dict[str, Any]) -> str:
+    """Each learned policy against the targets' references, on nominal tracking: paired ratios
+    (IQM [95% CI]) to LQR and the tuned SMC, failures, the worst condition's failure rate and
+    the training-seed spread of the steady RMSE (worst run's median / median of the runs')."""
+    rows = []
+    for pol, row in summary["tracking"].items():
+        if pol.startswith("_") or pol in CLASSICAL:
+            continue
+        worst = max(
+            (summary[c][pol]["failed"] / summary[c][pol]["episodes"], c) for c in summary if pol in summary[c]
+        )
+        runs = row["e1_rmse_after"]["per_run_median"]
+        spread = num(max(runs) / statistics.median(runs), 2) if len(runs) > 1 else "—"
+        rows.append(
+            [
+                pol,
+                str(row["runs"]),
+                _ratio(summary, pol, "lqr", "e1_rmse"),
+                _ratio(summary, pol, "smc-tuned", "e1_rmse"),
+                _ratio(summary, pol, "smc-tuned", "e1_rmse_after"),
+                _ratio(summary, pol, "smc-tuned", "torque_rms"),
+                _ratio(summary, pol, "smc-tuned", "torque_tv_rate"),
+                f"{row['failed']} / {row['episodes']}",
+                f"{worst[0]:.1%} ({worst[1]})",
+                spread,
+            ]
+        )
+    header = [
+        "policy",
+        "runs",
+        "RMSE / lqr",
+        "RMSE / smc-tuned",
+        "steady RMSE / smc-tuned",
+        "RMS torque / smc-tuned",
+        "TV(u)/s / smc-tuned",
+        "failed, tracking",
+        "most failures (condition)",
+        "worst run / median, steady",
+    ]
+    return _table(header, rows, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+
+
+def robust_scorecard(summary: dict[str, Any]) -> str:
+    """Steady RMSE of each learned policy paired against every controller under mismatch-40% and noise."""
+    conds = [c for c in ("mismatch-40%", "noise") if c in summary]
+    refs = list(dict.fromkeys(r for c in conds for d in summary[c]["_paired"].values() for r in d))
+    rows = []
+    for pol in summary["tracking"]:
+        if pol.startswith("_") or pol in CLASSICAL:
+            continue
+        rows.append([pol] + [_ratio(summary, pol, r, "e1_rmse_after", c) for c in conds for r in refs])
+    header = ["policy"] + [f"steady / {r}, {c}" for c in conds for r in refs]
+    return _table(header, rows, "|---|" + "---:|" * (len(header) - 1))
+
+
+def learning_curves(data: dict[str, Any]) -> str:
+    """Per recipe with a timed history: steps, wall time and throughput per run, and its validation curve."""
+    rows = []
+    for name, d in data.items():
+        med = d["median"]
+        start, end = med[0], min(med, key=lambda r: r[2])
+        w = d["wall_seconds"]
+        rows.append(
+            [
+                name,
+                d["design"] or "—",
+                str(len(d["runs"])),
+                f"{d['timesteps']:,}",
+                f"{min(w) / 60:.1f}–{max(w) / 60:.1f} min",
+                f"{statistics.median(d['env_steps_per_second']):,.0f}",
+                d["metric"],
+                f"{num(start[2])} → {num(end[2])} at {end[1] / 60:.1f} min",
+            ]
+        )
+    header = [
+        "recipe",
+        "action",
+        "runs",
+        "env-steps per run",
+        "wall time per run",
+        "env-steps/s (median)",
+        "selection metric",
+        "validation median: step 0 → best",
+    ]
+    return _table(header, rows, "|---|---|---:|---:|---:|---:|---|---|")
+
+
 RENDERERS: dict[tuple[str, str], Callable[[Any], str]] = {
+    ("docs/results/compare/summary.json", "scorecard"): scorecard,
+    ("docs/results/compare/summary.json", "robust"): robust_scorecard,
+    ("docs/results/learning_curves.json", "recipes"): learning_curves,
     ("docs/results/benchmark_env.json", "single"): speed_single,
     ("docs/results/benchmark_env.json", "vector"): speed_vector,
     ("docs/results/benchmark_env.json", "controllers"): speed_controllers,

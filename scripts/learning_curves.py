@@ -1,0 +1,110 @@
+"""Learning curves of the shipped recipes against wall time, from their manifests.
+
+    python scripts/learning_curves.py      # docs/images/learning_curves.png, docs/results/learning_curves.json
+
+Each run's ``SelectBest`` history (``manifest["selection"]["history"]``: step, median of the
+selection metric on its validation episodes, failed episodes, seconds of training) is one thin
+line; the recipe's median over its runs at each checkpoint is the thick one. A zero-start recipe
+(smc-residual) starts at the tuned SMC's own score, drawn as a dashed line. Runs of a recipe
+share their checkpoint steps, so the median is taken per step, at the runs' median time.
+Recipes trained before the history recorded the wall time (the feedforward PPO, SAC and TD3 on
+direct torque) have no curve.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+from pathlib import Path
+from typing import Any
+
+from baselines.reporting import pyplot, save_figure
+from baselines.results import write_json
+from baselines.rl.agents import SHIPPED_DIR, read_manifest, shipped, shipped_runs
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def curves(agents: dict[str, Path]) -> dict[str, Any]:
+    """Per recipe with a timed history: its metric, condition, each run's curve and the median curve."""
+    out: dict[str, Any] = {}
+    for name, folder in agents.items():
+        runs = [read_manifest(run) for run in shipped_runs(folder)]
+        histories = [m.get("selection", {}).get("history", []) for m in runs]
+        if not histories or not all(h and len(h[0]) == 4 for h in histories):
+            continue
+        by_step: dict[int, list[tuple[float, float]]] = {}
+        for h in histories:
+            for step, value, failed, seconds in h:
+                if value is not None and not failed:
+                    by_step.setdefault(step, []).append((seconds, value))
+        median = [
+            [step, statistics.median(s for s, _ in pts), statistics.median(v for _, v in pts), len(pts)]
+            for step, pts in sorted(by_step.items())
+        ]
+        sel = runs[0]["selection"]
+        out[name] = {
+            "metric": sel["metric"],
+            "runs": [[[s, v, f, t] for s, v, f, t in h] for h in histories],
+            "median": median,  # step, median seconds, median value, runs counted
+            "wall_seconds": [m["wall_seconds"] for m in runs],
+            "env_steps_per_second": [m["env_steps_per_second"] for m in runs],
+            "timesteps": runs[0]["timesteps"],
+            "design": runs[0].get("action", {}).get("design"),
+        }
+    return out
+
+
+def figure(data: dict[str, Any], path: Path) -> Path:
+    plt = pyplot()
+    n = len(data)
+    cols = min(3, n)
+    rows = -(-n // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False)
+    for ax, (name, d) in zip(axes.flat, data.items(), strict=False):
+        for h in d["runs"]:
+            pts = [(t / 60, v) for _, v, f, t in h if v is not None and not f]
+            ax.plot(*zip(*pts, strict=True), color="tab:blue", lw=0.6, alpha=0.5)
+        med = [(t / 60, v) for _, t, v, _ in d["median"]]
+        ax.plot(*zip(*med, strict=True), color="tab:blue", lw=2, label="median of the runs")
+        first = d["runs"][0][0]
+        if first[0] == 0 and d["design"] == "smc-residual" and first[1] is not None:
+            ax.axhline(first[1], color="k", ls="--", lw=1, label="step 0: the tuned SMC")
+        ax.set_yscale("log")
+        ax.set_title(f"{name} ({len(d['runs'])} runs)", fontsize=10)
+        ax.set_xlabel("wall time [min] (one core)")
+        ax.set_ylabel(f"{d['metric']} [rad], validation")
+        ax.legend(fontsize=7)
+    for ax in list(axes.flat)[n:]:
+        ax.set_visible(False)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--image", type=Path, default=ROOT / "docs/images/learning_curves.png")
+    parser.add_argument("--json", type=Path, default=ROOT / "docs/results/learning_curves.json")
+    args = parser.parse_args()
+    data = curves(shipped())
+    if not data:
+        print(f"no shipped recipe under {SHIPPED_DIR} has a timed selection history", file=sys.stderr)
+        return 1
+    write_json(args.json, data)
+    figure(data, args.image)
+    for name, d in data.items():
+        last = d["median"][-1]
+        print(
+            f"{name}: {len(d['runs'])} runs, {d['timesteps']:,} steps, wall "
+            f"{min(d['wall_seconds']) / 60:.1f}–{max(d['wall_seconds']) / 60:.1f} min, "
+            f"{statistics.median(d['env_steps_per_second']):,.0f} env-steps/s; median {d['metric']} "
+            f"{last[2]:.3g} at {last[1] / 60:.1f} min"
+        )
+    print(f"wrote {args.json} and {args.image}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
