@@ -14,7 +14,6 @@ direct torque) have no curve.
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
 import sys
 from pathlib import Path

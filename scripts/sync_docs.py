@@ -318,9 +318,7 @@ def scorecard(summary: dict[str, Any]) -> str:
     for pol, row in summary["tracking"].items():
         if pol.startswith("_") or pol in CLASSICAL:
             continue
-        worst = max(
-            (summary[c][pol]["failed"] / summary[c][pol]["episodes"], c) for c in summary if pol in summary[c]
-        )
+        worst = max((summary[c][pol]["failed"] / summary[c][pol]["episodes"], c) for c in summary if pol in summary[c])
         runs = row["e1_rmse_after"]["per_run_median"]
         spread = num(max(runs) / statistics.median(runs), 2) if len(runs) > 1 else "—"
         rows.append(
