@@ -31,8 +31,10 @@ RUN_IDS = [str(run.relative_to(SHIPPED_DIR)) for run in RUNS]
 
 
 def test_the_three_algorithms_are_shipped_small_as_weights_only():
-    assert AGENTS == ["ppo", "sac", "td3"], AGENTS
-    assert len(shipped_runs(SHIPPED_DIR / "ppo")) >= 5  # PPO: five training seeds of its recipe
+    algos = {json.loads((run / "manifest.json").read_text())["algo"] for run in RUNS}
+    assert algos == {"ppo", "sac", "td3"}, AGENTS
+    for name in AGENTS:  # a recipe ships five training seeds (the direct SAC and TD3 one run each)
+        assert len(shipped_runs(SHIPPED_DIR / name)) >= (1 if name in ("sac", "td3") else 5), name
     for run in RUNS:  # no SB3 zip, no pickle, no optimizer state, critic or replay buffer
         assert sorted(p.name for p in run.iterdir()) == ["manifest.json", "policy.npz"]
     total = sum(p.stat().st_size for p in SHIPPED_DIR.rglob("*") if p.is_file())
