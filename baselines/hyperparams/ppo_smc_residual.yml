@@ -32,8 +32,8 @@
 #     + size_weight 5, change_weight 3, effort 300         1.15  0.81  1.13  1.62
 #     + size_weight 50, change_weight 3                    0.99  0.81  1.16  1.63
 #     + size_weight 20, change_weight 3, effort 100        0.90  0.74  1.19  1.64   <- this file
-# With the 20 N·m design and selection on the steady RMSE (600k steps), all five training seeds
-# shipped their step 0, the SMC itself: no checkpoint beat its steady error.
+# With the 20 N·m design and selection on the steady RMSE (600k steps), both training seeds
+# that finished (0 and 1) shipped their step 0, the SMC itself: no checkpoint beat its steady error.
 # Use: flexjoint train --algo ppo --hyperparams baselines/hyperparams/ppo_smc_residual.yml --out runs/ppo-smc-residual
 FlexibleJoint-v0:
   n_envs: 16
