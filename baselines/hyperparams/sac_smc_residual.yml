@@ -12,12 +12,12 @@
 #   starts as exactly the tuned SMC, and SelectBest scores that step 0 too (its exploration
 #   does not: SAC's noise and its first learning_starts steps of uniform random actions are
 #   corrections of up to ±60 N·m on top of the SMC);
-# - 4 copies with 2 gradient steps per 4 env steps, and 1.6e5 steps: a run fits in 10 minutes
-#   of one core (SAC's one gradient step per env step ran at 250 steps/s).
+# - 4 copies with 2 gradient steps per 4 env steps, and 1.2e5 steps: a run fits in 10 minutes
+#   of one core (after learning_starts, 290 env-steps/s here with another run on the other core).
 # Use: flexjoint train --algo sac --hyperparams baselines/hyperparams/sac_smc_residual.yml --out runs/sac-smc-residual
 FlexibleJoint-v0:
   n_envs: 4
-  n_timesteps: !!float 1.6e5
+  n_timesteps: !!float 1.2e5
   policy: baselines.rl.policies.ZeroActorSACPolicy
   learning_rate: 1.0e-3
   buffer_size: 200000
