@@ -36,6 +36,7 @@ Outputs in ``--out`` (a run folder, replaced on each run): ``learning_curve.csv`
 from __future__ import annotations
 
 import argparse
+import json
 import time
 from pathlib import Path
 
@@ -176,9 +177,10 @@ def main() -> None:
         ",".join(str(row[k]) if isinstance(row[k], int) else f"{row[k]:.6g}" for k in keys) for row in curve.rows
     ]
     (args.out / "learning_curve.csv").write_text("\n".join(lines) + "\n")
+    (args.out / "smc_scores.json").write_text(json.dumps(smc_scores, indent=2) + "\n")
     plot(curve.rows, smc_scores, args.out / "learning_curve.png")
     print(f"{manifest['timesteps']} steps in {wall:.0f} s ({manifest['env_steps_per_second']:.0f} steps/s)")
-    print(f"wrote {args.out}/policy.npz, manifest.json, learning_curve.csv, learning_curve.png")
+    print(f"wrote {args.out}/policy.npz, manifest.json, learning_curve.csv, smc_scores.json, learning_curve.png")
 
 
 def plot(curve: list[dict[str, float]], smc: dict[str, dict[str, float]], path: Path) -> None:

@@ -401,7 +401,8 @@ def fig_ppo(out: Path, run: Path) -> None:
     with open(run / "learning_curve.csv") as f:
         rows = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
     manifest = json.loads((run / "manifest.json").read_text())
-    smc = manifest.get("smc_evaluation", {})
+    scores = run / "smc_scores.json"  # the SMC on the same validation episodes, written by the example
+    smc = json.loads(scores.read_text()) if scores.is_file() else {}
     steps = np.array([r["steps"] for r in rows])
     fig, axes = plt.subplots(1, 3, figsize=(14, 3.9), constrained_layout=True)
     axes[0].plot(steps, [r["train_return"] for r in rows], "o-", ms=3)
@@ -424,7 +425,7 @@ def fig_ppo(out: Path, run: Path) -> None:
     note("ppo_final_rmse", last["e1_rmse"])
     note("ppo_final_rmse_after", last["e1_rmse_after"])
     note("ppo_final_tv", last["torque_tv_rate"])
-    best = min(rows[1:], key=lambda r: r["e1_rmse_after"])
+    best = min((r for r in rows if math.isfinite(r["e1_rmse_after"])), key=lambda r: r["e1_rmse_after"])
     note("ppo_best_rmse_after", best["e1_rmse_after"])
     note("ppo_best_rmse_after_steps", int(best["steps"]))
     for name, score in smc.items():
