@@ -1,22 +1,26 @@
 # An rl-zoo3 hyperparameter file (baselines/rl/hyperparams.py explains the keys), run by either of
 #   flexjoint train --algo ALGO --hyperparams FILE --out runs/NAME
 #   python -m rl_zoo3.train --algo ALGO --env FlexibleJoint-v0 --gym-packages flexjoint_gym -conf FILE
-# The fast recipe: ppo_smc_residual.yml in about two minutes of one core.
-# Starting point: ppo_smc_residual.yml. Changed: 64 copies of the native vector env (one
-# batched step for all of them), rollouts of 64 steps (4096 samples), batches of 1024, 5
-# epochs, a learning rate of 1e-3 decaying linearly, and 4e5 steps.
+# The fast recipe: ppo_smc_residual.yml in under two minutes of one core.
+# Starting point: ppo_smc_residual.yml, whose five runs reached most of their validation score
+# within their first two minutes (docs/images/learning_curves.png). Changed: 32 copies of the
+# native vector env with rollouts of 128 steps (the same 4096 samples per update, stepped in
+# larger batches) and 5e5 steps, with SelectBest every 50k steps as there.
+# Tried first (five runs, validation only): 64 copies, rollouts of 64 steps, batches of 1024,
+# 5 epochs and a learning rate of 1e-3 over 4e5 steps, 32-44 s per run. Two of the five runs never
+# beat their step 0 and the other three held 2.7-3x the SMC's steady error.
 # Use: flexjoint train --algo ppo --hyperparams baselines/hyperparams/ppo_smc_residual_fast.yml --out runs/ppo-fast
 FlexibleJoint-v0:
-  n_envs: 64
-  n_timesteps: !!float 4.0e5
+  n_envs: 32
+  n_timesteps: !!float 5.0e5
   policy: baselines.rl.policies.ZeroActorPolicy
-  n_steps: 64
-  batch_size: 1024
+  n_steps: 128
+  batch_size: 512
   gae_lambda: 0.95
   gamma: 0.995
-  n_epochs: 5
+  n_epochs: 10
   ent_coef: 0.0
-  learning_rate: lin_1.0e-3
+  learning_rate: lin_3.0e-4
   clip_range: 0.2
   use_sde: true
   sde_sample_freq: 4
@@ -25,7 +29,7 @@ FlexibleJoint-v0:
     net_arch: {pi: [], vf: [256, 256]}
     log_std_init: -2.0
   callback:
-    - baselines.rl.callbacks.SelectBest: {every: 40000, episodes: 20, metric: e1_rmse_geomean}
+    - baselines.rl.callbacks.SelectBest: {every: 50000, episodes: 20, metric: e1_rmse_geomean}
   env_wrapper:
     - baselines.rl.wrappers.FeatureWrapper:
         action: {design: smc-residual, residual_torque: 60.0, expo: 0.95, smoothing: 0.0, change_weight: 3.0, size_weight: 20.0}
