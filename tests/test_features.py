@@ -211,28 +211,11 @@ def test_batched_agent_with_episode_starts_equals_feature_vec_env(action_map, fe
         assert np.all(f_obs[:, 5:10] == 0.0)
 
 
-def test_change_weight_penalizes_the_change_of_the_agents_action():
-    """FeatureVecEnv's reward = the env's reward − w (a − a⁻)², a⁻ = 0 at an episode's start."""
-    plain = FeatureVecEnv(SB3VecEnv(2, scenario=SCENARIO), action_map=RESIDUAL)
-    penalized = FeatureVecEnv(
-        SB3VecEnv(2, scenario=SCENARIO), action_map=dataclasses.replace(RESIDUAL, change_weight=3.0)
-    )
-    plain.seed(4)
-    penalized.seed(4)
-    plain.reset(), penalized.reset()
-    prev = np.zeros(2)
-    for action in (np.array([[0.5], [-0.2]]), np.array([[0.1], [0.4]])):
-        _, r0, _, _ = plain.step(action.astype(np.float32))
-        _, r1, _, _ = penalized.step(action.astype(np.float32))
-        applied = penalized.memory.prev_action
-        np.testing.assert_allclose(r1, r0 - 3.0 * (applied - prev) ** 2, rtol=1e-6)
-        assert np.all(applied != prev)
-        prev = applied.copy()
-
-
-def test_size_weight_penalizes_the_agents_action_and_adds_to_the_change_penalty():
-    """FeatureVecEnv's reward = the env's − w_c (a − a⁻)² − w_s a², a the applied action."""
-    weighted = dataclasses.replace(RESIDUAL, change_weight=2.0, size_weight=5.0)
+@pytest.mark.parametrize("change_weight, size_weight", [(3.0, 0.0), (0.0, 5.0), (2.0, 5.0)])
+def test_the_penalties_on_the_agents_action(change_weight, size_weight):
+    """FeatureVecEnv's reward = the env's − w_c (a − a⁻)² − w_s a², a the applied action and
+    a⁻ = 0 at an episode's start (ActionMap.change_weight and size_weight)."""
+    weighted = dataclasses.replace(RESIDUAL, change_weight=change_weight, size_weight=size_weight)
     plain = FeatureVecEnv(SB3VecEnv(2, scenario=SCENARIO), action_map=RESIDUAL)
     penalized = FeatureVecEnv(SB3VecEnv(2, scenario=SCENARIO), action_map=weighted)
     plain.seed(4)
@@ -243,8 +226,9 @@ def test_size_weight_penalizes_the_agents_action_and_adds_to_the_change_penalty(
         _, r0, _, _ = plain.step(action.astype(np.float32))
         _, r1, _, _ = penalized.step(action.astype(np.float32))
         a = penalized.memory.prev_action
-        np.testing.assert_allclose(r1, r0 - 2.0 * (a - prev) ** 2 - 5.0 * a**2, rtol=1e-6)
-        assert np.all(a != 0.0)
+        expected = r0 - change_weight * (a - prev) ** 2 - size_weight * a**2
+        np.testing.assert_allclose(r1, expected, rtol=1e-6)
+        assert np.all(a != prev) and np.all(r1 < r0)
         prev = a.copy()
 
 
