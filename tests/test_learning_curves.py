@@ -1,0 +1,29 @@
+"""Tests of scripts/learning_curves.py: the recipes' curves are the manifests' own histories."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import statistics
+from pathlib import Path
+
+from baselines.rl.agents import SHIPPED_DIR, shipped, shipped_runs
+
+ROOT = Path(__file__).resolve().parent.parent
+_spec = importlib.util.spec_from_file_location("learning_curves", ROOT / "scripts" / "learning_curves.py")
+learning_curves = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(learning_curves)
+
+
+def test_each_timed_recipe_is_its_runs_histories_and_their_median_per_step():
+    data = learning_curves.curves(shipped())
+    assert "ppo-smc-residual" in data and "ppo" not in data  # the feedforward PPO has no wall clock
+    for name, d in data.items():
+        manifests = [json.loads((run / "manifest.json").read_text()) for run in shipped_runs(SHIPPED_DIR / name)]
+        assert d["runs"] == [m["selection"]["history"] for m in manifests]
+        assert d["wall_seconds"] == [m["wall_seconds"] for m in manifests]
+        for step, seconds, value, n in d["median"]:
+            points = [(t, v) for m in manifests for s, v, f, t in m["selection"]["history"] if s == step and not f]
+            assert n == len(points) and value == statistics.median(v for _, v in points)
+            assert seconds == statistics.median(t for t, _ in points)
+        assert [row[0] for row in d["median"]] == sorted(row[0] for row in d["median"])
