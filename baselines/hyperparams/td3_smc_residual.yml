@@ -9,9 +9,11 @@
 #   steps of this shorter run);
 # - a linear actor (`pi: []`) as PPO's, with the critics of td3.yml (there [400, 300]) at [128, 128];
 # - policy ZeroActorTD3Policy: the actor (and its target) start at zero, so that the policy
-#   starts as exactly the tuned SMC, and SelectBest scores that step 0 too (exploration adds
-#   normal noise of std 0.1 to the action, before the expo curve, and the first
+#   starts as exactly the tuned SMC, and SelectBest scores that step 0 too (the first
 #   learning_starts steps are uniform random corrections);
+# - exploration noise of std 0.3 on the action, before the expo curve (2.4 N·m of correction
+#   at a = 0.3). With td3.yml's 0.1 (0.36 N·m through the curve) the five runs of 1.6e5 steps
+#   (validation only) explored too little: the first shipped its step 0, the SMC itself;
 # - 4 copies with 2 gradient steps per 4 env steps, and 1.6e5 steps: a run fits in 10 minutes
 #   of one core.
 # Use: flexjoint train --algo td3 --hyperparams baselines/hyperparams/td3_smc_residual.yml --out runs/td3-smc-residual
@@ -27,7 +29,7 @@ FlexibleJoint-v0:
   train_freq: 1
   gradient_steps: 2
   noise_type: normal
-  noise_std: 0.1
+  noise_std: 0.3
   policy_kwargs:
     net_arch: {pi: [], qf: [128, 128]}
   callback:
