@@ -8,7 +8,9 @@
 # larger batches) and 5e5 steps, with SelectBest every 50k steps as there.
 # Tried first (five runs, validation only): 64 copies, rollouts of 64 steps, batches of 1024,
 # 5 epochs and a learning rate of 1e-3 over 4e5 steps, 32-44 s per run. Two of the five runs never
-# beat their step 0 and the other three held 2.7-3x the SMC's steady error.
+# beat their step 0 and the other three held 2.7-3x the SMC's steady error. This file's five runs
+# (78-86 s each): two shipped their step 0 (the SMC), three beat the SMC's whole-episode RMSE
+# with 1.4-2.8x its steady error on their manifests' validation episodes.
 # Use: flexjoint train --algo ppo --hyperparams baselines/hyperparams/ppo_smc_residual_fast.yml --out runs/ppo-fast
 FlexibleJoint-v0:
   n_envs: 32
