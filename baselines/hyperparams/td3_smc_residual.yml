@@ -12,8 +12,9 @@
 #   starts as exactly the tuned SMC, and SelectBest scores that step 0 too (the first
 #   learning_starts steps are uniform random corrections);
 # - exploration noise of std 0.3 on the action, before the expo curve (2.4 N·m of correction
-#   at a = 0.3). With td3.yml's 0.1 (0.36 N·m through the curve) the five runs of 1.6e5 steps
-#   (validation only) explored too little: the first shipped its step 0, the SMC itself;
+#   at a = 0.3). With td3.yml's 0.1 (0.36 N·m through the curve) five runs of 1.6e5 steps
+#   explored too little: one shipped its step 0, the SMC itself, and the manifests' validation
+#   RMSE e1 of the others was 0.030-0.042 rad; with 0.3, 0.026-0.035 rad, every run past step 0;
 # - 4 copies with 2 gradient steps per 4 env steps, and 1.6e5 steps: a run fits in 10 minutes
 #   of one core.
 # Use: flexjoint train --algo td3 --hyperparams baselines/hyperparams/td3_smc_residual.yml --out runs/td3-smc-residual
