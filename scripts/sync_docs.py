@@ -351,7 +351,7 @@ def scorecard(summary: dict[str, Any]) -> str:
 
 
 def robust_scorecard(summary: dict[str, Any]) -> str:
-    """Steady RMSE of each learned policy paired against every controller under mismatch-40% and noise."""
+    """Steady RMSE of each learned policy paired against the reference controllers under mismatch-40% and noise."""
     conds = [c for c in ("mismatch-40%", "noise") if c in summary]
     refs = list(dict.fromkeys(r for c in conds for d in summary[c]["_paired"].values() for r in d))
     rows = []
