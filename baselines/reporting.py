@@ -23,6 +23,7 @@ __all__ = [
     "DPI",
     "MISSING",
     "bar_charts",
+    "format_estimate",
     "format_interval",
     "format_number",
     "pyplot",
@@ -61,6 +62,13 @@ def format_interval(center: Any, low: Any, high: Any, digits: int = 3) -> str:
     if center is None or not math.isfinite(float(center)):
         return MISSING
     return f"{format_number(center, digits)} [{format_number(low, digits)}, {format_number(high, digits)}]"
+
+
+def format_estimate(estimate: Mapping[str, Any]) -> str:
+    """A summary's ``{"iqm", "ci95"}`` entry: ``iqm [low, high]``, or the IQM alone without an interval."""
+    if estimate.get("ci95") is None:
+        return format_number(estimate["iqm"])
+    return format_interval(estimate["iqm"], *estimate["ci95"])
 
 
 def pyplot() -> Any:

@@ -440,7 +440,7 @@ def from_spec(spec: Any) -> Disturbance:
     Raises:
         ValueError: for any other form or an unknown kind; a field's own check names a bad field.
     """
-    if isinstance(spec, Disturbance) or all(hasattr(spec, n) for n in ("sample", "evaluate")):
+    if all(hasattr(spec, n) for n in ("sample", "evaluate")):
         return spec  # a disturbance, or an object of the same protocol (Scenario checks it)
     if isinstance(spec, (list, tuple)) and spec:
         return SumDisturbance(tuple(from_spec(s) for s in spec))

@@ -46,7 +46,7 @@ def curves(agents: dict[str, Path]) -> dict[str, Any]:
         sel = runs[0]["selection"]
         out[name] = {
             "metric": sel["metric"],
-            "runs": [[[s, v, f, t] for s, v, f, t in h] for h in histories],
+            "runs": histories,
             "median": median,  # step, median seconds, median value, runs counted
             "wall_seconds": [m["wall_seconds"] for m in runs],
             "env_steps_per_second": [m["env_steps_per_second"] for m in runs],

@@ -297,17 +297,19 @@ def sweep_plan(data: dict[str, Any]) -> str:
     return note + _table(["cluster", "runs at once", "runs per hour", f"{LAB_RUNS} runs"], rows, "|---|---:|---:|---:|")
 
 
-#: ``(path glob, view) -> renderer``; the renderer takes the loaded JSON (a list for a glob).
-#: The controllers of the benchmark; every other policy of a report is a learned one.
-CLASSICAL = ("smc-paper", "smc-tuned", "lqr", "feedback-lin")
-
-
 def _ratio(summary: dict[str, Any], policy: str, ref: str, key: str, cond: str = "tracking") -> str:
+    """The paired ratio of ``policy`` to ``ref`` in ``cond``, as the report prints it."""
+    from baselines.reporting import format_estimate
+
     m = summary[cond]["_paired"].get(policy, {}).get(ref, {}).get(key)
-    if m is None:
-        return "—"
-    lo, hi = m["ci95"] if m.get("ci95") else (None, None)
-    return f"{num(m['iqm'])} [{num(lo)}, {num(hi)}]" if lo is not None else num(m["iqm"])
+    return "—" if m is None else format_estimate(m)
+
+
+def _learned(summary: dict[str, Any]) -> list[str]:
+    """The report's learned policies: every policy of ``tracking`` but the controllers."""
+    from baselines.benchmark.compare import POLICIES
+
+    return [p for p in summary["tracking"] if not p.startswith("_") and p not in POLICIES]
 
 
 def scorecard(summary: dict[str, Any]) -> str:
@@ -315,9 +317,8 @@ def scorecard(summary: dict[str, Any]) -> str:
     (IQM [95% CI]) to LQR and the tuned SMC, failures, the worst condition's failure rate and
     the training-seed spread of the steady RMSE (worst run's median / median of the runs')."""
     rows = []
-    for pol, row in summary["tracking"].items():
-        if pol.startswith("_") or pol in CLASSICAL:
-            continue
+    for pol in _learned(summary):
+        row = summary["tracking"][pol]
         worst = max((summary[c][pol]["failed"] / summary[c][pol]["episodes"], c) for c in summary if pol in summary[c])
         runs = row["e1_rmse_after"]["per_run_median"]
         spread = num(max(runs) / statistics.median(runs), 2) if len(runs) > 1 else "—"
@@ -355,9 +356,7 @@ def robust_scorecard(summary: dict[str, Any]) -> str:
     conds = [c for c in ("mismatch-40%", "noise") if c in summary]
     refs = list(dict.fromkeys(r for c in conds for d in summary[c]["_paired"].values() for r in d))
     rows = []
-    for pol in summary["tracking"]:
-        if pol.startswith("_") or pol in CLASSICAL:
-            continue
+    for pol in _learned(summary):
         rows.append([pol] + [_ratio(summary, pol, r, "e1_rmse_after", c) for c in conds for r in refs])
     header = ["policy"] + [f"steady / {r}, {c}" for c in conds for r in refs]
     return _table(header, rows, "|---|" + "---:|" * (len(header) - 1))
@@ -395,6 +394,7 @@ def learning_curves(data: dict[str, Any]) -> str:
     return _table(header, rows, "|---|---|---:|---:|---:|---:|---|---|")
 
 
+#: ``(path glob, view) -> renderer``; the renderer takes the loaded JSON (a list for a glob).
 RENDERERS: dict[tuple[str, str], Callable[[Any], str]] = {
     ("docs/results/compare/summary.json", "scorecard"): scorecard,
     ("docs/results/compare/summary.json", "robust"): robust_scorecard,

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from baselines.reporting import MISSING, format_interval, format_number, save_figure
+from baselines.reporting import MISSING, format_estimate, format_interval, format_number, save_figure
 
 
 def test_format_number():
@@ -27,6 +27,12 @@ def test_format_interval():
 
 
 @pytest.mark.slow
+def test_format_estimate_is_the_interval_or_the_iqm_alone():
+    assert format_estimate({"iqm": 0.92912, "ci95": [0.90431, 0.95412]}) == "0.929 [0.904, 0.954]"
+    assert format_estimate({"iqm": 0.0701, "ci95": None}) == "0.0701"  # a deterministic condition
+    assert format_estimate({"iqm": float("nan"), "ci95": [0.1, 0.2]}) == MISSING
+
+
 def test_save_figure_is_atomic_and_closes(tmp_path):
     plt = pytest.importorskip("matplotlib.pyplot")
     fig, ax = plt.subplots()

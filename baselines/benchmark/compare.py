@@ -42,7 +42,7 @@ from baselines.benchmark.conditions import CONDITIONS, get_condition
 from baselines.benchmark.evaluation import LOST_TRACK_RMSE, STEADY_FROM, Episodes, evaluate
 from baselines.benchmark.seeds import BENCHMARK_END, parse_seeds
 from baselines.benchmark.statistics import MAX_FAILURE_RATE, summarize
-from baselines.reporting import format_interval, format_number
+from baselines.reporting import format_estimate, format_number
 from baselines.results import json_safe, write_atomic
 
 __all__ = [
@@ -245,12 +245,6 @@ def episode_rows(results: Mapping[str, Mapping[str, Sequence[Episodes]]]) -> lis
 # ---------------------------------------------------------------------------------------------
 
 
-def _cell(m: Mapping[str, Any]) -> str:
-    if m["ci95"] is None:
-        return format_number(m["iqm"])
-    return format_interval(m["iqm"], *m["ci95"])
-
-
 def _winner_note(win: Mapping[str, Any]) -> str:
     if win["policy"] is None:
         return " — no policy without failures"
@@ -258,7 +252,7 @@ def _winner_note(win: Mapping[str, Any]) -> str:
         return f" — lowest RMSE e1: **{win['policy']}**"
     r = win["ratio"]
     how = "ahead of" if win["clear"] else "not separated from"
-    return f" — lowest RMSE e1: **{win['policy']}**, {how} {win['runner_up']} (paired ratio {_cell(r)})"
+    return f" — lowest RMSE e1: **{win['policy']}**, {how} {win['runner_up']} (paired ratio {format_estimate(r)})"
 
 
 def _condition_table(cond: str, per: Mapping[str, Any], keys: Sequence[str], labels: Mapping[str, str]) -> list[str]:
@@ -271,7 +265,7 @@ def _condition_table(cond: str, per: Mapping[str, Any], keys: Sequence[str], lab
         if pol.startswith("_"):
             continue
         cells = [str(e["runs"]), str(e["episodes"]), str(e["diverged"]), str(e["lost_track"])]
-        lines.append(f"| {pol} | " + " | ".join(cells + [_cell(e[k]) for k in keys]) + " |")
+        lines.append(f"| {pol} | " + " | ".join(cells + [format_estimate(e[k]) for k in keys]) + " |")
     return lines
 
 
@@ -297,7 +291,7 @@ def _paired_table(per: Mapping[str, Any]) -> list[str]:
         for r in refs:
             for k in _PAIRED_LABELS:
                 m = d.get(r, {}).get(k)
-                cells.append("—" if m is None else f"{_cell(m)} {_VERDICT_MARK[m['verdict']]}".rstrip())
+                cells.append("—" if m is None else f"{format_estimate(m)} {_VERDICT_MARK[m['verdict']]}".rstrip())
         lines.append(f"| {pol} | " + " | ".join(cells) + " |")
     return lines
 
