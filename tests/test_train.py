@@ -459,12 +459,41 @@ def test_select_best_evaluates_in_the_condition_it_names(tmp_path, monkeypatch):
     assert [condition for condition, _ in calls] == ["mismatch-40%"] * 2
 
 
+def test_select_best_over_several_conditions_scores_the_geometric_mean(tmp_path, monkeypatch):
+    """With a list of conditions, each scores the same seeds; the failures add up and the score
+    is the geometric mean of the medians."""
+    conditions = ["tracking", "mismatch-40%", "noise"]
+    medians = {
+        0: dict(zip(conditions, [(0.01, 0), (0.08, 1), (0.02, 0)], strict=True)),
+        ROLLOUT: dict(zip(conditions, [(0.02, 0), (0.04, 0), (0.01, 0)], strict=True)),
+    }
+    calls = []
+
+    def scored(agent, condition, seeds):
+        calls.append((condition, list(seeds)))
+        return _Scored(medians[agent.model.num_timesteps][condition])
+
+    monkeypatch.setattr(cb, "evaluate", scored)
+    select = {"callback": [{SELECT_BEST: {"every": ROLLOUT, "episodes": 2, "condition": conditions}}]}
+    manifest = run_tiny(tmp_path, "ppo", ROLLOUT, changes=select, evaluate_seeds=0)
+    assert [c for c, _ in calls] == conditions * 2
+    assert all(seeds == calls[0][1] for _, seeds in calls)
+    (s0, v0, f0, _), (s1, v1, f1, _) = manifest["selection"]["history"]
+    assert (s0, f0, s1, f1) == (0, 1, ROLLOUT, 0)
+    assert v0 == pytest.approx((0.01 * 0.08 * 0.02) ** (1 / 3), rel=1e-12)
+    assert v1 == pytest.approx((0.02 * 0.04 * 0.01) ** (1 / 3), rel=1e-12)
+    assert manifest["selection"]["best"]["step"] == ROLLOUT
+
+
 @pytest.mark.parametrize(
     "block, message",
     [
         ({"every": 0}, "SelectBest.every must be a positive integer"),
         ({"every": 100, "metric": "return"}, "SelectBest.metric must be one of"),
         ({"every": 100, "condition": "mismatch"}, "SelectBest.condition must be one of .*'mismatch-40%'"),
+        ({"every": 100, "condition": ["tracking", "noize"]}, "SelectBest.condition must be one of .*got 'noize'"),
+        ({"every": 100, "condition": []}, "SelectBest.condition must be a condition name or a non-empty list"),
+        ({"every": 100, "condition": ["noise", "noise"]}, "SelectBest.condition names a condition twice"),
         ({"every": 100, "patience": 3}, "SelectBest: .*patience"),
         ([100], "callback: each entry must be a dotted name"),
     ],

@@ -139,7 +139,9 @@ class SelectBest(EveryNSteps):
             to), ``best/model.zip`` and ``best/policy.npz``; without one the best is kept in memory,
             and the model's parameters are set to it when training ends (so rl-zoo3 saves the
             selected model).
-        condition: where to evaluate (the training env's scenario if omitted).
+        condition: where to evaluate (the training env's scenario if omitted): a condition or a
+            scenario, or a list of them; with several, each scores the same validation seeds,
+            their failed episodes are summed and the score is the geometric mean of their medians.
 
     The medians follow :func:`baselines.benchmark.evaluation.evaluate`'s rule: failed
     episodes are left out and counted; a checkpoint whose every episode failed scores +inf.
@@ -161,7 +163,7 @@ class SelectBest(EveryNSteps):
         super().__init__(every, verbose)
         self.selection = Selection(every, episodes, metric)
         self.save_path = None if save_path is None else Path(save_path)
-        self.condition = condition
+        self.conditions = None if condition is None else [condition] if isinstance(condition, str) else list(condition)
         self.best_parameters: dict | None = None
         self._clock = time.perf_counter()
         path = self._path("selection.json")
@@ -183,11 +185,19 @@ class SelectBest(EveryNSteps):
         return None if self.save_path is None else self.save_path / name
 
     def score(self, model: Any) -> tuple[float, int]:
-        """The median metric over the validation episodes that did not fail, and how many failed."""
-        condition = self.condition or model.get_env().get_attr("scenario")[0].name
-        episodes = evaluate(agent_of(model), condition, self.record["seeds"])
-        value = episodes.median(self.selection.metric)
-        return (value if math.isfinite(value) else math.inf), episodes.n_failed
+        """The median metric over the validation episodes that did not fail, and how many failed;
+        over several conditions, the geometric mean of their medians and the failures summed."""
+        conditions = self.conditions or [model.get_env().get_attr("scenario")[0].name]
+        agent = agent_of(model)
+        medians, failed = [], 0
+        for condition in conditions:
+            episodes = evaluate(agent, condition, self.record["seeds"])
+            medians.append(episodes.median(self.selection.metric))
+            failed += episodes.n_failed
+        if not all(math.isfinite(v) for v in medians):
+            return math.inf, failed
+        value = medians[0] if len(medians) == 1 else math.exp(sum(map(math.log, medians)) / len(medians))
+        return value, failed
 
     def consider(self, model: Any) -> None:
         step, (value, failed) = int(model.num_timesteps), self.score(model)

@@ -93,12 +93,14 @@ class Selection:
     episodes and keep the checkpoint with the fewest failed episodes, then the lowest median ``metric``.
     ``condition`` names the benchmark condition of those episodes
     (:data:`baselines.benchmark.conditions.CONDITIONS`, e.g. ``mismatch-40%`` for a robust
-    recipe); without one they are the training env's nominal scenario."""
+    recipe), or a list of conditions: the same episodes run in each, the failures are summed and
+    the score is the geometric mean of the conditions' medians (each condition counts by its
+    relative change, whatever its scale); without one they are the training env's nominal scenario."""
 
     every: int
     episodes: int = 10
     metric: str = "e1_rmse_after"
-    condition: str | None = None
+    condition: str | tuple[str, ...] | None = None
 
     def __post_init__(self):
         for name in ("every", "episodes"):
@@ -110,8 +112,18 @@ class Selection:
         if self.condition is not None:
             from baselines.benchmark.conditions import CONDITIONS
 
-            if self.condition not in CONDITIONS:
-                raise RunError(f"SelectBest.condition must be one of {list(CONDITIONS)}, got {self.condition!r}")
+            names = [self.condition] if isinstance(self.condition, str) else self.condition
+            if not isinstance(names, (list, tuple)) or not names:
+                raise RunError(
+                    f"SelectBest.condition must be a condition name or a non-empty list of them, got {self.condition!r}"
+                )
+            for name in names:
+                if name not in CONDITIONS:
+                    raise RunError(f"SelectBest.condition must be one of {list(CONDITIONS)}, got {name!r}")
+            if len(set(names)) != len(names):
+                raise RunError(f"SelectBest.condition names a condition twice: {list(names)}")
+            if not isinstance(self.condition, str):
+                object.__setattr__(self, "condition", tuple(names))
 
     @classmethod
     def from_config(cls, raw: Any) -> Selection:
