@@ -26,8 +26,13 @@ def test_every_algorithm_has_a_recipe_on_every_design():
             hp = HyperParams.parse(load_hyperparams(algo, HYPERPARAMS_DIR / f"{algo}_{design}.yml"))
             assert hp.action_map.design.value == design.replace("_", "-")
     robust = HyperParams.parse(load_hyperparams("ppo", HYPERPARAMS_DIR / "ppo_smc_residual_robust.yml"))
-    assert dict(robust.env_kwargs["param_randomization"]) == {"k": 0.4, "I": 0.4, "J": 0.4, "m": 0.4}
-    assert robust.env_kwargs["observation_noise"] == [1e-3, 1e-2, 1e-3, 1e-2]  # the benchmark's noise condition
+    # it trains on mismatched plants (the parameters the benchmark's mismatch conditions draw)
+    # and selects on a mismatch condition as well as on nominal tracking
+    from baselines.benchmark.conditions import MISMATCHED
+
+    assert set(robust.env_kwargs["param_randomization"]) == set(MISMATCHED)
+    assert all(0 < v < 1 for v in robust.env_kwargs["param_randomization"].values())
+    assert set(robust.selection.condition) == {"tracking", "mismatch-40%"}
 
 
 @pytest.mark.parametrize("conf", FILES, ids=[f.stem for f in FILES])

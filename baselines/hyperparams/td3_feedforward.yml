@@ -2,35 +2,34 @@
 #   flexjoint train --algo ALGO --hyperparams FILE --out runs/NAME
 #   python -m rl_zoo3.train --algo ALGO --env FlexibleJoint-v0 --gym-packages flexjoint_gym -conf FILE
 # TD3 commanding a correction to the nominal model's flatness feedforward (ActionMap "feedforward").
-# Starting point: td3.yml (the shipped TD3's block, from the zoo's Pendulum-v1 block). Changed:
-# - the action design, the reward (error 100, abs_error 100, velocity_error 10, no effort or
-#   action-change term: they would penalize the model's part of the torque too), the penalty
-#   change_weight 1 on the change of the correction, gamma 0.995 and the SelectBest selection on
-#   validation episodes, all as in ppo.yml (with SelectBest every 10k steps of this shorter run);
-# - a linear actor (`pi: []`) as PPO's, with the critics of td3.yml (there [400, 300]) at [128, 128];
-# - 1e5 steps (the shipped TD3's run length).
-# Not tuned yet: no run of this block has been measured.
+# Starting point: td3_smc_residual.yml, the TD3 recipe that was tuned on validation episodes
+# (its comments list the runs), with only the action design changed: the agent corrects the
+# flatness feedforward by up to 20 N·m (as ppo.yml), with no SMC inside, and the reward has no
+# effort term (it would penalize the feedforward's part of the torque too, as in ppo.yml). Its
+# throughput settings (4 copies, 2 gradient steps per step), the zero-start actor (so that step 0
+# is the feedforward alone), the penalties on the correction and the SelectBest selection on
+# validation episodes are the residual recipe's. No further choice was made for this design.
 # Use: flexjoint train --algo td3 --hyperparams baselines/hyperparams/td3_feedforward.yml --out runs/td3-feedforward
 FlexibleJoint-v0:
-  n_envs: 1
-  n_timesteps: !!float 1.0e5
-  policy: MlpPolicy
+  n_envs: 4
+  n_timesteps: !!float 1.6e5
+  policy: baselines.rl.policies.ZeroActorTD3Policy
   learning_rate: 1.0e-3
-  buffer_size: 300000
+  buffer_size: 200000
   batch_size: 256
-  learning_starts: 10000
+  learning_starts: 5000
   gamma: 0.995
   train_freq: 1
-  gradient_steps: 1
+  gradient_steps: 2
   noise_type: normal
-  noise_std: 0.1
+  noise_std: 0.3
   policy_kwargs:
     net_arch: {pi: [], qf: [128, 128]}
   callback:
-    - baselines.rl.callbacks.SelectBest: {every: 10000, episodes: 20, metric: e1_rmse_after}
+    - baselines.rl.callbacks.SelectBest: {every: 20000, episodes: 20, metric: e1_rmse_geomean}
   env_wrapper:
     - baselines.rl.wrappers.FeatureWrapper:
-        action: {design: feedforward, residual_torque: 20.0, expo: 0.0, smoothing: 0.0, change_weight: 1.0}
+        action: {design: feedforward, residual_torque: 20.0, expo: 0.0, smoothing: 0.0, change_weight: 3.0, size_weight: 20.0}
         features: {integral: true}
   env_kwargs:
-    reward_weights: {error: 100.0, abs_error: 100.0, velocity_error: 10.0, effort: 0.0, action_change: 0.0, error_clip: 1.0}
+    reward_weights: {error: 100.0, abs_error: 100.0, log_error: 2.0, log_error_scale: 5.0e-5, velocity_error: 10.0, effort: 0.0, action_change: 0.0, error_clip: 1.0}
