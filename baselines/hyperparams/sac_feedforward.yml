@@ -9,6 +9,10 @@
 # throughput settings (4 copies, 2 gradient steps per step), the zero-start actor (so that step 0
 # is the feedforward alone), the penalties on the correction and the SelectBest selection on
 # validation episodes are the residual recipe's. No further choice was made for this design.
+# Measured with flexjoint sweep, seeds 0-2, on 20 validation episodes (the selected checkpoint's
+# e1_rmse_geomean; the tuned SMC scores 0.0021 there): 0.044, 0.072 (6 of 20 failed) and 0.040
+# (1 failed), 9.8-11 min per run at 202-205 env-steps/s. Not shipped: far from the smc-residual
+# recipes, and over the 10-minute budget per run.
 # Use: flexjoint train --algo sac --hyperparams baselines/hyperparams/sac_feedforward.yml --out runs/sac-feedforward
 FlexibleJoint-v0:
   n_envs: 4

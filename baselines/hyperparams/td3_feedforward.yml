@@ -9,6 +9,10 @@
 # throughput settings (4 copies, 2 gradient steps per step), the zero-start actor (so that step 0
 # is the feedforward alone), the penalties on the correction and the SelectBest selection on
 # validation episodes are the residual recipe's. No further choice was made for this design.
+# Measured with flexjoint sweep, seeds 0-1, on 20 validation episodes (the selected checkpoint's
+# e1_rmse_geomean; the tuned SMC scores 0.0021 there): seed 0 kept its step 0, the feedforward
+# alone (19 of 20 failed; no checkpoint did better), seed 1 reached 0.051 (0 failed), 8-8.5 min
+# per run at 313-334 env-steps/s. Not shipped: far from the smc-residual recipes.
 # Use: flexjoint train --algo td3 --hyperparams baselines/hyperparams/td3_feedforward.yml --out runs/td3-feedforward
 FlexibleJoint-v0:
   n_envs: 4
