@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 import math
 import shutil
+import statistics
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -196,8 +197,8 @@ class SelectBest(EveryNSteps):
             failed += episodes.n_failed
         if not all(math.isfinite(v) for v in medians):
             return math.inf, failed
-        value = medians[0] if len(medians) == 1 else math.exp(sum(map(math.log, medians)) / len(medians))
-        return value, failed
+        # one condition: its median as it is (a geometric mean of one may differ in the last bit)
+        return (medians[0] if len(medians) == 1 else statistics.geometric_mean(medians)), failed
 
     def consider(self, model: Any) -> None:
         step, (value, failed) = int(model.num_timesteps), self.score(model)
