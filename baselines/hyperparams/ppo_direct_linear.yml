@@ -5,12 +5,21 @@
 # with a linear actor. The benchmark's row of what RL does without the SMC or the feedforward.
 # Starting point: ppo_direct.yml (the teaching block, an MLP actor). Changed:
 # - a linear actor (`pi: []`) that starts at zero (ZeroActorPolicy: zero torque at step 0) and
-#   an exploration std of e^-3 (5 N·m);
+#   an exploration std of e^-2 (13.5 N·m);
 # - the reward of ppo_smc_residual.yml (with its logarithmic error term) plus the env's
 #   effort (1) and action-change (10) terms, which under `direct` see only the agent's torque;
 # - gamma 0.995, a linearly decaying learning rate and SelectBest on e1_rmse_geomean;
 # - 1.5e6 steps. One validation run (seed 0, selection on whole-episode RMSE, no
 #   logarithmic term) reached 0.92x LQR's whole-episode RMSE with 4 of 40 episodes lost.
+# - SelectBest on 100 episodes, not 20: a checkpoint with a lower RMSE often loses track on a
+#   few of the most demanding references (the torque saturates and the integral winds up), a
+#   rate 20 episodes do not see.
+# The exploration std: at e^-3, one of five runs never left its zero-torque start (every
+# checkpoint failed every validation episode through 1.5e6 steps) and another lost 11 of 1000
+# validation episodes (seeds 1,700,000-999) with the checkpoint its 20-episode selection kept.
+# At e^-2 with 100 selection episodes the same two seeds (2 and 0) left the start after 266k and
+# 532k steps and lost 0 and 7 of those 1000 episodes. A heavier action-change weight (30) with
+# e^-2 had not left the start after 745k steps.
 # Use: flexjoint train --algo ppo --hyperparams baselines/hyperparams/ppo_direct_linear.yml --out runs/ppo-direct-linear
 FlexibleJoint-v0:
   n_envs: 16
@@ -29,9 +38,9 @@ FlexibleJoint-v0:
   normalize: {norm_obs: false, norm_reward: true}
   policy_kwargs:
     net_arch: {pi: [], vf: [256, 256]}
-    log_std_init: -3.0
+    log_std_init: -2.0
   callback:
-    - baselines.rl.callbacks.SelectBest: {every: 50000, episodes: 20, metric: e1_rmse_geomean}
+    - baselines.rl.callbacks.SelectBest: {every: 50000, episodes: 100, metric: e1_rmse_geomean}
   env_wrapper:
     - baselines.rl.wrappers.FeatureWrapper:
         action: {design: direct}
