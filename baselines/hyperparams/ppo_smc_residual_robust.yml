@@ -30,6 +30,10 @@
 # the selection score improved to the end. 0 of 40 episodes failed in every condition
 # (tracking, mismatch-20%/40%, noise, torque-40Nm, dt-20ms); under dt-20ms the steady RMSE is
 # 25x the SMC's (one training env has one dt).
+# The failures left under mismatch-40% (11 of 1000 validation episodes, seeds 1,700,000-999, for
+# the run of seed 0) are plants with k at 0.61-0.77 and I at 1.17-1.40 of nominal, which LQR and
+# the tuned SMC lose too. Variants tried against that rate, seed 0, failures in the same 1000
+# episodes: ±30% plants 10, ±40% plants 24, SelectBest on 100 episodes per condition 14.
 # Use: flexjoint train --algo ppo --hyperparams baselines/hyperparams/ppo_smc_residual_robust.yml --out runs/ppo-robust
 FlexibleJoint-v0:
   n_envs: 16
