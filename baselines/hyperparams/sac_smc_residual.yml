@@ -14,6 +14,10 @@
 #   corrections of up to ±60 N·m on top of the SMC);
 # - 4 copies with 2 gradient steps per 4 env steps, and 1.2e5 steps: a run fits in 10 minutes
 #   of one core (after learning_starts, 290 env-steps/s here with another run on the other core).
+# The robust recipe's changes (ppo_smc_residual_robust.yml: ±20% plants, smoothing 0.8, SelectBest
+# on [tracking, mismatch-40%], here on 100 episodes each) did not carry over to SAC. Seed 0,
+# 1000 validation episodes (seeds 1,700,000-999): 148 of them lost under mismatch-40% (this
+# file's seed 0: 138), and a nominal steady RMSE 3.5x the tuned SMC's (this file's: 0.84x).
 # Use: flexjoint train --algo sac --hyperparams baselines/hyperparams/sac_smc_residual.yml --out runs/sac-smc-residual
 FlexibleJoint-v0:
   n_envs: 4
