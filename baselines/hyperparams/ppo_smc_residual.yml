@@ -32,6 +32,14 @@
 #     + size_weight 5, change_weight 3, effort 300         1.15  0.81  1.13  1.62
 #     + size_weight 50, change_weight 3                    0.99  0.81  1.16  1.63
 #     + size_weight 20, change_weight 3, effort 100        0.90  0.74  1.19  1.64   <- this file
+# Later runs from this file against its RMS torque (the tuned SMC's ×1.1 is a target; LQR spends
+# ×1.08), the same columns:
+#     effort 300                                           1.02  1.16  1.14  1.54
+#     effort 1000                                          1.09  1.73  1.21  1.72
+#     change_weight 30                                     1.15   -    1.17   -
+#     smoothing 0.8 (200 episodes, seeds 1,700,000-199)    1.13  0.89  1.09  1.21
+#     this file's shipped runs 0 and 1 (the same 200)      0.86, 0.84  0.79, 0.87  1.24, 1.26  1.81, 1.97
+# Each of them either keeps the RMSE below LQR's or brings the torque to 1.1x, not both.
 # With the 20 N·m design and selection on the steady RMSE (600k steps), both training seeds
 # that finished (0 and 1) shipped their step 0, the SMC itself: no checkpoint beat its steady error.
 # Use: flexjoint train --algo ppo --hyperparams baselines/hyperparams/ppo_smc_residual.yml --out runs/ppo-smc-residual
