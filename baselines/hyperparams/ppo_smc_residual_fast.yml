@@ -11,10 +11,19 @@
 # beat their step 0 and the other three held 2.7-3x the SMC's steady error. This file's five runs
 # (78-86 s each): two shipped their step 0 (the SMC), three beat the SMC's whole-episode RMSE
 # with 1.4-2.8x its steady error on their manifests' validation episodes.
+# Then a constant learning rate (3e-4, not decaying to zero over the run) and 4e5 steps. With the
+# decaying rate over 5e5 steps, seeds 0 and 1 shipped their step 0; at a constant rate both beat
+# the SMC's validation score by 3.7e5 steps (1.8e-3 and 1.5e-3 against its 2.09e-3; 1.3e-3 at
+# 4.8e5). A constant rate is the same run at any length, so 4e5 steps is that run cut where it
+# fits two minutes here (105-121 s with another run on the other core). Seed 0 at 4e5 steps
+# keeps its checkpoint at 53k steps (1.65e-3); on 200 validation episodes (seeds
+# 1,700,000-199), median paired ratios: whole-episode RMSE 0.40x the tuned SMC's, steady RMSE
+# 2.15x, RMS torque 1.17x, TV(u)/s 1.56x. With the effort weight at 300 the runs learned
+# slower (seed 0's best 2.0e-3, seed 1's 2.16e-3 at 3.2e5 steps).
 # Use: flexjoint train --algo ppo --hyperparams baselines/hyperparams/ppo_smc_residual_fast.yml --out runs/ppo-fast
 FlexibleJoint-v0:
   n_envs: 32
-  n_timesteps: !!float 5.0e5
+  n_timesteps: !!float 4.0e5
   policy: baselines.rl.policies.ZeroActorPolicy
   n_steps: 128
   batch_size: 512
@@ -22,7 +31,7 @@ FlexibleJoint-v0:
   gamma: 0.995
   n_epochs: 10
   ent_coef: 0.0
-  learning_rate: lin_3.0e-4
+  learning_rate: 3.0e-4
   clip_range: 0.2
   use_sde: true
   sde_sample_freq: 4
