@@ -19,7 +19,10 @@
 # keeps its checkpoint at 53k steps (1.65e-3); on 200 validation episodes (seeds
 # 1,700,000-199), median paired ratios: whole-episode RMSE 0.40x the tuned SMC's, steady RMSE
 # 2.15x, RMS torque 1.17x, TV(u)/s 1.56x. With the effort weight at 300 the runs learned
-# slower (seed 0's best 2.0e-3, seed 1's 2.16e-3 at 3.2e5 steps).
+# slower (seed 0's best 2.0e-3, seed 1's 2.16e-3 at 3.2e5 steps); at 200, three of five runs
+# (a sweep of seeds 0-4) shipped their step 0. This file's five runs, 200 validation episodes
+# each, IQM of paired ratios to the tuned SMC: RMSE 0.452, steady RMSE 1.11, RMS torque 1.23,
+# TV(u)/s 1.84; the decaying rate's five had 0.665, 1.15, 1.07, 1.25 with two at step 0.
 # Use: flexjoint train --algo ppo --hyperparams baselines/hyperparams/ppo_smc_residual_fast.yml --out runs/ppo-fast
 FlexibleJoint-v0:
   n_envs: 32
