@@ -19,7 +19,10 @@
 # validation episodes (seeds 1,700,000-999) with the checkpoint its 20-episode selection kept.
 # At e^-2 with 100 selection episodes the same two seeds (2 and 0) left the start after 266k and
 # 532k steps and lost 0 and 7 of those 1000 episodes. A heavier action-change weight (30) with
-# e^-2 had not left the start after 745k steps.
+# e^-2 had not left the start after 745k steps. This file's five runs (a sweep of seeds 0-4), 200
+# validation episodes each: 2 of 1000 lost (the e^-3 runs: 197), and IQM paired ratios to the
+# tuned SMC of RMSE 0.44, steady RMSE 43, RMS torque 1.76 and TV(u)/s 5.05 (e^-3: 0.46, 77,
+# 1.31, 2.27); the worst run's median steady RMSE is 1.8x the recipe's median (e^-3: 11.8x).
 # Use: flexjoint train --algo ppo --hyperparams baselines/hyperparams/ppo_direct_linear.yml --out runs/ppo-direct-linear
 FlexibleJoint-v0:
   n_envs: 16
