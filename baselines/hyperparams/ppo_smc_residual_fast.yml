@@ -5,10 +5,12 @@
 # Starting point: ppo_smc_residual.yml, whose five runs reached most of their validation score
 # within their first two minutes (docs/images/learning_curves.png). Changed: 32 copies of the
 # native vector env with rollouts of 128 steps (the same 4096 samples per update, stepped in
-# larger batches) and 5e5 steps, with SelectBest every 50k steps as there.
+# larger batches), 4e5 steps at a constant learning rate of 3e-4, with SelectBest every 50k
+# steps as there.
 # Tried first (five runs, validation only): 64 copies, rollouts of 64 steps, batches of 1024,
 # 5 epochs and a learning rate of 1e-3 over 4e5 steps, 32-44 s per run. Two of the five runs never
-# beat their step 0 and the other three held 2.7-3x the SMC's steady error. This file's five runs
+# beat their step 0 and the other three held 2.7-3x the SMC's steady error. Next, with the
+# learning rate decaying linearly (lin_3.0e-4) over 5e5 steps, five runs
 # (78-86 s each): two shipped their step 0 (the SMC), three beat the SMC's whole-episode RMSE
 # with 1.4-2.8x its steady error on their manifests' validation episodes.
 # Then a constant learning rate (3e-4, not decaying to zero over the run) and 4e5 steps. With the
