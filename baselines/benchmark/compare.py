@@ -7,6 +7,8 @@ run side by side in the native vector env. The episodes are **benchmark seeds**
 (:mod:`baselines.benchmark.seeds`): by default the first 100 of each stochastic condition; a
 deterministic condition (the paper's experiments) runs once. Nothing in the package was chosen
 on these seeds, so its claims must hold on any others (``--seeds 5000:5100``).
+The same report on validation seeds (``--seeds 1700000:1700200``) is how a recipe is chosen
+without looking at the benchmark.
 
 A policy is a classical controller, or every training run of one recipe: ``ppo`` is all the
 shipped PPO runs, and ``NAME=DIR_GLOB`` names run folders of ``flexjoint train`` (e.g.
@@ -408,7 +410,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--seeds",
         default=str(DEFAULT_EPISODES),
         help=f"benchmark seeds (< {BENCHMARK_END:,}): a count N (seeds 0..N-1), a range A:B (B excluded) or a "
-        f"list a,b,c (default {DEFAULT_EPISODES}); a deterministic condition runs once",
+        f"list a,b,c (default {DEFAULT_EPISODES}); a deterministic condition runs once. Validation seeds "
+        f"({BENCHMARK_END:,} and up, e.g. 1700000:1700200) give the same report for choosing a recipe",
     )
     parser.add_argument("--out", default="results/compare", help="output folder (default results/compare)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
