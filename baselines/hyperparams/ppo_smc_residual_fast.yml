@@ -45,7 +45,7 @@ FlexibleJoint-v0:
     net_arch: {pi: [], vf: [256, 256]}
     log_std_init: -2.0
   callback:
-    - baselines.rl.callbacks.SelectBest: {every: 50000, episodes: 20, metric: e1_rmse_geomean}
+    - baselines.rl.callbacks.SelectBest: {every: 50000, episodes: 100, metric: e1_rmse_geomean}
   env_wrapper:
     - baselines.rl.wrappers.FeatureWrapper:
         action: {design: smc-residual, residual_torque: 60.0, expo: 0.95, smoothing: 0.0, change_weight: 3.0, size_weight: 20.0}
