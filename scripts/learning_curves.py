@@ -32,11 +32,11 @@ def curves(agents: dict[str, Path]) -> dict[str, Any]:
     for name, folder in agents.items():
         runs = [read_manifest(run) for run in shipped_runs(folder)]
         histories = [m.get("selection", {}).get("history", []) for m in runs]
-        if not histories or not all(h and len(h[0]) == 4 for h in histories):
+        if not histories or not all(h and len(h[0]) >= 4 for h in histories):
             continue
         by_step: dict[int, list[tuple[float, float]]] = {}
         for h in histories:
-            for step, value, failed, seconds in h:
+            for step, value, failed, seconds, *_ in h:
                 if value is not None and not failed:
                     by_step.setdefault(step, []).append((seconds, value))
         median = [

@@ -485,10 +485,49 @@ def test_select_best_over_several_conditions_scores_the_geometric_mean(tmp_path,
     assert manifest["selection"]["best"]["step"] == ROLLOUT
 
 
+def test_select_best_ranks_a_checkpoint_within_its_limits_first(tmp_path, monkeypatch):
+    """With limits, a checkpoint whose TV(u)/s exceeds the ratio times the tuned SMC's median on
+    the same episodes loses to one within them, whatever its metric; fewer failures still come
+    first. The SMC is evaluated once, and its medians are kept in the record."""
+    from baselines.benchmark.compare import POLICIES
+
+    class Scored:
+        def __init__(self, median: float, failed: int, tv: float):
+            self.values, self.n_failed = {"e1_rmse": median, "torque_tv_rate": tv}, failed
+
+        def median(self, key: str) -> float:
+            return self.values[key]
+
+    # step: (median e1_rmse, failed, median TV); the SMC's TV is 20, so the bound at 3x is 60
+    scores = {0: (0.5, 0, 0.0), ROLLOUT: (0.1, 0, 70.0), 2 * ROLLOUT: (0.3, 0, 50.0), 3 * ROLLOUT: (0.2, 1, 10.0)}
+    smc_calls = []
+
+    def scored(policy, condition, seeds):
+        if policy is POLICIES["smc-tuned"]:
+            smc_calls.append((condition, list(seeds)))
+            return Scored(0.9, 0, 20.0)
+        return Scored(*scores[policy.model.num_timesteps])
+
+    monkeypatch.setattr(cb, "evaluate", scored)
+    block = {"every": ROLLOUT, "episodes": 3, "metric": "e1_rmse", "limits": {"torque_tv_rate": 3}}
+    manifest = run_tiny(tmp_path, "ppo", 3 * ROLLOUT, changes={"callback": [{SELECT_BEST: block}]}, evaluate_seeds=0)
+    sel = manifest["selection"]
+    within = [(0, True), (ROLLOUT, False), (2 * ROLLOUT, True), (3 * ROLLOUT, True)]
+    assert [(h[0], h[4]) for h in sel["history"]] == within
+    assert sel["best"] == {"step": 2 * ROLLOUT, "value": 0.3, "failed": 0, "within": True}
+    assert sel["limits"] == {"torque_tv_rate": 3.0}
+    assert sel["reference"] == {"paper-regulation": {"torque_tv_rate": 20.0}}
+    assert smc_calls == [("paper-regulation", sel["seeds"])]
+
+
 @pytest.mark.parametrize(
     "block, message",
     [
         ({"every": 0}, "SelectBest.every must be a positive integer"),
+        ({"every": 100, "limits": {"tv": 3.0}}, "SelectBest.limits: each metric must be one of .*got 'tv'"),
+        ({"every": 100, "limits": {"torque_tv_rate": 0}}, "SelectBest.limits.torque_tv_rate must be a positive"),
+        ({"every": 100, "limits": {"torque_tv_rate": True}}, "SelectBest.limits.torque_tv_rate must be a positive"),
+        ({"every": 100, "limits": [3.0]}, "SelectBest.limits must map metrics to ratios"),
         ({"every": 100, "metric": "return"}, "SelectBest.metric must be one of"),
         ({"every": 100, "condition": "mismatch"}, "SelectBest.condition must be one of .*'mismatch-40%'"),
         ({"every": 100, "condition": ["tracking", "noize"]}, "SelectBest.condition must be one of .*got 'noize'"),

@@ -121,15 +121,17 @@ def agent_of(model: Any, name: str = "agent") -> AgentPolicy:
     return AgentPolicy(model, t.params, t.dt, t.max_torque, name, action_map=t.action_map, feature_set=t.feature_set)
 
 
-def _rank(value: float | None, failed: int) -> tuple[int, float]:
-    """The order of checkpoints: fewer failed validation episodes first, then the lower median."""
-    return failed, math.inf if value is None or not math.isfinite(value) else value
+def _rank(value: float | None, failed: int, within: bool = True) -> tuple[int, bool, float]:
+    """The order of checkpoints: fewer failed validation episodes first, then within the
+    selection's limits before outside them, then the lower median."""
+    return failed, not within, math.inf if value is None or not math.isfinite(value) else value
 
 
 class SelectBest(EveryNSteps):
     """Every ``every`` steps, score the deterministic policy on ``episodes`` validation episodes
     (:func:`baselines.benchmark.seeds.validation_seeds`, never benchmark seeds) and keep the
-    checkpoint with the fewest failed episodes and, among those, the lowest median ``metric``.
+    checkpoint with the fewest failed episodes and, among those, the lowest median ``metric``
+    (with ``limits``, the lowest among those within them, if any is).
     A fresh run is scored at step 0 too, so that a zero-start actor (:mod:`baselines.rl.policies`,
     the tuned SMC at step 0) never ships a policy worse on these episodes than the controller
     it started as.
@@ -143,12 +145,16 @@ class SelectBest(EveryNSteps):
         condition: where to evaluate (the training env's scenario if omitted): a condition or a
             scenario, or a list of them; with several, each scores the same validation seeds,
             their failed episodes are summed and the score is the geometric mean of their medians.
+        limits: bounds on other metrics, ``{metric: ratio}``: a checkpoint is within them if, in
+            every condition, its median of each is at most ``ratio`` times the tuned SMC's median
+            on the same episodes (evaluated once, kept in the record as ``reference``), and it
+            then ranks before every checkpoint outside them with as few failed episodes.
 
     The medians follow :func:`baselines.benchmark.evaluation.evaluate`'s rule: failed
     episodes are left out and counted; a checkpoint whose every episode failed scores +inf.
     The history holds ``[step, median, failed, seconds]`` per checkpoint, ``seconds`` the wall
     time of training so far (evaluations included, continued across a resume): the learning
-    curve against wall time.
+    curve against wall time; with ``limits``, a fifth entry says whether it was within them.
     Evaluating does not change the training: the same seed gives the same run with or without it.
     """
 
@@ -159,10 +165,11 @@ class SelectBest(EveryNSteps):
         metric: str = "e1_rmse_after",
         save_path: str | Path | None = None,
         condition: Any = None,
+        limits: dict[str, float] | None = None,
         verbose: int = 0,
     ):
         super().__init__(every, verbose)
-        self.selection = Selection(every, episodes, metric)
+        self.selection = Selection(every, episodes, metric, limits=limits)
         self.save_path = None if save_path is None else Path(save_path)
         self.conditions = None if condition is None else [condition] if isinstance(condition, str) else list(condition)
         self.best_parameters: dict | None = None
@@ -173,10 +180,12 @@ class SelectBest(EveryNSteps):
     def _new_record(self) -> dict[str, Any]:
         s = self.selection
         seeds = validation_seeds(s.episodes)
+        limits = {} if s.limits is None else {"limits": dict(s.limits), "reference": {}}
         return {
             "every": s.every,
             "episodes": s.episodes,
             "metric": s.metric,
+            **limits,
             "seeds": seeds,
             "history": [],
             "best": None,
@@ -185,29 +194,49 @@ class SelectBest(EveryNSteps):
     def _path(self, name: str) -> Path | None:
         return None if self.save_path is None else self.save_path / name
 
-    def score(self, model: Any) -> tuple[float, int]:
-        """The median metric over the validation episodes that did not fail, and how many failed;
-        over several conditions, the geometric mean of their medians and the failures summed."""
+    def score(self, model: Any) -> tuple[float, int, bool]:
+        """The median metric over the validation episodes that did not fail, how many failed,
+        and whether it is within the limits; over several conditions, the geometric mean of their
+        medians, the failures summed, and within the limits in every one."""
         conditions = self.conditions or [model.get_env().get_attr("scenario")[0].name]
         agent = agent_of(model)
-        medians, failed = [], 0
+        medians, failed, within = [], 0, True
         for condition in conditions:
             episodes = evaluate(agent, condition, self.record["seeds"])
             medians.append(episodes.median(self.selection.metric))
             failed += episodes.n_failed
+            for key, bound in self._bounds(str(condition)).items():
+                within = within and episodes.median(key) <= bound  # False for a NaN median
         if not all(math.isfinite(v) for v in medians):
-            return math.inf, failed
+            return math.inf, failed, within
         # one condition: its median as it is (a geometric mean of one may differ in the last bit)
-        return (medians[0] if len(medians) == 1 else statistics.geometric_mean(medians)), failed
+        return (medians[0] if len(medians) == 1 else statistics.geometric_mean(medians)), failed, within
+
+    def _bounds(self, condition: str) -> dict[str, float]:
+        """``{metric: ratio × the tuned SMC's median}`` in ``condition`` on the validation seeds."""
+        limits = self.record.get("limits")
+        if not limits:
+            return {}
+        reference = self.record["reference"]
+        if condition not in reference:
+            from baselines.benchmark.compare import POLICIES
+
+            smc = evaluate(POLICIES["smc-tuned"], condition, self.record["seeds"])
+            reference[condition] = {key: smc.median(key) for key in limits}
+        return {key: ratio * reference[condition][key] for key, ratio in limits.items()}
 
     def consider(self, model: Any) -> None:
-        step, (value, failed) = int(model.num_timesteps), self.score(model)
+        step, (value, failed, within) = int(model.num_timesteps), self.score(model)
         stored = value if math.isfinite(value) else None  # JSON has no infinity
         seconds = round(time.perf_counter() - self._clock, 3)
-        self.record["history"].append([step, stored, failed, seconds])
+        limited = "limits" in self.record
+        self.record["history"].append([step, stored, failed, seconds] + ([within] if limited else []))
         best = self.record["best"]
-        if best is None or _rank(value, failed) < _rank(best["value"], best.get("failed", 0)):
+        rank = _rank(value, failed, within)
+        if best is None or rank < _rank(best["value"], best.get("failed", 0), best.get("within", True)):
             self.record["best"] = {"step": step, "value": stored, "failed": failed}
+            if limited:
+                self.record["best"]["within"] = within
             if self.save_path is None:
                 self.best_parameters = model.get_parameters()
             else:

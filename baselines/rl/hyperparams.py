@@ -13,8 +13,9 @@ key                 meaning (as the zoo reads it)
 ``env_wrapper``     ``baselines.rl.wrappers.FeatureWrapper`` with its keywords ``action`` (the
                     :class:`~baselines.rl.actions.ActionMap`) and ``features`` (the
                     :class:`~baselines.rl.features.FeatureSet`): what the agent sees and commands
-``callback``        ``baselines.rl.callbacks.SelectBest`` with ``every``, ``episodes``, ``metric``
-                    and ``condition`` (:class:`Selection`): early stopping on validation episodes
+``callback``        ``baselines.rl.callbacks.SelectBest`` with ``every``, ``episodes``, ``metric``,
+                    ``condition`` and ``limits`` (:class:`Selection`): early stopping on
+                    validation episodes
 ``normalize``       ``VecNormalize``'s keywords, e.g. ``{norm_obs: false, norm_reward: true}``
                     (the algorithm's ``gamma`` is added), ``true`` for both, or absent
 ``policy_kwargs``   a mapping, or the zoo's string ``"dict(activation_fn=nn.Tanh, ...)"``, which
@@ -95,12 +96,16 @@ class Selection:
     (:data:`baselines.benchmark.conditions.CONDITIONS`, e.g. ``mismatch-40%`` for a robust
     recipe), or a list of conditions: the same episodes run in each, the failures are summed and
     the score is the geometric mean of the conditions' medians (each condition counts by its
-    relative change, whatever its scale); without one they are the training env's nominal scenario."""
+    relative change, whatever its scale); without one they are the training env's nominal scenario.
+    ``limits`` bounds other metrics by a ratio to the tuned SMC's median on the same episodes,
+    e.g. ``{torque_tv_rate: 3.0}``: among checkpoints with as few failures, one within every bound
+    (in every condition) ranks before any outside, whatever its ``metric``."""
 
     every: int
     episodes: int = 10
     metric: str = "e1_rmse_after"
     condition: str | tuple[str, ...] | None = None
+    limits: dict[str, float] | None = None
 
     def __post_init__(self):
         for name in ("every", "episodes"):
@@ -124,11 +129,28 @@ class Selection:
                 raise RunError(f"SelectBest.condition names a condition twice: {list(names)}")
             if not isinstance(self.condition, str):
                 object.__setattr__(self, "condition", tuple(names))
+        if self.limits is not None:
+            if not isinstance(self.limits, dict) or not self.limits:
+                raise RunError(
+                    f"SelectBest.limits must map metrics to ratios to the tuned SMC, e.g. {{torque_tv_rate: 3.0}}, "
+                    f"got {self.limits!r}"
+                )
+            for key, ratio in self.limits.items():
+                if key not in SELECT_METRICS:
+                    raise RunError(f"SelectBest.limits: each metric must be one of {SELECT_METRICS}, got {key!r}")
+                if isinstance(ratio, bool) or not isinstance(ratio, (int, float)) or not 0 < ratio < math.inf:
+                    raise RunError(
+                        f"SelectBest.limits.{key} must be a positive, finite ratio to the tuned SMC's median, "
+                        f"got {ratio!r}"
+                    )
+            object.__setattr__(self, "limits", {key: float(ratio) for key, ratio in self.limits.items()})
 
     @classmethod
     def from_config(cls, raw: Any) -> Selection:
         if not isinstance(raw, dict):
-            raise RunError(f"SelectBest's keywords must be a mapping (every, episodes, metric, condition), got {raw!r}")
+            raise RunError(
+                f"SelectBest's keywords must be a mapping (every, episodes, metric, condition, limits), got {raw!r}"
+            )
         try:
             return cls(**raw)
         except TypeError as err:

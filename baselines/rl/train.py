@@ -375,7 +375,9 @@ def _run(plan: Plan, folder: RunFolder, model: Any, wall_before: float, progress
     select = None
     if hp.selection is not None:
         s = hp.selection
-        select = SelectBest(s.every, s.episodes, s.metric, save_path=folder.path, condition=s.condition or cfg.scenario)
+        select = SelectBest(
+            s.every, s.episodes, s.metric, save_path=folder.path, condition=s.condition or cfg.scenario, limits=s.limits
+        )
         callbacks.append(select)
     remaining = cfg.timesteps - int(model.num_timesteps)
     if progress_bar and _has_progress_bar() and remaining > 0:
