@@ -25,6 +25,13 @@
 # (a sweep of seeds 0-4) shipped their step 0. This file's five runs, 200 validation episodes
 # each, IQM of paired ratios to the tuned SMC: RMSE 0.452, steady RMSE 1.11, RMS torque 1.23,
 # TV(u)/s 1.84; the decaying rate's five had 0.665, 1.15, 1.07, 1.25 with two at step 0.
+# Then SelectBest on 100 episodes, not 20 (as ppo_direct_linear.yml): the same training, so
+# seeds 1-4 keep the same checkpoints, bit for bit; seed 0 keeps its checkpoint at 373k steps
+# (1.98e-3 on the 100 episodes, against 2.01e-3 for the one at 53k). On the 200 validation
+# episodes, seed 0's median steady RMSE is 1.38e-4 (53k: 2.01e-4), 1.49x the five runs' median
+# (2.18x before); the five: RMSE 0.46, steady 1.10, torque 1.23, TV(u)/s 1.87 (IQM of paired
+# ratios to the tuned SMC; flexjoint compare --policies smc-tuned lqr ppo-fast --conditions
+# tracking --seeds 1700000:1700200).
 # Use: flexjoint train --algo ppo --hyperparams baselines/hyperparams/ppo_smc_residual_fast.yml --out runs/ppo-fast
 FlexibleJoint-v0:
   n_envs: 32
