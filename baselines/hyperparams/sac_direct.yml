@@ -4,6 +4,10 @@
 # SAC commanding the torque directly (ActionMap "direct"): the same block as sac.yml, which
 # trained the shipped SAC agent and keeps its name because that agent's manifest names it.
 # sac.yml's comments give its starting point (the zoo's Pendulum-v1 block) and what was changed.
+# With ppo_direct_linear.yml's pure-RL design instead (a linear zero-start actor, its reward
+# with effort 1 and action-change 10, SelectBest on 100 episodes) and sac_smc_residual.yml's
+# throughput settings, seed 0 lost all 100 validation episodes at every checkpoint through 80k
+# steps (20k apart, 285 s of training), where PPO needs 266k-532k steps to leave the zero start.
 # Use: flexjoint train --algo sac --hyperparams baselines/hyperparams/sac_direct.yml --out runs/sac-direct
 FlexibleJoint-v0:
   n_envs: 1

@@ -4,6 +4,10 @@
 # TD3 commanding the torque directly (ActionMap "direct"): the same block as td3.yml, which
 # trained the shipped TD3 agent and keeps its name because that agent's manifest names it.
 # td3.yml's comments give its starting point (the zoo's Pendulum-v1 block) and what was changed.
+# With ppo_direct_linear.yml's pure-RL design instead (a linear zero-start actor, its reward
+# with effort 1 and action-change 10, SelectBest on 100 episodes), td3_smc_residual.yml's
+# throughput settings and an action noise of 0.15, seed 0 lost 84 to 100 of the 100 validation
+# episodes at every checkpoint through its 160k steps (6 min).
 # Use: flexjoint train --algo td3 --hyperparams baselines/hyperparams/td3_direct.yml --out runs/td3-direct
 FlexibleJoint-v0:
   n_envs: 1
