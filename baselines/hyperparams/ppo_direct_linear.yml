@@ -43,7 +43,7 @@ FlexibleJoint-v0:
     net_arch: {pi: [], vf: [256, 256]}
     log_std_init: -2.0
   callback:
-    - baselines.rl.callbacks.SelectBest: {every: 50000, episodes: 100, metric: e1_rmse_geomean, limits: {torque_tv_rate: 3.0}}
+    - baselines.rl.callbacks.SelectBest: {every: 50000, episodes: 300, metric: e1_rmse_geomean, limits: {torque_tv_rate: 2.5}}
   env_wrapper:
     - baselines.rl.wrappers.FeatureWrapper:
         action: {design: direct}
