@@ -49,4 +49,4 @@ FlexibleJoint-v0:
         action: {design: direct}
         features: {integral: true}
   env_kwargs:
-    reward_weights: {error: 100.0, abs_error: 100.0, log_error: 2.0, log_error_scale: 5.0e-5, velocity_error: 10.0, effort: 10.0, action_change: 10.0, error_clip: 1.0}
+    reward_weights: {error: 100.0, abs_error: 100.0, log_error: 2.0, log_error_scale: 5.0e-5, velocity_error: 10.0, effort: 1.0, action_change: 10.0, error_clip: 1.0}
