@@ -23,6 +23,16 @@
 # validation episodes each: 2 of 1000 lost (the e^-3 runs: 197), and IQM paired ratios to the
 # tuned SMC of RMSE 0.44, steady RMSE 43, RMS torque 1.76 and TV(u)/s 5.05 (e^-3: 0.46, 77,
 # 1.31, 2.27); the worst run's median steady RMSE is 1.8x the recipe's median (e^-3: 11.8x).
+# Then SelectBest on 300 episodes, and within 2.5x the tuned SMC's median TV(u)/s on them when a
+# checkpoint with as few failures is (`limits`). The same training as the runs above (seeds 0-4);
+# on 1000 validation episodes each (flexjoint compare --policies smc-tuned lqr ppo-direct-linear
+# --conditions tracking --seeds 1700000:1701000) these five lose 0 of 5000 (100 selection
+# episodes: 10 of 5000), at IQM paired ratios to the tuned SMC of RMSE 0.46, steady RMSE 47,
+# RMS torque 1.68 and TV(u)/s 5.1 (100 episodes: 0.45, 43, 1.70, 4.9). Only seed 3 has a
+# checkpoint within the bound among its safest: the TV of this design is the seed's, not the
+# selection's. Tried against it, on validation: the bound at 3x with 100 episodes kept the same
+# five checkpoints; an effort weight of 10 (seeds 0-4) left seed 0 at its zero-torque start
+# through 1.5e6 steps; a low-passed torque (smoothing 0.5, seed 1) had no checkpoint within 3x.
 # Use: flexjoint train --algo ppo --hyperparams baselines/hyperparams/ppo_direct_linear.yml --out runs/ppo-direct-linear
 FlexibleJoint-v0:
   n_envs: 16
