@@ -31,7 +31,7 @@
 # RMS torque 1.68 and TV(u)/s 5.1 (100 episodes: 0.45, 43, 1.70, 4.9). Only seed 3 has a
 # checkpoint within the bound among its safest: the TV of this design is the seed's, not the
 # selection's. Tried against it, on validation: the bound at 3x with 100 episodes kept the same
-# five checkpoints; an effort weight of 10 (seeds 0-4) left seed 0 at its zero-torque start
+# five checkpoints; an effort weight of 10 (seeds 0-3) left seed 0 at its zero-torque start
 # through 1.5e6 steps; a low-passed torque (smoothing 0.5, seed 1) had no checkpoint within 3x.
 # Use: flexjoint train --algo ppo --hyperparams baselines/hyperparams/ppo_direct_linear.yml --out runs/ppo-direct-linear
 FlexibleJoint-v0:
