@@ -64,7 +64,7 @@ def figure(data: dict[str, Any], path: Path) -> Path:
     fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False)
     for ax, (name, d) in zip(axes.flat, data.items(), strict=False):
         for h in d["runs"]:
-            pts = [(t / 60, v) for _, v, f, t in h if v is not None and not f]
+            pts = [(t / 60, v) for _, v, f, t, *_ in h if v is not None and not f]
             ax.plot(*zip(*pts, strict=True), color="tab:blue", lw=0.6, alpha=0.5)
         med = [(t / 60, v) for _, t, v, _ in d["median"]]
         ax.plot(*zip(*med, strict=True), color="tab:blue", lw=2, label="median of the runs")

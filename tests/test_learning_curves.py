@@ -23,7 +23,7 @@ def test_each_timed_recipe_is_its_runs_histories_and_their_median_per_step():
         assert d["runs"] == [m["selection"]["history"] for m in manifests]
         assert d["wall_seconds"] == [m["wall_seconds"] for m in manifests]
         for step, seconds, value, n in d["median"]:
-            points = [(t, v) for m in manifests for s, v, f, t in m["selection"]["history"] if s == step and not f]
+            points = [(t, v) for m in manifests for s, v, f, t, *_ in m["selection"]["history"] if s == step and not f]
             assert n == len(points) and value == statistics.median(v for _, v in points)
             assert seconds == statistics.median(t for t, _ in points)
         assert [row[0] for row in d["median"]] == sorted(row[0] for row in d["median"])
