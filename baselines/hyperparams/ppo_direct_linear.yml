@@ -33,6 +33,9 @@
 # selection's. Tried against it, on validation: the bound at 3x with 100 episodes kept the same
 # five checkpoints; an effort weight of 10 (seeds 0-3) left seed 0 at its zero-torque start
 # through 1.5e6 steps; a low-passed torque (smoothing 0.5, seed 1) had no checkpoint within 3x.
+# An exploration std of e^-2.5 with this selection (seeds 0-4, 5.5-6.5 min each): 0 of 5000 lost,
+# RMSE 0.44, steady RMSE 51, RMS torque 1.42, TV(u)/s 3.09 (four of five runs within the bound),
+# but the worst run's median steady RMSE is 2.2x the recipe's median (e^-2: 1.8x). Not taken.
 # Use: flexjoint train --algo ppo --hyperparams baselines/hyperparams/ppo_direct_linear.yml --out runs/ppo-direct-linear
 FlexibleJoint-v0:
   n_envs: 16
