@@ -54,7 +54,7 @@ FlexibleJoint-v0:
   normalize: {norm_obs: false, norm_reward: true}
   policy_kwargs:
     net_arch: {pi: [], vf: [256, 256]}
-    log_std_init: -2.5
+    log_std_init: -2.0
   callback:
     - baselines.rl.callbacks.SelectBest: {every: 50000, episodes: 300, metric: e1_rmse_geomean, limits: {torque_tv_rate: 2.5}}
   env_wrapper:
