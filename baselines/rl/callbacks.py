@@ -121,7 +121,7 @@ def agent_of(model: Any, name: str = "agent") -> AgentPolicy:
     return AgentPolicy(model, t.params, t.dt, t.max_torque, name, action_map=t.action_map, feature_set=t.feature_set)
 
 
-def _rank(value: float | None, failed: int, within: bool = True) -> tuple[int, bool, float]:
+def _rank(value: float | None, failed: int, within: bool) -> tuple[int, bool, float]:
     """The order of checkpoints: fewer failed validation episodes first, then within the
     selection's limits before outside them, then the lower median."""
     return failed, not within, math.inf if value is None or not math.isfinite(value) else value
