@@ -22,7 +22,9 @@
 # - the reward weighs the absolute error as much as the squared one (precision near zero)
 #   and the velocity error 10x the squared error (it damps the joint's 2.3 Hz mode);
 # - gamma 0.995 (2 s of horizon at 10 ms) and a linearly decaying learning rate: with a
-#   constant one, runs past ~1M steps drifted away from their best policy.
+#   constant one, runs past ~1M steps drifted away from their best policy;
+# - SelectBest on 100 episodes, not 20 (as ppo_smc_residual_fast.yml): the training is the same,
+#   only the choice among its checkpoints is better measured.
 FlexibleJoint-v0:
   n_envs: 16
   n_timesteps: !!float 2.4e6
@@ -42,7 +44,7 @@ FlexibleJoint-v0:
     net_arch: {pi: [], vf: [256, 256]}
     log_std_init: -2.0
   callback:
-    - baselines.rl.callbacks.SelectBest: {every: 50000, episodes: 20, metric: e1_rmse_after}
+    - baselines.rl.callbacks.SelectBest: {every: 50000, episodes: 100, metric: e1_rmse_after}
   env_wrapper:
     - baselines.rl.wrappers.FeatureWrapper:
         action: {design: feedforward, residual_torque: 20.0, expo: 0.0, smoothing: 0.0, change_weight: 1.0}
