@@ -4,6 +4,7 @@ run per file)."""
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -85,9 +86,9 @@ def test_select_best_runs_in_the_zoo(tmp_path):
     """The SelectBest callback, named in the file, evaluates during a zoo run and leaves the
     selected parameters in the model the zoo saves."""
     text = (HYPERPARAMS_DIR / "ppo.yml").read_text()
-    for old, new in (("every: 50000, episodes: 20", "every: 256, episodes: 1"), ("n_envs: 16", "n_envs: 2")):
-        assert old in text
-        text = text.replace(old, new)
+    for old, new in ((r"every: 50000, episodes: \d+", "every: 256, episodes: 1"), ("n_envs: 16", "n_envs: 2")):
+        assert re.search(old, text)
+        text = re.sub(old, new, text)
     text = text.replace("n_steps: 256", "n_steps: 128").replace("batch_size: 512", "batch_size: 128")
     conf = tmp_path / "small.yml"
     conf.write_text(text)

@@ -159,7 +159,8 @@ class FeatureTracker:
     Args:
         n: number of copies.
         params: the nominal model (for the error coordinates, the feedforward and the SMC of the action map).
-        dt: the control period [s] (for ∫e1 dt).
+        dt: the control period [s] (for ∫e1 dt), or one per copy (an ``(n,)`` array) when the
+            copies run at different periods.
         max_torque: the env's torque limit [N·m], which is also the agent's torque scale.
         action_map: how actions become torque (direct if omitted).
         feature_set: the optional features (all of them if omitted).
@@ -176,7 +177,7 @@ class FeatureTracker:
     ):
         self.params = params
         self.coeffs = params.coefficients()
-        self.dt = float(dt)
+        self.dt = float(dt) if np.ndim(dt) == 0 else np.asarray(dt, dtype=np.float64).reshape(n)
         self.max_torque = float(max_torque)
         self.action_map = action_map or ActionMap()
         self.feature_set = feature_set or FeatureSet()

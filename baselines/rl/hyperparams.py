@@ -13,6 +13,8 @@ key                 meaning (as the zoo reads it)
 ``env_wrapper``     ``baselines.rl.wrappers.FeatureWrapper`` with its keywords ``action`` (the
                     :class:`~baselines.rl.actions.ActionMap`) and ``features`` (the
                     :class:`~baselines.rl.features.FeatureSet`): what the agent sees and commands
+                    ``baselines.rl.wrappers.ControlPeriods`` with ``periods`` (a list of
+                    control periods [s]) may come first: each episode runs at one of them
 ``callback``        ``baselines.rl.callbacks.SelectBest`` with ``every``, ``episodes``, ``metric``,
                     ``condition`` and ``limits`` (:class:`Selection`): early stopping on
                     validation episodes
@@ -45,6 +47,7 @@ from baselines.rl.actions import ActionMap
 from baselines.rl.features import FeatureSet
 
 __all__ = [
+    "CONTROL_PERIODS",
     "ENV_ID",
     "FEATURE_WRAPPER",
     "HYPERPARAMS_DIR",
@@ -53,6 +56,7 @@ __all__ = [
     "HyperParams",
     "RunError",
     "Selection",
+    "check_periods",
     "load_hyperparams",
     "parse_kwargs_string",
 ]
@@ -60,6 +64,7 @@ __all__ = [
 ENV_ID = "FlexibleJoint-v0"
 HYPERPARAMS_DIR = Path(__file__).resolve().parents[1] / "hyperparams"
 FEATURE_WRAPPER = "baselines.rl.wrappers.FeatureWrapper"
+CONTROL_PERIODS = "baselines.rl.wrappers.ControlPeriods"
 SELECT_BEST = "baselines.rl.callbacks.SelectBest"
 #: the metrics ``SelectBest`` can minimize (medians over the validation episodes that did not fail)
 SELECT_METRICS = ("e1_rmse", "e1_rmse_after", "e1_rmse_geomean", "steady_amplitude", "torque_rms", "torque_tv_rate")
@@ -237,6 +242,7 @@ class HyperParams:
     callbacks: tuple[tuple[str, dict[str, Any]], ...]
     noise: tuple[str, float] | None
     model: dict[str, Any]
+    control_periods: tuple[float, ...] | None = None  # ControlPeriods' periods [s], if the block has it
 
     @classmethod
     def parse(cls, raw: dict[str, Any]) -> HyperParams:
@@ -247,7 +253,7 @@ class HyperParams:
         bad = [k for k in UNSUPPORTED if k in rest]
         if bad:
             raise RunError(f"flexjoint train does not support {bad}; train such blocks with rl_zoo3")
-        action_map, feature_set = _wrapper(rest.pop("env_wrapper", None))
+        action_map, feature_set, periods = _wrapper(rest.pop("env_wrapper", None))
         selection, callbacks = _callbacks(rest.pop("callback", None))
         for key in SCHEDULED:
             if key in rest:
@@ -267,20 +273,42 @@ class HyperParams:
             callbacks=callbacks,
             noise=_noise(rest.pop("noise_type", None), rest.pop("noise_std", None)),
             model=rest,
+            control_periods=periods,
         )
 
 
-def _wrapper(value: Any) -> tuple[ActionMap, FeatureSet]:
+def _wrapper(value: Any) -> tuple[ActionMap, FeatureSet, tuple[float, ...] | None]:
     if value is None:
         raise RunError(f"flexjoint train trains on the features: the block needs env_wrapper: {FEATURE_WRAPPER}")
     entries = _entries("env_wrapper", value)
-    if [name for name, _ in entries] != [FEATURE_WRAPPER]:
-        raise RunError(f"flexjoint train supports env_wrapper {FEATURE_WRAPPER} alone, got {[n for n, _ in entries]}")
-    kwargs = entries[0][1]
+    names = [name for name, _ in entries]
+    if names not in ([FEATURE_WRAPPER], [CONTROL_PERIODS, FEATURE_WRAPPER]):
+        raise RunError(
+            f"flexjoint train supports env_wrapper {FEATURE_WRAPPER}, optionally after {CONTROL_PERIODS}, got {names}"
+        )
+    periods = None
+    if len(entries) == 2:
+        unknown = sorted(set(entries[0][1]) - {"periods"})
+        if unknown:
+            raise RunError(f"ControlPeriods takes the keyword periods, got {unknown}")
+        periods = check_periods(entries[0][1].get("periods"))
+    kwargs = entries[-1][1]
     unknown = sorted(set(kwargs) - {"action", "features"})
     if unknown:
         raise RunError(f"FeatureWrapper takes the keywords action and features in a file, got {unknown}")
-    return ActionMap.from_config(kwargs.get("action")), FeatureSet.from_config(kwargs.get("features"))
+    return ActionMap.from_config(kwargs.get("action")), FeatureSet.from_config(kwargs.get("features")), periods
+
+
+def check_periods(periods: Any) -> tuple[float, ...]:
+    """ControlPeriods' ``periods``: two or more distinct positive, finite control periods [s]."""
+    ok = isinstance(periods, (list, tuple)) and len(periods) >= 2
+    ok = ok and all(not isinstance(p, bool) and isinstance(p, (int, float)) and 0 < p < math.inf for p in periods)
+    if not ok or len(set(periods)) != len(periods):
+        raise RunError(
+            f"ControlPeriods.periods must be a list of two or more distinct positive, finite control periods [s], "
+            f"e.g. [0.01, 0.02], got {periods!r}"
+        )
+    return tuple(float(p) for p in periods)
 
 
 def _callbacks(value: Any) -> tuple[Selection | None, tuple]:

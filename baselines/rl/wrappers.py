@@ -17,6 +17,13 @@ In an rl-zoo3 hyperparameter file (``baselines/hyperparams/*.yml``)::
           action: {design: feedforward, residual_torque: 20.0, change_weight: 1.0}
           features: {integral: true}
 
+:class:`ControlPeriods`, listed before it, runs each episode at one of several control periods
+(domain randomization of dt; ``flexjoint train`` splits its copies among the periods instead)::
+
+    env_wrapper:
+      - baselines.rl.wrappers.ControlPeriods: {periods: [0.01, 0.02]}
+      - baselines.rl.wrappers.FeatureWrapper: {action: {design: smc-residual}}
+
 Needs numpy and Gymnasium only.
 """
 
@@ -29,9 +36,50 @@ import numpy as np
 
 from baselines.rl.actions import ActionMap
 from baselines.rl.features import FeatureSet, FeatureTracker, space
+from baselines.rl.hyperparams import RunError, check_periods
 from flexjoint_gym.params import FlexibleJointParams
 
-__all__ = ["FeatureWrapper"]
+__all__ = ["ControlPeriods", "FeatureWrapper"]
+
+
+class ControlPeriods(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """Each episode at one of ``periods``, drawn uniformly at reset: the control period randomized.
+
+    Args:
+        env: a ``FlexibleJoint-v0`` env (possibly wrapped, e.g. in a ``Monitor``).
+        periods: two or more distinct control periods [s], e.g. ``[0.01, 0.02]``.
+
+    An episode at the env's own period runs in ``env``; one at another period runs in a twin
+    ``FlexibleJointEnv`` of the same scenario at that period (which outer wrappers see, but
+    wrappers inside ``env``, such as a ``Monitor``, do not). ``unwrapped`` is the env of the
+    current episode, so ``unwrapped.dt`` is its period. ``reset(seed=s)`` seeds the draw too.
+    """
+
+    def __init__(self, env: gym.Env, periods: Any):
+        gym.utils.RecordConstructorArgs.__init__(self, periods=periods)
+        gym.Wrapper.__init__(self, env)
+        try:
+            self.periods = check_periods(periods)
+        except RunError as err:
+            raise ValueError(str(err)) from None
+        from flexjoint_gym.env import FlexibleJointEnv
+
+        base = env.unwrapped
+        self._envs = [
+            env if p == base.dt else FlexibleJointEnv(scenario=base.scenario.with_overrides(dt=p)) for p in self.periods
+        ]
+        self._draws: np.random.Generator | None = None
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        if seed is not None or self._draws is None:
+            self._draws = np.random.default_rng(seed)
+        self.env = self._envs[int(self._draws.integers(len(self._envs)))]
+        return self.env.reset(seed=seed, options=options)
+
+    def close(self):
+        for env in self._envs:
+            env.close()
+
 
 
 class FeatureWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
@@ -71,6 +119,7 @@ class FeatureWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         obs, info = self.env.reset(seed=seed, options=options)
+        self.tracker.dt = float(self.env.unwrapped.dt)  # the episode's period (ControlPeriods may change it)
         return self.tracker.reset(obs)[0], info
 
     def step(self, action: np.ndarray):
