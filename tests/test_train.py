@@ -19,7 +19,7 @@ torch = pytest.importorskip("torch")
 yaml = pytest.importorskip("yaml")
 
 import gymnasium as gym  # noqa: E402
-from _training import N_ENVS, ROLLOUT, TINY, run_tiny, temporary_files  # noqa: E402
+from _training import ENV_KWARGS, N_ENVS, ROLLOUT, TINY, run_tiny, temporary_files  # noqa: E402
 from stable_baselines3.common.save_util import load_from_pkl  # noqa: E402
 
 import baselines.rl.train as tr  # noqa: E402
@@ -267,6 +267,9 @@ def test_hyperparams_file_errors(tmp_path):
         model_kwargs(hp, 1)
 
 
+FEATURES = "baselines.rl.wrappers.FeatureWrapper"
+
+
 @pytest.mark.parametrize(
     "change, message",
     [
@@ -275,7 +278,27 @@ def test_hyperparams_file_errors(tmp_path):
         ({"env_wrapper": None}, "needs env_wrapper: baselines.rl.wrappers.FeatureWrapper"),
         (
             {"env_wrapper": "gymnasium.wrappers.ClipAction"},
-            "supports env_wrapper baselines.rl.wrappers.FeatureWrapper alone",
+            "supports env_wrapper baselines.rl.wrappers.FeatureWrapper, optionally after",
+        ),
+        (
+            {"env_wrapper": ["baselines.rl.wrappers.FeatureWrapper", "baselines.rl.wrappers.ControlPeriods"]},
+            "supports env_wrapper baselines.rl.wrappers.FeatureWrapper, optionally after",
+        ),
+        (
+            {"env_wrapper": [{"baselines.rl.wrappers.ControlPeriods": {"periods": [0.01]}}, FEATURES]},
+            r"ControlPeriods.periods must be a list of two or more distinct positive, finite control periods",
+        ),
+        (
+            {"env_wrapper": [{"baselines.rl.wrappers.ControlPeriods": {"periods": [0.01, 0.01]}}, FEATURES]},
+            r"ControlPeriods.periods must be a list of two or more distinct",
+        ),
+        (
+            {"env_wrapper": [{"baselines.rl.wrappers.ControlPeriods": {"periods": [0.01, -0.02]}}, FEATURES]},
+            r"ControlPeriods.periods must be .* positive, finite .* got \[0.01, -0.02\]",
+        ),
+        (
+            {"env_wrapper": [{"baselines.rl.wrappers.ControlPeriods": {"period": [0.01, 0.02]}}, FEATURES]},
+            r"ControlPeriods takes the keyword periods, got \['period'\]",
         ),
         ({"env_wrapper": [{"baselines.rl.wrappers.FeatureWrapper": {"params": 1}}]}, "keywords action and features"),
         ({"frame_stack": 4}, r"does not support \['frame_stack'\]"),
@@ -569,3 +592,46 @@ def test_select_best_survives_an_interruption(tmp_path, monkeypatch):
     best = Algo.PPO.model_class.load(run / "best" / "model.zip", device="cpu")
     assert best.num_timesteps == manifest["selection"]["best"]["step"]
     assert (run / "policy.npz").read_bytes() == (run / "best" / "policy.npz").read_bytes()
+
+
+def test_control_periods_split_the_copies_each_at_its_own_period():
+    """A block with ControlPeriods trains copies at each period: the copies at 20 ms are those of
+    FeatureVecEnv(SB3VecEnv) at dt = 0.02 seeded as copies 3.. of the run, bit for bit (∫e1 dt
+    included, integrated at 20 ms); the copies at 10 ms those of the nominal env."""
+    from stable_baselines3.common.vec_env import unwrap_vec_wrapper
+
+    from baselines.benchmark.seeds import training_seed
+    from baselines.rl.vec_env import FeatureVecEnv, split_copies
+    from flexjoint_gym.sb3 import SB3VecEnv
+
+    periods = {"baselines.rl.wrappers.ControlPeriods": {"periods": [0.01, 0.02]}}
+    block = {**TINY["ppo"], "n_envs": 5, "env_wrapper": [periods, *TINY["ppo"]["env_wrapper"]]}
+    hp = HyperParams.parse(block)
+    assert hp.control_periods == (0.01, 0.02) and split_copies(5, hp.control_periods) == [3, 2]
+    venv = make_training_env(hp, "tracking", 4)
+    kwargs = {"action_map": hp.action_map, "feature_set": hp.feature_set}
+    parts = [FeatureVecEnv(SB3VecEnv(n, dt=dt, **ENV_KWARGS), **kwargs) for n, dt in ((3, 0.01), (2, 0.02))]
+    for part, first in zip(parts, (0, 3), strict=True):
+        part.seed(training_seed(4, first))
+    assert venv.get_attr("dt") == [0.01] * 3 + [0.02] * 2
+    features = unwrap_vec_wrapper(venv, FeatureVecEnv)
+    rng = np.random.default_rng(3)
+    got, want = features.reset(), np.concatenate([p.reset() for p in parts])
+    ends = np.zeros(5, dtype=int)
+    for _ in range(120):
+        np.testing.assert_array_equal(got, want)
+        a = rng.uniform(-0.3, 0.3, (5, 1)).astype(np.float32)
+        got, _, dones, _ = features.step(a)
+        steps = [p.step(a[lo : lo + p.num_envs]) for p, lo in zip(parts, (0, 3), strict=True)]
+        want = np.concatenate([s[0] for s in steps])
+        np.testing.assert_array_equal(dones, np.concatenate([s[2] for s in steps]))
+        ends += dones
+    assert list(ends) == [1, 1, 1, 2, 2]  # 1 s episodes: 50 steps at 20 ms, 100 at 10 ms
+    integral = np.concatenate([p.tracker.memory.integral for p in parts])
+    np.testing.assert_array_equal(features.tracker.memory.integral, integral)
+    assert np.all(integral != 0)
+    venv.close()
+    with pytest.raises(ValueError, match="env_kwargs.dt cannot be set with ControlPeriods"):
+        make_training_env(HyperParams.parse({**block, "env_kwargs": {"dt": 0.02}}), "tracking", 0)
+    with pytest.raises(ValueError, match=r"n_envs must be >= the number of control periods \(2\), got 1"):
+        make_training_env(HyperParams.parse({**block, "n_envs": 1}), "tracking", 0)

@@ -4,6 +4,7 @@ and the numpy-only modules import neither torch nor stable-baselines3."""
 from __future__ import annotations
 
 import dataclasses
+import math
 import subprocess
 import sys
 import warnings
@@ -80,3 +81,47 @@ def test_numpy_modules_import_no_torch():
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stdout + done.stderr
+
+
+def test_control_periods_runs_each_episode_at_a_drawn_period():
+    """ControlPeriods draws each episode's period from a seeded stream: both periods occur, the
+    same seeds give the same draws, and an episode at 20 ms is that of the env made at dt = 0.02
+    (features with ∫e1 dt at 20 ms, rewards and its 50 steps), bit for bit."""
+    from gymnasium.utils.env_checker import check_env
+
+    from baselines.rl.wrappers import ControlPeriods
+
+    sc = dataclasses.replace(SCENARIO, angle_limit=3.0, episode_seconds=1.0)
+    action = {"design": "smc-residual", "residual_torque": 20.0}
+
+    def drawn(env, seeds):
+        out = []
+        for s in seeds:
+            env.reset(seed=s)
+            out.append(env.unwrapped.dt)
+        return out
+
+    env = FeatureWrapper(ControlPeriods(gym.make("FlexibleJoint-v0", scenario=sc), [0.01, 0.02]), action=action)
+    periods = drawn(env, range(20))
+    assert set(periods) == {0.01, 0.02} and periods == drawn(env, range(20))
+    seed = periods.index(0.02)
+    twin = FeatureWrapper(gym.make("FlexibleJoint-v0", scenario=sc, dt=0.02), action=action)
+    f, _ = env.reset(seed=seed)
+    g, _ = twin.reset(seed=seed)
+    rng = np.random.default_rng(1)
+    for k in range(50):
+        np.testing.assert_array_equal(f, g)
+        a = rng.uniform(-1, 1, (1,)).astype(np.float32)
+        f, r, term, trunc, _ = env.step(a)
+        g, q, term2, trunc2, _ = twin.step(a)
+        assert (r, term, trunc) == (q, term2, trunc2)
+        if k == 48:  # the memory of the episode (zeroed when it ends)
+            assert env.tracker.memory.integral[0] == twin.tracker.memory.integral[0] != 0
+    assert trunc and env.tracker.dt == 0.02
+    np.testing.assert_array_equal(f, g)
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*different from the unwrapped version")
+        check_env(env, skip_render_check=True)
+    for bad in ([0.01], [0.01, 0.01], [0.02, "x"], [0.01, math.inf], 0.02):
+        with pytest.raises(ValueError, match=r"ControlPeriods.periods must be a list of two or more distinct"):
+            ControlPeriods(gym.make("FlexibleJoint-v0"), bad)

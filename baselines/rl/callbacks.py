@@ -24,6 +24,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 try:
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import unwrap_vec_wrapper
@@ -118,7 +120,9 @@ def agent_of(model: Any, name: str = "agent") -> AgentPolicy:
     env = model.get_env()
     batched = unwrap_vec_wrapper(env, FeatureVecEnv)
     t = batched.tracker if batched is not None else env.get_attr("tracker")[0]
-    return AgentPolicy(model, t.params, t.dt, t.max_torque, name, action_map=t.action_map, feature_set=t.feature_set)
+    # copies at several control periods (ControlPeriods): the first; the agent adapts to each env's own
+    dt = float(np.ravel(t.dt)[0])
+    return AgentPolicy(model, t.params, dt, t.max_torque, name, action_map=t.action_map, feature_set=t.feature_set)
 
 
 def _rank(value: float | None, failed: int, within: bool) -> tuple[int, bool, float]:
@@ -202,7 +206,7 @@ class SelectBest(EveryNSteps):
         agent = agent_of(model)
         medians, failed, within = [], 0, True
         for condition in conditions:
-            episodes = evaluate(agent, condition, self.record["seeds"])
+            episodes = evaluate(agent.for_env, condition, self.record["seeds"])  # at the condition's dt
             medians.append(episodes.median(self.selection.metric))
             failed += episodes.n_failed
             for key, bound in self._bounds(str(condition)).items():
