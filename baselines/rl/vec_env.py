@@ -172,7 +172,8 @@ class ConcatVecEnv(VecEnv):
             v.set_attr(attr_name, value, j)
 
     def env_method(self, method_name: str, *method_args: Any, indices: Any = None, **method_kwargs: Any) -> list[Any]:
-        return [v.env_method(method_name, *method_args, indices=j, **method_kwargs)[0] for v, j in self._locate(indices)]
+        located = self._locate(indices)
+        return [v.env_method(method_name, *method_args, indices=j, **method_kwargs)[0] for v, j in located]
 
     def env_is_wrapped(self, wrapper_class: type, indices: Any = None) -> list[bool]:
         return [v.env_is_wrapped(wrapper_class, j)[0] for v, j in self._locate(indices)]
@@ -212,9 +213,8 @@ def make_training_env(hp: HyperParams, scenario: Any, seed: int) -> Any:
         if "dt" in hp.env_kwargs:
             raise ValueError("env_kwargs.dt cannot be set with ControlPeriods, which sets each copy's dt")
         counts = split_copies(hp.n_envs, hp.control_periods)
-        raw = ConcatVecEnv(
-            [SB3VecEnv(n, scenario=scenario, dt=p, **hp.env_kwargs) for n, p in zip(counts, hp.control_periods, strict=True)]
-        )
+        parts = zip(counts, hp.control_periods, strict=True)
+        raw = ConcatVecEnv([SB3VecEnv(n, scenario=scenario, dt=p, **hp.env_kwargs) for n, p in parts])
     venv = TrainingSeeds(raw)
     venv.seed(seed)
     venv = VecMonitor(FeatureVecEnv(venv, action_map=hp.action_map, feature_set=hp.feature_set))

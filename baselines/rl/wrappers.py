@@ -81,7 +81,6 @@ class ControlPeriods(gym.Wrapper, gym.utils.RecordConstructorArgs):
             env.close()
 
 
-
 class FeatureWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Features in, actions through the action map, for a single ``FlexibleJoint-v0`` env.
 
