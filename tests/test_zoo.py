@@ -34,6 +34,20 @@ def test_every_algorithm_has_a_recipe_on_every_design():
     assert set(robust.env_kwargs["param_randomization"]) == set(MISMATCHED)
     assert all(0 < v < 1 for v in robust.env_kwargs["param_randomization"].values())
     assert set(robust.selection.condition) == {"tracking", "mismatch-40%"}
+    # its twin trains at every control period of the benchmark's conditions, and differs in nothing else
+    from baselines.benchmark.conditions import CONDITIONS
+
+    twin = HyperParams.parse(load_hyperparams("ppo", HYPERPARAMS_DIR / "ppo_smc_residual_robust_dt.yml"))
+    periods = set()
+    for condition in CONDITIONS.values():
+        env = condition.make_env(nominal=True)
+        periods.add(env.unwrapped.dt)
+        env.close()
+    assert set(twin.control_periods) == periods == {0.01, 0.02}
+    assert twin.raw["env_wrapper"][1:] == robust.raw["env_wrapper"]
+    assert {k: v for k, v in twin.raw.items() if k != "env_wrapper"} == {
+        k: v for k, v in robust.raw.items() if k != "env_wrapper"
+    }
 
 
 @pytest.mark.parametrize("conf", FILES, ids=[f.stem for f in FILES])
