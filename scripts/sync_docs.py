@@ -352,8 +352,8 @@ def scorecard(summary: dict[str, Any]) -> str:
 
 
 def robust_scorecard(summary: dict[str, Any]) -> str:
-    """Steady RMSE of each learned policy paired against the reference controllers under mismatch-40% and noise."""
-    conds = [c for c in ("mismatch-40%", "noise") if c in summary]
+    """Steady RMSE of each learned policy paired against the reference controllers: mismatch-40%, noise, dt-20ms."""
+    conds = [c for c in ("mismatch-40%", "noise", "dt-20ms") if c in summary]
     refs = list(dict.fromkeys(r for c in conds for d in summary[c]["_paired"].values() for r in d))
     rows = []
     for pol in _learned(summary):
