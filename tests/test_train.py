@@ -409,14 +409,20 @@ class _Scored:
         return self.value
 
 
+def step_of(policy) -> int:
+    """The training step of the agent SelectBest evaluates: it passes the builder ``agent.for_env``,
+    which adapts the agent to each condition's env (its control period)."""
+    return policy.__self__.model.num_timesteps
+
+
 def fake_validation(monkeypatch, scores: dict[int, float]) -> list:
     """SelectBest's evaluation, replaced by a score per training step (tiny agents fail every
     real validation episode, whose medians would all be NaN); returns the calls' conditions and seeds."""
     calls = []
 
-    def scored(agent, condition, seeds):
+    def scored(policy, condition, seeds):
         calls.append((condition, list(seeds)))
-        return _Scored(scores[agent.model.num_timesteps])
+        return _Scored(scores[step_of(policy)])
 
     monkeypatch.setattr(cb, "evaluate", scored)
     return calls
@@ -492,9 +498,9 @@ def test_select_best_over_several_conditions_scores_the_geometric_mean(tmp_path,
     }
     calls = []
 
-    def scored(agent, condition, seeds):
+    def scored(policy, condition, seeds):
         calls.append((condition, list(seeds)))
-        return _Scored(medians[agent.model.num_timesteps][condition])
+        return _Scored(medians[step_of(policy)][condition])
 
     monkeypatch.setattr(cb, "evaluate", scored)
     select = {"callback": [{SELECT_BEST: {"every": ROLLOUT, "episodes": 2, "condition": conditions}}]}
@@ -529,7 +535,7 @@ def test_select_best_ranks_a_checkpoint_within_its_limits_first(tmp_path, monkey
         if policy is POLICIES["smc-tuned"]:
             smc_calls.append((condition, list(seeds)))
             return Scored(0.9, 0, 20.0)
-        return Scored(*scores[policy.model.num_timesteps])
+        return Scored(*scores[step_of(policy)])
 
     monkeypatch.setattr(cb, "evaluate", scored)
     block = {"every": ROLLOUT, "episodes": 3, "metric": "e1_rmse", "limits": {"torque_tv_rate": 3}}
