@@ -24,7 +24,12 @@
 # - gamma 0.995 (2 s of horizon at 10 ms) and a linearly decaying learning rate: with a
 #   constant one, runs past ~1M steps drifted away from their best policy;
 # - SelectBest on 100 episodes, not 20 (as ppo_smc_residual_fast.yml): the training is the same,
-#   only the choice among its checkpoints is better measured.
+#   only the choice among its checkpoints is better measured. On 200 validation episodes per run
+#   (flexjoint compare --policies smc-tuned lqr ppo --conditions tracking --seeds 1700000:1700200),
+#   IQM of paired ratios to the tuned SMC over the five runs: steady RMSE 4.64 (with 20 episodes
+#   9.77), RMSE 0.491 (0.497), RMS torque 1.19 (1.24), TV(u)/s 1.62 (1.91); 0 of 1000 episodes
+#   lost track (7); worst run / median steady RMSE 2.08 (1.96). 10.4-12.2 min per run, the
+#   100-episode evaluations included (3,276-3,862 env-steps/s, the other core busy).
 FlexibleJoint-v0:
   n_envs: 16
   n_timesteps: !!float 2.4e6
