@@ -29,7 +29,7 @@
 #   IQM of paired ratios to the tuned SMC over the five runs: steady RMSE 4.64 (with 20 episodes
 #   9.77), RMSE 0.491 (0.497), RMS torque 1.19 (1.24), TV(u)/s 1.62 (1.91); 0 of 1000 episodes
 #   lost track (7); worst run / median steady RMSE 2.08 (1.96). 10.4-12.2 min per run, the
-#   100-episode evaluations included (3,276-3,862 env-steps/s, the other core busy).
+#   100-episode evaluations included (3,276-3,862 env-steps/s; 10.4 min with the other core idle).
 FlexibleJoint-v0:
   n_envs: 16
   n_timesteps: !!float 2.4e6
