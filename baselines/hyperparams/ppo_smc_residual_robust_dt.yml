@@ -6,18 +6,22 @@
 # - ControlPeriods [0.01, 0.02]: the benchmark's control periods (tracking and dt-20ms). flexjoint
 #   train runs 8 of the 16 copies at 10 ms and 8 at 20 ms; the zoo draws each episode's period.
 #   The features' ∫e1 dt integrates at each copy's own period.
-# How it was chosen: seed 0 of this file against seed 0 of ppo_smc_residual_robust.yml, 200
-# validation episodes per condition (flexjoint compare ... --conditions tracking mismatch-40%
-# noise dt-20ms --seeds 1700000:1700200), IQM of paired ratios of the steady RMSE:
+# How it was measured: seeds 0-4 of this file (flexjoint sweep) against the five shipped runs of
+# ppo_smc_residual_robust.yml, 200 validation episodes per run and condition (flexjoint compare
+# ... --conditions tracking mismatch-40% noise dt-20ms --seeds 1700000:1700200), IQM of paired
+# ratios of the steady RMSE over runs x episodes:
 #
 #   training                 | tracking / SMC | mismatch-40% / SMC, / LQR | noise / SMC, / LQR | dt-20ms / SMC, / LQR | TV / SMC
-#   10 ms only (robust.yml)  | 1.0            | 0.403, 0.802              | 0.586, 0.603       | 25.8, 7.86           | 2.29
-#   10 and 20 ms (this file) | 1.31           | 0.513, 1.0                | 0.623, 0.625       | 0.827, 0.307         | 1.58
+#   10 ms only (robust.yml)  | 1.47           | 0.409, 0.804              | 0.714, 0.717       | 19.2, 5.7            | 2.16
+#   10 and 20 ms (this file) | 2.92           | 0.503, 0.982              | 0.924, 0.921       | 1.07, 0.423          | 1.65
 #
-# At 20 ms the steady error falls 31x, below the tuned SMC's and LQR's; the price is under
-# mismatch-40%, where LQR's steady error is matched, no longer beaten. 0 of 200 failed in each
-# condition (tracking, mismatch-40%, noise, dt-20ms). A run takes 5.9 min (3,421 env-steps/s,
-# with another run on the other core).
+# At 20 ms the steady error falls 18x, to the tuned SMC's and below LQR's; the price is at 10 ms:
+# twice the nominal steady error, and under mismatch-40% and noise LQR's steady error is matched,
+# no longer beaten (2 of 1000 mismatch-40% episodes lost track; 0 elsewhere). The worst run's
+# nominal steady RMSE is 2.32x the five runs' median (the robust recipe's: 1.38x). Not shipped:
+# the robust recipe's targets and the seed spread hold only without it: one linear correction of
+# these features serves both periods by a compromise. A run takes 6.7-7.2 min (2,767-2,993
+# env-steps/s, two runs at once).
 # Use: flexjoint train --algo ppo --hyperparams baselines/hyperparams/ppo_smc_residual_robust_dt.yml --out runs/ppo-robust-dt
 FlexibleJoint-v0:
   n_envs: 16
