@@ -17,7 +17,7 @@ _spec.loader.exec_module(learning_curves)
 
 def test_each_timed_recipe_is_its_runs_histories_and_their_median_per_step():
     data = learning_curves.curves(shipped())
-    assert "ppo-smc-residual" in data and "ppo" not in data  # the feedforward PPO has no wall clock
+    assert {"ppo", "ppo-smc-residual"} <= set(data) and "sac" not in data  # the direct SAC's run has no wall clock
     for name, d in data.items():
         manifests = [json.loads((run / "manifest.json").read_text()) for run in shipped_runs(SHIPPED_DIR / name)]
         assert d["runs"] == [m["selection"]["history"] for m in manifests]
