@@ -153,8 +153,8 @@ class ConcatVecEnv(VecEnv):
         return np.concatenate(obs), np.concatenate(rewards), np.concatenate(dones), [i for p in infos for i in p]
 
     def seed(self, seed: int | None = None) -> list[int | None]:
-        if seed is None:
-            seed = int(np.random.default_rng().integers(0, np.iinfo(np.uint32).max))
+        if seed is None:  # each part draws its own
+            return [s for v in self.venvs for s in v.seed(None)]
         return [s for v, lo in zip(self.venvs, self._starts, strict=False) for s in v.seed(seed + int(lo))]
 
     def close(self) -> None:
