@@ -321,6 +321,13 @@ def _check_integrator(sc: Scenario) -> None:
     after 10 s: silently wrong physics. The message names the substeps that would serve.
     """
     omega = fastest_mode(sc.params, sc.param_randomization)
+    if not math.isfinite(omega):  # finite fields whose products overflow, e.g. m = l = 1e154
+        p = sc.params
+        raise ValueError(
+            f"Scenario.params must give the plant a finite fastest mode sqrt(m g l / I + k / I + k / J) + "
+            f"c_l / I + c_m / J (over the randomized plants), got an overflow with m={p.m!r}, g={p.g!r}, "
+            f"l={p.l!r}, k={p.k!r}, I={p.I!r}, J={p.J!r}"
+        )
     h = sc.dt / sc.substeps
     if h * omega <= MAX_STEP_TIMES_FREQUENCY:
         return

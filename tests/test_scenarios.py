@@ -123,6 +123,11 @@ def test_param_randomization_draws_relative_uniforms_in_name_order():
         (lambda: _scenario(dt=0.0), ValueError, r"Scenario.dt must be > 0.0 and finite, got 0.0$"),
         (lambda: _scenario(dt=20.0), ValueError, r"Scenario.dt must be <= episode_seconds \(10.0 s\), got 20.0$"),
         (lambda: _scenario(substeps=1001), ValueError, r"Scenario.substeps must be an integer >= 1 and <= 1000"),
+        (  # each field finite, their product not (a case Hypothesis found)
+            lambda: _scenario(params=FlexibleJointParams(m=1.368143666320673e153, l=1.3407807929942597e154)),
+            ValueError,
+            r"Scenario.params must give the plant a finite fastest mode .* got an overflow with m=1.36",
+        ),
         (
             lambda: _scenario(angle_limit=math.inf),
             ValueError,
