@@ -117,6 +117,8 @@ def test_action_map_settings_round_trip_and_check():
         ActionMap("smc-residual", expo=1.0)
     with pytest.raises(ValueError, match=r"ActionMap.smoothing must be >= 0.0 and < 1.0 and finite, got -0.1"):
         ActionMap("feedforward", smoothing=-0.1)
+    with pytest.raises(ValueError, match=r"ActionMap.smoothing_period must be > 0.0 and finite, got 0.0"):
+        ActionMap(smoothing=0.5, smoothing_period=0.0)
     with pytest.raises(ValueError, match="ActionMap.change_weight must be >= 0.0 and finite, got nan"):
         ActionMap(change_weight=float("nan"))
     with pytest.raises(ValueError, match="ActionMap.size_weight must be >= 0.0 and finite, got -1"):
@@ -125,6 +127,50 @@ def test_action_map_settings_round_trip_and_check():
         ValueError, match=r"ActionMap.residual_torque must be a real number \(> 0.0 and finite\), got 'x'"
     ):
         ActionMap("feedforward", residual_torque="x")
+
+
+def test_smoothing_keeps_its_time_constant_at_every_control_period():
+    """The low-pass is defined in seconds: held at a constant action a from rest, what it commands
+    after t seconds is (1 − s^(t / T)) a (T = smoothing_period), whether it steps at T, 2T or a
+    per-row mix of periods; at T itself the coefficient is ``smoothing``, bit for bit."""
+    am = ActionMap(smoothing=0.8)  # direct: the command is max_torque · ā, so ā = u / max_torque
+    obs = np.zeros((2, 9))
+    for dt in (0.01, 0.02, 0.005, np.array([0.01, 0.02])):
+        steps = np.rint(0.1 / np.asarray(dt)).astype(int)
+        prev = np.zeros(2)
+        for k in range(int(np.max(steps))):
+            u = am.torque(np.full((2, 1), 0.5), obs, FlexibleJointParams(), 100.0, prev=prev, dt=dt)
+            prev = np.where(k < steps, u / 100.0, prev)
+        np.testing.assert_allclose(prev, 0.5 * (1.0 - 0.8**10), rtol=1e-12)
+    assert am.step_smoothing(0.01) == 0.8 and am.step_smoothing(0.02) == pytest.approx(0.64, rel=1e-15)
+    assert dataclasses.replace(am, smoothing_period=0.02).step_smoothing(0.02) == 0.8
+    # omitted, dt is smoothing_period: what every caller before periods were known computed
+    a = np.array([[0.3], [-0.7]])
+    np.testing.assert_array_equal(am.torque(a, obs, FlexibleJointParams(), 100.0, prev=np.array([0.1, 0.2])),
+                                  100.0 * (0.8 * np.array([0.1, 0.2]) + (1.0 - 0.8) * a[:, 0]))
+    # a manifest from before the key loads at the 10 ms every shipped agent was trained at
+    assert ActionMap.from_config({"design": "direct", "smoothing": 0.8}).smoothing_period == 0.01
+
+
+class _Constant:
+    """A model that commands the same action everywhere (SB3's ``predict``)."""
+
+    def predict(self, features, deterministic=True):
+        return np.full((np.shape(features)[0], 1), 0.5, dtype=np.float32), None
+
+
+def test_an_agent_filters_at_the_period_of_the_env_it_acts_in():
+    """AgentPolicy.for_env reads the env's period, and its low-pass steps at that period: at 20 ms
+    the second command of a constant action is (1 − 0.8²)(1 + 0.8²) a, not (1 − 0.8)(1 + 0.8) a."""
+    am = ActionMap(smoothing=0.8)
+    for dt in (0.01, 0.02):
+        env = gym.make("FlexibleJoint-v0", scenario=SCENARIO, dt=dt)
+        agent = AgentPolicy(_Constant(), FlexibleJointParams(), 0.01, action_map=am).for_env(env)
+        obs, _ = env.reset(seed=3)
+        first, state = agent.predict(obs)
+        second, _ = agent.predict(env.step(first)[0], state=state)
+        keep = 0.8 ** (dt / 0.01)
+        np.testing.assert_allclose(second, [0.5 * (1 - keep) * (1 + keep)], rtol=1e-6)
 
 
 # -- a zero action is the tuned SMC, bit for bit ----------------------------------------------------

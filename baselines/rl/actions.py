@@ -23,7 +23,9 @@ actor whose weights start at zero (:mod:`baselines.rl.policies`) starts training
 The curve ``c(a) = (1 − expo) a + expo a³`` (``expo`` as on a radio-control transmitter) gives
 fine resolution near zero correction, where the steady state lives, and the full range for the
 transient. Under every design ``smoothing`` low-passes what the agent commands, and the env
-clips u at its torque limit.
+clips u at its torque limit. The low-pass is defined in time, not in steps: ``smoothing`` is its
+coefficient per ``smoothing_period`` seconds, so an agent run at another control period keeps
+the filter's time constant (at 20 ms a per-10-ms coefficient of 0.8 becomes 0.64 per step).
 
 The *applied* action (:meth:`ActionMap.applied`, the inverse of :meth:`ActionMap.torque` after
 the env's clip) is what the features remember as the previous action (feature 11).
@@ -97,8 +99,14 @@ class ActionMap:
             correction (residual designs) or torque (``direct``) is ``smoothing · c(a⁻) +
             (1 − smoothing) · c(a)``, a⁻ the previous applied action (0 at an episode's start).
             0 is no filter; ``1 − β`` is the filter ``ā_k = ā_{k−1} + β (a_k − ā_{k−1})``.
+            This is the coefficient at the control period ``smoothing_period``; at a period dt
+            the step uses ``smoothing ** (dt / smoothing_period)``, the same time constant
+            ``−smoothing_period / ln(smoothing)`` seconds.
             (Under ``smc-residual`` a zero action is the SMC exactly only without smoothing:
             where the env's limit clips u, the applied action a⁻ is not 0.)
+        smoothing_period: the control period [s] at which ``smoothing`` is the per-step
+            coefficient, > 0 (default 0.01 s, the env's default period, at which every
+            shipped agent was trained).
         change_weight: training only: the feature wrappers subtract ``change_weight · (a − a⁻)²``
             from each reward, a penalty on the change of what the agent commands. (The env's own
             ``action_change`` term sees the whole torque, whose feedforward part the agent cannot
@@ -115,6 +123,7 @@ class ActionMap:
     residual_torque: float = 20.0
     expo: float = 0.0
     smoothing: float = 0.0
+    smoothing_period: float = 0.01
     change_weight: float = 0.0
     size_weight: float = 0.0
 
@@ -124,6 +133,7 @@ class ActionMap:
             "residual_torque": {"low": 0.0, "strict": True},
             "expo": {"low": 0.0, "high": 1.0},
             "smoothing": {"low": 0.0, "high": 1.0},
+            "smoothing_period": {"low": 0.0, "strict": True},
             "change_weight": {"low": 0.0},
             "size_weight": {"low": 0.0},
         }
@@ -176,23 +186,33 @@ class ActionMap:
         params: FlexibleJointParams,
         max_torque: float,
         prev: np.ndarray | None = None,
+        dt: float | np.ndarray | None = None,
     ) -> np.ndarray:
         """The ``(N,)`` torque [N·m] that actions ``(N, 1)`` command in raw observations ``(N, 9)``.
 
         ``params`` is the nominal model (of the feedforward and the SMC); ``max_torque`` the
         torque scale the agent was trained with; ``prev`` the previous applied actions (the
-        memory's ``prev_action``), which ``smoothing`` needs.
+        memory's ``prev_action``) and ``dt`` the control period [s], scalar or one per row
+        (``smoothing_period`` if omitted), which ``smoothing`` needs.
         """
         a = np.clip(np.asarray(action, dtype=np.float64).reshape(-1), -1.0, 1.0)
         c = self._curve(a)
         if self.smoothing:
             before = self._curve(np.zeros_like(c) if prev is None else np.asarray(prev, dtype=np.float64).reshape(-1))
-            c = self.smoothing * before + (1.0 - self.smoothing) * c
+            keep = self.step_smoothing(self.smoothing_period if dt is None else dt)
+            c = keep * before + (1.0 - keep) * c
         if self.design is ActionDesign.DIRECT:
             return max_torque * c
         base = self.base_torque(obs, params)
         # where the correction is exactly 0, u is the base torque itself (-0.0 + 0.0 would lose its sign bit)
         return np.where(c == 0.0, base, base + self.residual_torque * c)
+
+    def step_smoothing(self, dt: float | np.ndarray) -> float | np.ndarray:
+        """The low-pass's per-step coefficient at control period ``dt`` [s]: ``smoothing ** (dt /
+        smoothing_period)``, exactly ``smoothing`` at ``smoothing_period``."""
+        if np.ndim(dt) == 0 and float(dt) == self.smoothing_period:
+            return self.smoothing
+        return self.smoothing ** (np.asarray(dt, dtype=np.float64) / self.smoothing_period)
 
     def base_torque(self, obs: np.ndarray, params: FlexibleJointParams) -> np.ndarray:
         """What a zero action commands under a residual design [N·m] ``(N,)``: u_ff or u_smc."""
@@ -215,10 +235,11 @@ class ActionMap:
         max_torque: float,
         env_max_torque: float,
         prev: np.ndarray | None = None,
+        dt: float | np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """The env's normalized ``(N, 1)`` float32 action for actions in raw observations, and the
         applied action (:meth:`applied`, for the memory) once the env's limit ``env_max_torque`` clips u."""
-        u = np.clip(self.torque(action, obs, params, max_torque, prev), -env_max_torque, env_max_torque)
+        u = np.clip(self.torque(action, obs, params, max_torque, prev, dt), -env_max_torque, env_max_torque)
         return (u / env_max_torque).astype(np.float32).reshape(-1, 1), self.applied(u, obs, params, max_torque)
 
     def applied(

@@ -125,7 +125,7 @@ class AgentPolicy:
         )
         if not self.action_map.passes_through:
             env_action, applied = self.action_map.env_action(
-                action, obs2, self.params, self.max_torque, self.env_max_torque, prev=memory.prev_action
+                action, obs2, self.params, self.max_torque, self.env_max_torque, prev=memory.prev_action, dt=self.dt
             )
             return (env_action[0] if single else env_action), (memory.integral, applied)
         scale = self.max_torque / self.env_max_torque

@@ -201,7 +201,7 @@ class FeatureTracker:
             self._applied = np.asarray(actions)  # advance() clips it
             return actions
         env_actions, self._applied = self.action_map.env_action(
-            actions, self._obs, self.params, self.max_torque, self.max_torque, prev=self.memory.prev_action
+            actions, self._obs, self.params, self.max_torque, self.max_torque, prev=self.memory.prev_action, dt=self.dt
         )
         return env_actions
 
