@@ -28,8 +28,10 @@
 # Without smoothing every randomized run drifted, checkpoint after checkpoint, toward a
 # correction that chatters (TV up to 17x the SMC's) and a larger nominal steady error; with it
 # the selection score improved to the end. 0 of 40 episodes failed in every condition
-# (tracking, mismatch-20%/40%, noise, torque-40Nm, dt-20ms); under dt-20ms the steady RMSE is
-# 25x the SMC's (it trains at 10 ms only; ppo_smc_residual_robust_dt.yml trains at 10 and 20 ms).
+# (tracking, mismatch-20%/40%, noise, torque-40Nm, dt-20ms). Under dt-20ms the steady RMSE was
+# 25x the SMC's while the low-pass stepped at 0.8 per step at either period; defined in time
+# (ActionMap.smoothing_period, 0.64 per 20-ms step), the five shipped runs reach 0.761x the SMC's
+# and 0.263x LQR's there (200 validation episodes per run, seeds 1,700,000-199), trained at 10 ms.
 # The failures left under mismatch-40% (11 of 1000 validation episodes, seeds 1,700,000-999, for
 # the run of seed 0) are plants with k at 0.61-0.77 and I at 1.17-1.40 of nominal, which LQR and
 # the tuned SMC lose too. Variants tried against that rate, seed 0, failures in the same 1000

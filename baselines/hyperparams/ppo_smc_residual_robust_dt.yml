@@ -22,6 +22,10 @@
 # the robust recipe's targets and the seed spread hold only without it: one linear correction of
 # these features serves both periods by a compromise. A run takes 6.7-7.2 min (2,767-2,993
 # env-steps/s, two runs at once).
+# These runs predate ActionMap.smoothing_period: their filter stepped at 0.8 at either period.
+# With the low-pass defined in time (0.8 per 10 ms, 0.64 per 20-ms step), the robust recipe's
+# shipped runs, trained at 10 ms only, reach 0.761 / 0.263 (dt-20ms / SMC, / LQR) on the same
+# episodes with every 10 ms figure above unchanged, which leaves this twin nothing to trade for.
 # Use: flexjoint train --algo ppo --hyperparams baselines/hyperparams/ppo_smc_residual_robust_dt.yml --out runs/ppo-robust-dt
 FlexibleJoint-v0:
   n_envs: 16
