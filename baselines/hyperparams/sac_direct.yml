@@ -8,6 +8,10 @@
 # with effort 1 and action-change 10, SelectBest on 100 episodes) and sac_smc_residual.yml's
 # throughput settings, seed 0 lost all 100 validation episodes at every checkpoint through 80k
 # steps (20k apart, 285 s of training), where PPO needs 266k-532k steps to leave the zero start.
+# With this file's MLP actor instead, 4 copies, 2 gradient steps per step, gamma 0.995,
+# ppo_direct_linear.yml's reward with action-change 100 and SelectBest on 100 episodes, seed 0
+# lost 93 to 100 of the 100 validation episodes at every checkpoint through 100k steps (20k
+# apart, about 5 min).
 # Use: flexjoint train --algo sac --hyperparams baselines/hyperparams/sac_direct.yml --out runs/sac-direct
 FlexibleJoint-v0:
   n_envs: 1
