@@ -30,6 +30,11 @@
 #   9.77), RMSE 0.491 (0.497), RMS torque 1.19 (1.24), TV(u)/s 1.62 (1.91); 0 of 1000 episodes
 #   lost track (7); worst run / median steady RMSE 2.08 (1.96). 10.4-12.2 min per run, the
 #   100-episode evaluations included (3,276-3,862 env-steps/s; 10.4 min with the other core idle).
+# Shorter, tried on validation: 1.2e6 steps (the learning rate decaying to 0 there; every
+# shipped run's checkpoint is from before 1.23e6 steps), five runs (flexjoint sweep --seeds 0:5
+# --cpus 1), 4.6-4.9 min each at 4,057-4,383 env-steps/s. On the same 200 episodes per run:
+# steady RMSE / SMC 7.65 (this file: 4.64), RMSE / SMC 0.506 (0.491), RMS torque 1.15 (1.19),
+# TV(u)/s 1.50 (1.62), 0 of 1000 lost; worst run / median steady 3.6 (2.08). Not taken.
 FlexibleJoint-v0:
   n_envs: 16
   n_timesteps: !!float 2.4e6
