@@ -36,6 +36,19 @@
 # An exploration std of e^-2.5 with this selection (seeds 0-4, 5.5-6.5 min each): 0 of 5000 lost,
 # RMSE 0.44, steady RMSE 51, RMS torque 1.42, TV(u)/s 3.09 (four of five runs within the bound),
 # but the worst run's median steady RMSE is 2.2x the recipe's median (e^-2: 1.8x). Not taken.
+# Then a 50 N·m torque range (env_kwargs max_torque 50, this file): a full action is 50 N·m,
+# half the benchmark's limit, which the agent keeps in any env (AgentPolicy scales its actions
+# to the env's limit). The runs above sit at ±100 N·m through most transients, and that bang is
+# their TV. The effort and action-change weights are quartered (0.25 and 2.5) so that their
+# penalties per N·m are the ones above; the selection is unchanged. Five runs (flexjoint sweep
+# --seeds 0:5 --cpus 2), 5.4-5.8 min each at 4,350-4,680 env-steps/s. On the 200 validation
+# episodes per run above, IQM of paired ratios to the tuned SMC (the ±100 N·m runs in brackets):
+# 0 of 1000 lost (0), RMSE 0.471 (0.454), steady RMSE 36.3 (47.4), RMS torque 1.33 (1.74),
+# TV(u)/s 2.79 [2.41, 3.22] (5.22); the worst run's median steady RMSE is 2.75x the recipe's
+# median (1.79x), and under mismatch-40% two runs lost 20 of 400 episodes (38 of 400). Selecting
+# on the steady RMSE (e1_rmse_after) instead kept the same checkpoints in seeds 0 and 1, whose
+# run 1 is the one far from the median: its only checkpoint within the TV bound and without
+# failures is at 586k steps.
 # Use: flexjoint train --algo ppo --hyperparams baselines/hyperparams/ppo_direct_linear.yml --out runs/ppo-direct-linear
 FlexibleJoint-v0:
   n_envs: 16
@@ -62,4 +75,5 @@ FlexibleJoint-v0:
         action: {design: direct}
         features: {integral: true}
   env_kwargs:
-    reward_weights: {error: 100.0, abs_error: 100.0, log_error: 2.0, log_error_scale: 5.0e-5, velocity_error: 10.0, effort: 1.0, action_change: 10.0, error_clip: 1.0}
+    max_torque: 50.0
+    reward_weights: {error: 100.0, abs_error: 100.0, log_error: 2.0, log_error_scale: 5.0e-5, velocity_error: 10.0, effort: 0.25, action_change: 2.5, error_clip: 1.0}
