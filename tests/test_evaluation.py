@@ -91,3 +91,30 @@ def test_evaluate_builds_from_the_nominal_env_and_records():
     assert math.isnan(eps[0].metrics.sigma_entry_time)  # LQR has no sliding surface
     with pytest.raises(TypeError, match="policy must have predict"):
         evaluate(42, "tracking", [0])
+
+
+class _Full:
+    """A model that commands a full positive action everywhere (SB3's ``predict``)."""
+
+    def predict(self, features, deterministic=True):
+        return np.ones((np.shape(features)[0], 1), dtype=np.float32), None
+
+
+def test_an_agent_is_adapted_to_the_condition_it_runs_in():
+    """An agent given as it is acts as its for_env would make it act in the condition's env: one
+    trained in a 50 N·m range commands 50 N·m, not the 100 N·m limit of the tracking env, and it
+    integrates ∫e1 dt at the condition's period (the episodes equal those of the builder
+    ``agent.for_env``, bit for bit); under torque-40Nm the env's limit clips it."""
+    from baselines.rl.agents import AgentPolicy
+    from flexjoint_gym.params import FlexibleJointParams
+
+    def agent():
+        return AgentPolicy(_Full(), FlexibleJointParams(), 0.01, max_torque=50.0)
+
+    for name, peak in (("tracking", 50.0), ("torque-40Nm", 40.0), ("dt-20ms", 50.0)):
+        cond = get_condition(name).with_env(episode_seconds=0.5)
+        given = evaluate(agent(), cond, [0, 1], record=True)
+        built = evaluate(agent().for_env, cond, [0, 1], record=True)
+        assert [e.metrics for e in given] == [e.metrics for e in built], name
+        assert [e.metrics.torque_peak for e in given] == [peak, peak], name
+    assert evaluate(agent(), get_condition("dt-20ms").with_env(episode_seconds=0.5), [0]).policy.dt == 0.02

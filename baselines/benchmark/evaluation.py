@@ -22,6 +22,7 @@ Example::
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
@@ -159,10 +160,19 @@ class Episodes(Sequence):
 
 
 def _build(policy: Any, condition: Condition) -> Any:
-    """``policy`` itself, or built by ``policy(nominal_env)`` if it is a builder without ``predict``."""
+    """``policy`` itself, or built by ``policy(nominal_env)`` if it is a builder without ``predict``.
+
+    A policy that adapts to an env, with an instance method ``for_env(env)`` (an agent: its
+    control period and torque scale), is adapted to the condition's nominal env first: run in
+    another env than the one it was trained in, it acts as it would there (``dt-20ms``,
+    ``torque-40Nm``, an agent trained in a smaller torque range).
+    """
     if hasattr(policy, "predict"):
-        return policy
-    if not callable(policy):
+        adapt = getattr(policy, "for_env", None)
+        if not (inspect.ismethod(adapt) and adapt.__self__ is policy):
+            return policy  # a controller's for_env is a classmethod: a builder, not an adaptation
+        policy = adapt
+    elif not callable(policy):
         raise TypeError(f"policy must have predict(obs, ...) or be a builder env -> policy, got {policy!r}")
     env = condition.make_env(nominal=True)
     try:
@@ -202,6 +212,7 @@ def evaluate(
     Args:
         policy: an object with SB3's ``predict`` (a controller, an agent, an SB3 model), or a
             builder ``env -> policy`` that is called once with the condition's *nominal* env.
+            An agent is first adapted to that env (its ``for_env``).
         condition: a :class:`Condition`, a name of :data:`~baselines.benchmark.conditions.CONDITIONS`,
             a scenario name or a :class:`~flexjoint_gym.scenarios.Scenario`
             (``get_condition("paper-regulation").with_env(dt=0.001)`` changes its env).
