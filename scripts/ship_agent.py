@@ -11,6 +11,11 @@ model of this repository's own training: it is unpickled) into the new one in pl
 recomputes the manifest's evaluation with the numpy actor::
 
     python scripts/ship_agent.py --from-sb3-zip baselines/agents/ppo ppo
+
+``--reevaluate`` recomputes the shipped manifest's evaluation on the same validation seeds (for
+a run whose evaluation predates ``evaluate`` adapting an agent to the env it runs in)::
+
+    python scripts/ship_agent.py --reevaluate runs/ppo-direct-linear/seed_0 ppo-direct-linear/seed_0
 """
 
 from __future__ import annotations
@@ -29,14 +34,21 @@ def convert(folder: Path, name: str) -> dict:
     """``folder/model.zip`` (trusted: your own) → ``folder/policy.npz``, the manifest updated and re-evaluated."""
     import torch
 
-    from baselines.benchmark.seeds import MANIFEST_VALIDATION_OFFSET, validation_seeds
-    from baselines.rl.train import evaluation_record
-
     torch.set_num_threads(1)
     manifest = json.loads((folder / "manifest.json").read_text())
     model = Algo.parse(manifest["algo"]).model_class.load(folder / "model.zip", device="cpu")
     manifest.update(export_weights(model, folder), name=name)
     write_atomic(folder / "manifest.json", json.dumps(manifest, indent=2) + "\n")
+    return reevaluate(folder)
+
+
+def reevaluate(folder: Path) -> dict:
+    """``folder/manifest.json``'s evaluation recomputed with its numpy actor, on the same number of
+    validation seeds (5 if it has none); the manifest is rewritten and returned."""
+    from baselines.benchmark.seeds import MANIFEST_VALIDATION_OFFSET, validation_seeds
+    from baselines.rl.train import evaluation_record
+
+    manifest = read_manifest(folder)
     n = len(manifest.get("evaluation", {}).get("seeds", [])) or 5
     seeds = validation_seeds(n, offset=MANIFEST_VALIDATION_OFFSET)
     manifest["evaluation"] = evaluation_record(AgentPolicy.load(folder), manifest["scenario"], seeds)
@@ -50,6 +62,9 @@ def main() -> int:
     parser.add_argument("name", help="the shipped agent's name, e.g. sac")
     parser.add_argument(
         "--from-sb3-zip", action="store_true", help="convert an older folder holding model.zip in place"
+    )
+    parser.add_argument(
+        "--reevaluate", action="store_true", help="recompute the shipped manifest's evaluation after shipping"
     )
     args = parser.parse_args()
     if args.from_sb3_zip:
@@ -69,6 +84,8 @@ def main() -> int:
     manifest["name"] = args.name
     (target / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n")
     AgentPolicy.load(target)
+    if args.reevaluate:
+        reevaluate(target)
     size = sum((target / f).stat().st_size for f in manifest["files"])
     print(f"shipped {args.run} as {target} ({size / 1e3:.0f} kB)")
     return 0
