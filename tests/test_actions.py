@@ -146,8 +146,10 @@ def test_smoothing_keeps_its_time_constant_at_every_control_period():
     assert dataclasses.replace(am, smoothing_period=0.02).step_smoothing(0.02) == 0.8
     # omitted, dt is smoothing_period: what every caller before periods were known computed
     a = np.array([[0.3], [-0.7]])
-    np.testing.assert_array_equal(am.torque(a, obs, FlexibleJointParams(), 100.0, prev=np.array([0.1, 0.2])),
-                                  100.0 * (0.8 * np.array([0.1, 0.2]) + (1.0 - 0.8) * a[:, 0]))
+    np.testing.assert_array_equal(
+        am.torque(a, obs, FlexibleJointParams(), 100.0, prev=np.array([0.1, 0.2])),
+        100.0 * (0.8 * np.array([0.1, 0.2]) + (1.0 - 0.8) * a[:, 0]),
+    )
     # a manifest from before the key loads at the 10 ms every shipped agent was trained at
     assert ActionMap.from_config({"design": "direct", "smoothing": 0.8}).smoothing_period == 0.01
 
