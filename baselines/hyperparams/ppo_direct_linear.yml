@@ -49,6 +49,9 @@
 # on the steady RMSE (e1_rmse_after) instead kept the same checkpoints in seeds 0 and 1, whose
 # run 1 is the one far from the median: its only checkpoint within the TV bound and without
 # failures is at 586k steps.
+# A 40 N·m range (the weights scaled the same way; seeds 0 and 1 finished): every checkpoint of
+# both failed some of the 300 selection episodes (the kept ones 1 and 2), where the 50 N·m runs
+# keep checkpoints with none. Not taken.
 # Use: flexjoint train --algo ppo --hyperparams baselines/hyperparams/ppo_direct_linear.yml --out runs/ppo-direct-linear
 FlexibleJoint-v0:
   n_envs: 16
