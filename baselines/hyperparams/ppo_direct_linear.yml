@@ -36,7 +36,7 @@
 # An exploration std of e^-2.5 with this selection (seeds 0-4, 5.5-6.5 min each): 0 of 5000 lost,
 # RMSE 0.44, steady RMSE 51, RMS torque 1.42, TV(u)/s 3.09 (four of five runs within the bound),
 # but the worst run's median steady RMSE is 2.2x the recipe's median (e^-2: 1.8x). Not taken.
-# Then a 50 N·m torque range (env_kwargs max_torque 50, this file): a full action is 50 N·m,
+# Then a 50 N·m torque range (env_kwargs max_torque 50): a full action is 50 N·m,
 # half the benchmark's limit, which the agent keeps in any env (AgentPolicy scales its actions
 # to the env's limit). The runs above sit at ±100 N·m through most transients, and that bang is
 # their TV. The effort and action-change weights are quartered (0.25 and 2.5) so that their
@@ -49,6 +49,11 @@
 # on the steady RMSE (e1_rmse_after) instead kept the same checkpoints in seeds 0 and 1, whose
 # run 1 is the one far from the median: its only checkpoint within the TV bound and without
 # failures is at 586k steps.
+# Then the TV bound at the target, 3x (this file): the same training; only run 1 keeps another
+# checkpoint (1,278k steps), the others keep theirs bit for bit. 5.8-6.2 min per run at
+# 4,033-4,321 env-steps/s. On the same 200 validation episodes per run: 0 of 1000 lost, RMSE
+# 0.466, steady RMSE 34.1, RMS torque 1.35, TV(u)/s 2.95 [2.49, 3.5]; the worst run's median
+# steady RMSE is 1.34x the recipe's median (run 1: 0.00333 rad, was 0.00817).
 # A 40 N·m range (the weights scaled the same way; seeds 0 and 1 finished): every checkpoint of
 # both failed some of the 300 selection episodes (the kept ones 1 and 2), where the 50 N·m runs
 # keep checkpoints with none. Not taken.
@@ -72,7 +77,7 @@ FlexibleJoint-v0:
     net_arch: {pi: [], vf: [256, 256]}
     log_std_init: -2.0
   callback:
-    - baselines.rl.callbacks.SelectBest: {every: 50000, episodes: 300, metric: e1_rmse_geomean, limits: {torque_tv_rate: 2.5}}
+    - baselines.rl.callbacks.SelectBest: {every: 50000, episodes: 300, metric: e1_rmse_geomean, limits: {torque_tv_rate: 3.0}}
   env_wrapper:
     - baselines.rl.wrappers.FeatureWrapper:
         action: {design: direct}
