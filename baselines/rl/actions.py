@@ -207,11 +207,9 @@ class ActionMap:
         # where the correction is exactly 0, u is the base torque itself (-0.0 + 0.0 would lose its sign bit)
         return np.where(c == 0.0, base, base + self.residual_torque * c)
 
-    def step_smoothing(self, dt: float | np.ndarray) -> float | np.ndarray:
+    def step_smoothing(self, dt: float | np.ndarray) -> np.ndarray:
         """The low-pass's per-step coefficient at control period ``dt`` [s]: ``smoothing ** (dt /
-        smoothing_period)``, exactly ``smoothing`` at ``smoothing_period``."""
-        if np.ndim(dt) == 0 and float(dt) == self.smoothing_period:
-            return self.smoothing
+        smoothing_period)``, exactly ``smoothing`` at ``smoothing_period`` (x ** 1.0 is x)."""
         return self.smoothing ** (np.asarray(dt, dtype=np.float64) / self.smoothing_period)
 
     def base_torque(self, obs: np.ndarray, params: FlexibleJointParams) -> np.ndarray:
