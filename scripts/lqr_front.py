@@ -1,0 +1,124 @@
+"""LQR's trade-off between tracking error and torque, against the shipped agents.
+
+    python scripts/lqr_front.py                          # validation seeds 1,700,000-199
+    python scripts/lqr_front.py --agents ppo-smc-residual sac-smc-residual --seeds 5000:5200
+
+The benchmark's LQR weighs the state with Q = diag(100, 1, 1, 0.1) and the torque with R = 0.01.
+This script sweeps the link-angle weight q₁ over ``--q1`` at that R (the other weights kept),
+runs each design on nominal ``tracking``, and prints IQM of per-episode paired ratios, as the
+benchmark does: RMSE e1 / the benchmark's LQR, RMS torque, TV(u)/s and steady RMSE / the tuned
+SMC. Each ``--agents`` recipe (default: every shipped one with several runs) is one point over
+all its runs. It writes the front as a figure (``--figure``, default docs/images/lqr_front.png):
+RMSE against torque, the LQR designs as a line, the agents as points, and the corner that the
+best learned policy is asked to reach (an RMSE below LQR's at ≤ 1.1× the tuned SMC's torque).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from baselines.benchmark.compare import POLICIES
+from baselines.benchmark.evaluation import Episodes, evaluate
+from baselines.benchmark.seeds import parse_seeds
+from baselines.benchmark.statistics import iqm, paired_ratios
+from baselines.controllers.lqr import DEFAULT_Q, DEFAULT_R, LQRController
+from baselines.reporting import pyplot, save_figure
+from baselines.rl.agents import load_shipped, shipped, shipped_runs
+
+ROOT = Path(__file__).resolve().parent.parent
+#: the columns: (label, metric key, reference policy)
+RATIOS = (
+    ("RMSE / lqr", "e1_rmse", "lqr"),
+    ("RMS torque / smc-tuned", "torque_rms", "smc-tuned"),
+    ("TV(u)/s / smc-tuned", "torque_tv_rate", "smc-tuned"),
+    ("steady RMSE / smc-tuned", "e1_rmse_after", "smc-tuned"),
+)
+
+
+def lqr_with_q1(q1: float):
+    """A builder of the LQR whose link-angle weight is ``q1`` (the rest of Q and R as the benchmark's)."""
+    Q = np.array(DEFAULT_Q, dtype=float)
+    Q[0, 0] = q1
+
+    def build(env):
+        base = env.unwrapped
+        return LQRController(params=base.params, max_torque=float(base.max_torque), Q=Q, R=DEFAULT_R)
+
+    return build
+
+
+def ratios(runs: list[Episodes], references: dict[str, list[Episodes]]) -> list[float]:
+    """IQM of the paired ratios of every column, over all of ``runs``' episodes."""
+    return [iqm(np.concatenate(paired_ratios(runs, references[ref], key)).tolist()) for _, key, ref in RATIOS]
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--seeds", default="1700000:1700200", help="reset seeds, A:B (B excluded) or a,b,c")
+    ap.add_argument("--q1", type=float, nargs="+", default=[30, 50, 100, 150, 200, 300, 500, 1000])
+    ap.add_argument(
+        "--agents",
+        nargs="*",
+        default=None,
+        choices=sorted(shipped()),
+        help="shipped recipes (default: every one with several runs)",
+    )
+    ap.add_argument("--figure", type=Path, default=ROOT / "docs" / "images" / "lqr_front.png")
+    args = ap.parse_args(argv)
+    seeds = parse_seeds(args.seeds)
+    if args.agents is None:
+        args.agents = [name for name, folder in shipped().items() if len(shipped_runs(folder)) > 1]
+
+    references = {name: [evaluate(POLICIES[name], "tracking", seeds)] for name in ("lqr", "smc-tuned")}
+    rows: dict[str, list[float]] = {}
+    for q1 in args.q1:
+        rows[f"lqr, q1 = {q1:g}"] = ratios([evaluate(lqr_with_q1(q1), "tracking", seeds)], references)
+    front = list(rows.values())
+    for recipe in args.agents:
+        runs = [
+            evaluate(load_shipped(recipe, k), "tracking", seeds) for k in range(len(shipped_runs(shipped()[recipe])))
+        ]
+        rows[recipe] = ratios(runs, references)
+
+    print(
+        f"tracking, {len(seeds)} episodes (seeds {args.seeds}); IQM of paired ratios; "
+        f"the benchmark's LQR is q1 = {DEFAULT_Q[0][0]:g}, R = {DEFAULT_R:g}\n"
+    )
+    print("| policy | " + " | ".join(label for label, _, _ in RATIOS) + " |")
+    print("|---|" + "---:|" * len(RATIOS))
+    for name, values in rows.items():
+        print(f"| {name} | " + " | ".join(f"{v:.3g}" for v in values) + " |")
+
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(8.6, 4.4))
+    ax.plot([r[1] for r in front], [r[0] for r in front], "o-", color="0.3", label="LQR, q₁ swept (R = 0.01)")
+    for q1, r in zip(args.q1, front, strict=True):
+        ax.annotate(f"{q1:g}", (r[1], r[0]), textcoords="offset points", xytext=(4, 4), fontsize=8)
+    for recipe in args.agents:
+        ax.plot(rows[recipe][1], rows[recipe][0], "s", label=recipe)
+    ax.axhline(1.0, color="0.7", lw=0.8)
+    ax.axvline(1.1, color="0.7", lw=0.8)
+    ax.fill_between(
+        [ax.get_xlim()[0], 1.1],
+        [ax.get_ylim()[0]] * 2,
+        [1.0, 1.0],
+        color="tab:green",
+        alpha=0.08,
+        label="RMSE < LQR's at ≤ 1.1× the SMC's torque",
+    )
+    ax.set_xlabel("RMS torque / tuned SMC")
+    ax.set_ylabel("RMSE e1 / LQR (q₁ = 100)")
+    ax.set_title(f"Nominal tracking, {len(seeds)} validation episodes")
+    ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    fig.tight_layout()
+    save_figure(fig, args.figure)
+    print(f"\nwrote {args.figure}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,47 @@
+"""Tests of scripts/lqr_front.py: its LQR family contains the benchmark's LQR, and the table is the paired ratios."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+from baselines.benchmark.compare import POLICIES
+from baselines.benchmark.evaluation import evaluate
+from baselines.controllers.lqr import DEFAULT_Q
+
+ROOT = Path(__file__).resolve().parent.parent
+_spec = importlib.util.spec_from_file_location("lqr_front", ROOT / "scripts" / "lqr_front.py")
+lqr_front = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(lqr_front)
+
+SEEDS = [1_700_000, 1_700_001, 1_700_002]
+
+
+def test_the_default_weight_is_the_benchmarks_lqr_bit_for_bit():
+    ours = evaluate(lqr_front.lqr_with_q1(DEFAULT_Q[0, 0]), "tracking", SEEDS)
+    theirs = evaluate(POLICIES["lqr"], "tracking", SEEDS)
+    assert [e.metrics for e in ours] == [e.metrics for e in theirs]
+
+
+def test_ratios_are_per_episode_ratios_to_the_references():
+    refs = {name: [evaluate(POLICIES[name], "tracking", SEEDS)] for name in ("lqr", "smc-tuned")}
+    runs = [evaluate(lqr_front.lqr_with_q1(300.0), "tracking", SEEDS)]
+    got = lqr_front.ratios(runs, refs)
+    assert got[0] < 1.0 < got[1]  # a heavier e1 weight: less error than LQR's, more torque than the SMC's
+    for value, (_, key, ref) in zip(got, lqr_front.RATIOS, strict=True):
+        per_episode = [a.value(key) / b.value(key) for a, b in zip(runs[0], refs[ref][0], strict=True)]
+        assert min(per_episode) <= value <= max(per_episode)
+    assert lqr_front.ratios(refs["lqr"], refs)[0] == 1.0
+
+
+def test_main_prints_a_row_per_design_and_writes_the_figure(tmp_path, capsys):
+    figure = tmp_path / "front.png"
+    assert (
+        lqr_front.main(
+            ["--seeds", "1700000:1700003", "--q1", "100", "300", "--agents", "ppo-fast", "--figure", str(figure)]
+        )
+        == 0
+    )
+    out = capsys.readouterr().out
+    assert "| lqr, q1 = 100 | 1 |" in out and "| lqr, q1 = 300 |" in out and "| ppo-fast |" in out
+    assert figure.stat().st_size > 0
