@@ -35,6 +35,11 @@
 # --cpus 1), 4.6-4.9 min each at 4,057-4,383 env-steps/s. On the same 200 episodes per run:
 # steady RMSE / SMC 7.65 (this file: 4.64), RMSE / SMC 0.506 (0.491), RMS torque 1.15 (1.19),
 # TV(u)/s 1.50 (1.62), 0 of 1000 lost; worst run / median steady 3.6 (2.08). Not taken.
+# A smaller critic, tried on validation: vf [128, 128], everything else as here, seeds 0 and 1
+# (flexjoint sweep --cpus 2, on a machine where both took 24.3-24.4 min at 1,635-1,646
+# env-steps/s). Their selected checkpoints' median steady RMSE on the 100 SelectBest episodes was
+# 0.00116 and 0.00192 rad, where this file's five runs selected 0.00030-0.00082. Stopped after
+# those two and not taken.
 FlexibleJoint-v0:
   n_envs: 16
   n_timesteps: !!float 2.4e6
