@@ -20,7 +20,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
 SOLUTIONS = ROOT / "exercises" / "solutions"
-TIMEOUT = 120  # s per script; each takes a few seconds in fast mode
+TIMEOUT = 600  # s per script: a guard against a hang (each takes seconds in fast mode, more on a slow machine)
 
 
 def run(script: Path, *args: str) -> str:

@@ -184,7 +184,7 @@ def test_reproduce_paper_quick(tmp_path):
         cwd=tmp_path,  # not the repository: the script must not rely on the working directory
         capture_output=True,
         text=True,
-        timeout=300,
+        timeout=1800,  # a guard against a hang: --quick took 6 min on a slow 2-core machine
     )
     assert done.returncode == 0, done.stderr[-3000:]
     for name in (

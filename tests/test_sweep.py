@@ -184,7 +184,7 @@ def test_a_local_sweep_of_two_algorithms_and_two_seeds(tmp_path, ray_tmp):
     _, env = ray_tmp
     out = tmp_path / "s"
     cmd = sweep_command(out, ["ppo", "td3"], "0:2", tiny_files(tmp_path, ["ppo", "td3"]), "--cpus", "2")
-    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
+    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=1800)
     assert done.returncode == 0, done.stderr[-3000:]
     for algo in ("ppo", "td3"):
         for seed in (0, 1):
@@ -208,7 +208,7 @@ def test_a_sweep_on_two_nodes_runs_trials_on_both(tmp_path, ray_tmp):
         cluster.add_node(num_cpus=1)
         out = tmp_path / "s"
         cmd = sweep_command(out, ["ppo"], "0:2", tiny_files(tmp_path, ["ppo"]), "--address", cluster.address)
-        done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
+        done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=1800)
         assert done.returncode == 0, done.stderr[-3000:]
         nodes = {a["node_id"] for s in (0, 1) for a in attempts(out, f"ppo/seed_{s}")}
         assert len(nodes) == 2, nodes
@@ -238,7 +238,7 @@ def test_a_killed_worker_continues_its_run_from_the_checkpoint(tmp_path, ray_tmp
         state = out / "ppo" / "seed_0" / "checkpoint" / "state.json"
         _wait_for(lambda: state.is_file() and attempts(out, "ppo/seed_0"), 300, proc)
         os.kill(attempts(out, "ppo/seed_0")[0]["pid"], signal.SIGKILL)
-        assert proc.wait(timeout=600) == 0
+        assert proc.wait(timeout=1800) == 0
     finally:
         proc.kill()
     tries = attempts(out, "ppo/seed_0")
@@ -264,7 +264,7 @@ def test_resume_after_the_driver_was_killed_redoes_no_finished_trial(tmp_path, r
         proc.kill()
     done_first = [s for s in (0, 1) if (out / "ppo" / f"seed_{s}" / "manifest.json").is_file()]
     resume = [sys.executable, "-m", "baselines.cli", "sweep", "--out", str(out), "--resume", "--cpus", "1"]
-    done = subprocess.run(resume, env=env, capture_output=True, text=True, timeout=600)
+    done = subprocess.run(resume, env=env, capture_output=True, text=True, timeout=1800)
     assert done.returncode == 0, done.stderr[-3000:]
     for seed in (0, 1):
         assert_complete(out / "ppo" / f"seed_{seed}")
@@ -281,7 +281,7 @@ def test_an_optuna_search_scores_trials_on_validation_episodes(tmp_path, ray_tmp
     path.write_text(yaml.safe_dump({**blocks, "search_space": {"gamma": {"uniform": [0.9, 0.99]}}}))
     out = tmp_path / "s"
     cmd = sweep_command(out, ["ppo"], "0:1", [str(path)], "--cpus", "2", "--search", "optuna", "--trials", "2")
-    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
+    done = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=1800)
     assert done.returncode == 0, done.stderr[-3000:]
     trials = sorted((out / "ppo").glob("trial_*/manifest.json"))
     assert len(trials) == 2
