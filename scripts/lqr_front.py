@@ -44,11 +44,7 @@ def lqr_with_q1(q1: float):
     Q = np.array(DEFAULT_Q, dtype=float)
     Q[0, 0] = q1
 
-    def build(env):
-        base = env.unwrapped
-        return LQRController(params=base.params, max_torque=float(base.max_torque), Q=Q, R=DEFAULT_R)
-
-    return build
+    return lambda env: LQRController.for_env(env, Q=Q, R=DEFAULT_R)
 
 
 def ratios(runs: list[Episodes], references: dict[str, list[Episodes]]) -> list[float]:

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Callable
 
 import numpy as np
 
@@ -25,37 +24,35 @@ from baselines.benchmark.compare import POLICIES
 from baselines.benchmark.conditions import get_condition
 from baselines.benchmark.evaluation import STEADY_FROM, Episode, evaluate
 from baselines.benchmark.seeds import parse_seeds
-from baselines.controllers.lqr import LQRController
-from baselines.controllers.smc import TUNED_10MS_GAINS, SlidingModeController
 from baselines.rl.agents import load_shipped, shipped, shipped_runs
 from flexjoint_gym import FlexibleJointParams
 
-CONTROLLERS: dict[str, Callable[..., object]] = {
-    "lqr": lambda params, max_torque: LQRController(params=params, max_torque=max_torque),
-    "smc-tuned": lambda params, max_torque: SlidingModeController(
-        params=params, max_torque=max_torque, **TUNED_10MS_GAINS
-    ),
-}
+#: The classical controllers given the true plant: the benchmark's own builders (POLICIES).
+ORACLES = ("lqr", "smc-tuned")
 
 
-def episode_plant(condition: str, seed: int) -> tuple[FlexibleJointParams, float]:
-    """The plant of the episode that ``condition`` runs with reset seed ``seed``, and the torque limit."""
+def episode_plant(condition: str, seed: int) -> FlexibleJointParams:
+    """The plant of the episode that ``condition`` runs with reset seed ``seed``."""
     env = get_condition(condition).make_env()
     try:
         env.reset(seed=seed)
-        base = env.unwrapped
-        return base.plant_params, float(base.max_torque)
+        return env.unwrapped.plant_params
     finally:
         env.close()
 
 
 def run_oracle(name: str, condition: str, seeds: list[int]) -> dict[int, Episode]:
-    """Controller ``name`` built, per episode, for that episode's own plant."""
+    """The benchmark's controller ``name``, built per episode by its own builder from an env whose
+    nominal model is that episode's plant."""
+    cond = get_condition(condition)
     out = {}
     for seed in seeds:
-        params, max_torque = episode_plant(condition, seed)
-        controller = CONTROLLERS[name](params, max_torque)
-        out[seed] = evaluate(controller, condition, [seed], batched=False, record=name == "lqr")[0]
+        env = cond.with_env(params=episode_plant(condition, seed)).make_env(nominal=True)
+        try:
+            controller = POLICIES[name](env)
+        finally:
+            env.close()
+        out[seed] = evaluate(controller, condition, [seed], batched=False)[0]
     return out
 
 
@@ -86,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
 
     failed: dict[str, set[int]] = {}
     lqr_nominal: dict[int, Episode] = {}
-    for name in CONTROLLERS:
+    for name in ORACLES:
         nominal = {e.seed: e for e in evaluate(POLICIES[name], args.condition, seeds, record=name == "lqr")}
         if name == "lqr":
             lqr_nominal = nominal
@@ -111,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
         print("|---:|---:|---:|---:|---:|---:|---:|---|")
         nominal = FlexibleJointParams()
         for seed in lost_any:
-            p, _ = episode_plant(args.condition, seed)
+            p = episode_plant(args.condition, seed)
             by = ", ".join(n for n in names if seed in failed[n])
             print(
                 f"| {seed} | {p.k / nominal.k:.2f} | {p.I / nominal.I:.2f} | {p.J / nominal.J:.2f} | "

@@ -22,7 +22,7 @@ _spec.loader.exec_module(mismatch_oracle)
 
 def test_episode_plant_draws_only_the_mismatched_parameters_within_the_range():
     nominal = FlexibleJointParams()
-    plants = [mismatch_oracle.episode_plant("mismatch-40%", s)[0] for s in range(1_700_000, 1_700_020)]
+    plants = [mismatch_oracle.episode_plant("mismatch-40%", s) for s in range(1_700_000, 1_700_020)]
     for p in plants:
         for field in dataclasses.fields(nominal):
             ratio = getattr(p, field.name) / getattr(nominal, field.name) if getattr(nominal, field.name) else None
@@ -33,7 +33,7 @@ def test_episode_plant_draws_only_the_mismatched_parameters_within_the_range():
     assert len({p.k for p in plants}) == len(plants)  # a new plant every episode
 
 
-@pytest.mark.parametrize("name", sorted(mismatch_oracle.CONTROLLERS))
+@pytest.mark.parametrize("name", mismatch_oracle.ORACLES)
 def test_oracle_on_the_nominal_plant_is_the_benchmarks_controller(name):
     seeds = [1_700_000, 1_700_001]
     oracle = mismatch_oracle.run_oracle(name, "tracking", seeds)
