@@ -5,7 +5,7 @@
 Each run's ``SelectBest`` history (``manifest["selection"]["history"]``: step, median of the
 selection metric on its validation episodes, failed episodes, seconds of training) is one thin
 line; the recipe's median over its runs at each checkpoint is the thick one. A zero-start recipe
-(smc-residual) starts at the tuned SMC's own score, drawn as a dashed line. Runs of a recipe
+(smc-residual, blend-residual) starts at its base controller's own score, drawn as a dashed line. Runs of a recipe
 share their checkpoint steps, so the median is taken per step, at the runs' median time.
 Recipes trained before the history recorded the wall time (the feedforward PPO, SAC and TD3 on
 direct torque) have no curve.
@@ -56,6 +56,10 @@ def curves(agents: dict[str, Path]) -> dict[str, Any]:
     return out
 
 
+#: the residual designs whose step 0 is a controller, drawn as a dashed line: design → its name
+BASES = {"smc-residual": "the tuned SMC", "blend-residual": "the LQR + SMC blend"}
+
+
 def figure(data: dict[str, Any], path: Path) -> Path:
     plt = pyplot()
     n = len(data)
@@ -69,8 +73,8 @@ def figure(data: dict[str, Any], path: Path) -> Path:
         med = [(t / 60, v) for _, t, v, _ in d["median"]]
         ax.plot(*zip(*med, strict=True), color="tab:blue", lw=2, label="median of the runs")
         first = d["runs"][0][0]
-        if first[0] == 0 and d["design"] == "smc-residual" and first[1] is not None:
-            ax.axhline(first[1], color="k", ls="--", lw=1, label="step 0: the tuned SMC")
+        if first[0] == 0 and d["design"] in BASES and first[1] is not None:
+            ax.axhline(first[1], color="k", ls="--", lw=1, label=f"step 0: {BASES[d['design']]}")
         ax.set_yscale("log")
         ax.set_title(f"{name} ({len(d['runs'])} runs)", fontsize=10)
         ax.set_xlabel("wall time [min] (one core)")

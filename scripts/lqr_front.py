@@ -11,6 +11,11 @@ SMC. Each ``--agents`` recipe (default: every shipped one with several runs) is 
 all its runs. It writes the front as a figure (``--figure``, default docs/images/lqr_front.png):
 RMSE against torque, the LQR designs as a line, the agents as points, and the corner that the
 best learned policy is asked to reach (an RMSE below LQR's at ≤ 1.1× the tuned SMC's torque).
+
+Beside the pure LQRs it scores the blend of each ``--blend-q1`` LQR with the tuned SMC
+(:class:`~baselines.controllers.blend.BlendedController`, σ₀ = ``--blend-scale``): LQR in the
+large, the SMC on its sliding surface, what combining the two controllers reaches without
+learning. ``--blend-q1`` with no value leaves the blends out.
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ from baselines.benchmark.compare import POLICIES
 from baselines.benchmark.evaluation import Episodes, evaluate
 from baselines.benchmark.seeds import parse_seeds
 from baselines.benchmark.statistics import iqm, paired_ratios
+from baselines.controllers.blend import BlendedController
 from baselines.controllers.lqr import DEFAULT_Q, DEFAULT_R, LQRController
 from baselines.reporting import pyplot, save_figure
 from baselines.rl.agents import load_shipped, shipped, shipped_runs
@@ -47,6 +53,11 @@ def lqr_with_q1(q1: float):
     return lambda env: LQRController.for_env(env, Q=Q, R=DEFAULT_R)
 
 
+def blend_with_q1(q1: float, sigma_scale: float):
+    """A builder of the blend of :func:`lqr_with_q1`'s LQR with the tuned SMC, σ₀ = ``sigma_scale``."""
+    return lambda env: BlendedController.for_env(env, q1=q1, sigma_scale=sigma_scale)
+
+
 def ratios(runs: list[Episodes], references: dict[str, list[Episodes]]) -> list[float]:
     """IQM of the paired ratios of every column, over all of ``runs``' episodes."""
     return [iqm(np.concatenate(paired_ratios(runs, references[ref], key)).tolist()) for _, key, ref in RATIOS]
@@ -56,6 +67,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", default="1700000:1700200", help="reset seeds, A:B (B excluded) or a,b,c")
     ap.add_argument("--q1", type=float, nargs="+", default=[30, 50, 100, 150, 200, 300, 500, 1000])
+    ap.add_argument("--blend-q1", type=float, nargs="*", default=[100, 125, 150, 200])
+    ap.add_argument("--blend-scale", type=float, default=1.5, help="σ₀ of the blends")
     ap.add_argument(
         "--agents",
         nargs="*",
@@ -74,6 +87,10 @@ def main(argv: list[str] | None = None) -> int:
     for q1 in args.q1:
         rows[f"lqr, q1 = {q1:g}"] = ratios([evaluate(lqr_with_q1(q1), "tracking", seeds)], references)
     front = list(rows.values())
+    for q1 in args.blend_q1:
+        blend = evaluate(blend_with_q1(q1, args.blend_scale), "tracking", seeds)
+        rows[f"blend, q1 = {q1:g}"] = ratios([blend], references)
+    blends = [rows[f"blend, q1 = {q1:g}"] for q1 in args.blend_q1]
     for recipe in args.agents:
         runs = [
             evaluate(load_shipped(recipe, k), "tracking", seeds) for k in range(len(shipped_runs(shipped()[recipe])))
@@ -82,7 +99,8 @@ def main(argv: list[str] | None = None) -> int:
 
     print(
         f"tracking, {len(seeds)} episodes (seeds {args.seeds}); IQM of paired ratios; "
-        f"the benchmark's LQR is q1 = {DEFAULT_Q[0][0]:g}, R = {DEFAULT_R:g}\n"
+        f"the benchmark's LQR is q1 = {DEFAULT_Q[0][0]:g}, R = {DEFAULT_R:g}; "
+        f"a blend is the LQR of its q1 with the tuned SMC, sigma_scale {args.blend_scale:g}\n"
     )
     print("| policy | " + " | ".join(label for label, _, _ in RATIOS) + " |")
     print("|---|" + "---:|" * len(RATIOS))
@@ -94,6 +112,16 @@ def main(argv: list[str] | None = None) -> int:
     ax.plot([r[1] for r in front], [r[0] for r in front], "o-", color="0.3", label="LQR, q₁ swept (R = 0.01)")
     for q1, r in zip(args.q1, front, strict=True):
         ax.annotate(f"{q1:g}", (r[1], r[0]), textcoords="offset points", xytext=(4, 4), fontsize=8)
+    if blends:
+        ax.plot(
+            [r[1] for r in blends],
+            [r[0] for r in blends],
+            "D--",
+            color="tab:purple",
+            label=f"LQR + SMC blend, σ₀ = {args.blend_scale:g}",
+        )
+        for q1, r in zip(args.blend_q1, blends, strict=True):
+            ax.annotate(f"{q1:g}", (r[1], r[0]), textcoords="offset points", xytext=(4, -10), fontsize=8)
     for recipe in args.agents:
         ax.plot(rows[recipe][1], rows[recipe][0], "s", label=recipe)
     ax.axhline(1.0, color="0.7", lw=0.8)

@@ -160,6 +160,8 @@ def _agent_action(m: dict[str, Any]) -> str:
         return f"feedforward + correction (≤ {num(action.get('residual_torque'))} N·m)"
     if design == "smc-residual":
         return f"tuned SMC + residual (≤ {num(action.get('residual_torque'))} N·m)"
+    if design == "blend-residual":
+        return f"LQR + SMC blend + residual (≤ {num(action.get('residual_torque'))} N·m)"
     return design
 
 

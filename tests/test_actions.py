@@ -1,6 +1,7 @@
-"""Tests of baselines.rl.actions: every design against its formula written out, and the
-``smc-residual`` design's zero action against the tuned SMC, bit for bit, wherever an action is
-turned into the env's (the training wrappers, the agent, a loaded agent, whole episodes)."""
+"""Tests of baselines.rl.actions: every design against its formula written out, and the residual
+designs' zero action against their base controller (``smc-residual``: the tuned SMC,
+``blend-residual``: the LQR + SMC blend), bit for bit, wherever an action is turned into the
+env's (the training wrappers, the agent, a loaded agent, whole episodes)."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ import pytest
 import flexjoint_gym  # noqa: F401 - registers FlexibleJoint-v0
 from baselines.benchmark.conditions import Condition
 from baselines.benchmark.metrics import rollout
+from baselines.controllers.blend import TUNED_BLEND, BlendedController
 from baselines.controllers.smc import TUNED_10MS_GAINS, SlidingModeController
 from baselines.rl import features as feat
 from baselines.rl.actions import ActionDesign, ActionMap
@@ -24,9 +26,22 @@ from flexjoint_gym.params import FlexibleJointParams
 from flexjoint_gym.scenarios import get_scenario
 
 SMC_RESIDUAL = ActionMap("smc-residual", residual_torque=20.0)
+BLEND_RESIDUAL = ActionMap("blend-residual", residual_torque=20.0)
+#: each residual design's action map and its base controller, built from (nominal model, torque scale)
+RESIDUALS = {
+    "smc-residual": (SMC_RESIDUAL, lambda p, limit: SlidingModeController(p, max_torque=limit, **TUNED_10MS_GAINS)),
+    "blend-residual": (BLEND_RESIDUAL, lambda p, limit: BlendedController.with_q1(p, max_torque=limit, **TUNED_BLEND)),
+}
 # a torque limit the SMC reaches in these observations, so that the clip is exercised
 LIMIT = 5.0
 SCENARIO = dataclasses.replace(get_scenario("tracking"), episode_seconds=2.0)
+
+
+def _base_for(design: str, env):
+    """The base controller of ``design`` for the env, as a benchmark builds a controller (its for_env)."""
+    if design == "smc-residual":
+        return SlidingModeController.for_env(env, **TUNED_10MS_GAINS)
+    return BlendedController.for_env(env, **TUNED_BLEND)
 
 
 def _observations(n: int, seed: int = 5) -> np.ndarray:
@@ -109,7 +124,14 @@ def test_action_map_settings_round_trip_and_check():
         ActionMap.from_config({**config, "smc_gains": {**config["smc_gains"], "rho": 25.9}})
     with pytest.raises(ValueError, match="smc_gains"):
         ActionMap.from_config({**am.to_config(), "smc_gains": config["smc_gains"]})
-    with pytest.raises(ValueError, match="'direct', 'feedforward', 'smc-residual'"):
+    blend = BLEND_RESIDUAL.to_config()
+    assert blend["blend"] == {**TUNED_BLEND, "smc_gains": config["smc_gains"]}
+    assert ActionMap.from_config(json.loads(json.dumps(blend))) == BLEND_RESIDUAL
+    with pytest.raises(ValueError, match="blend .* is not this package's"):
+        ActionMap.from_config({**blend, "blend": {**blend["blend"], "sigma_scale": 2.0}})
+    with pytest.raises(ValueError, match="blend"):
+        ActionMap.from_config({**config, "blend": blend["blend"]})
+    with pytest.raises(ValueError, match="'direct', 'feedforward', 'smc-residual', 'blend-residual'"):
         ActionMap("residual")
     with pytest.raises(ValueError, match=r"ActionMap.residual_torque must be > 0.0 and finite, got 0"):
         ActionMap("feedforward", residual_torque=0)
@@ -180,24 +202,27 @@ def _env(max_torque: float = LIMIT) -> gym.Env:
     return gym.make("FlexibleJoint-v0", scenario=SCENARIO, max_torque=max_torque)
 
 
-def test_zero_action_is_the_tuned_smc_in_the_tracker_and_the_agent():
+@pytest.mark.parametrize("design", RESIDUALS)
+def test_zero_action_is_the_base_controller_in_the_tracker_and_the_agent(design):
     """FeatureTracker.act (both training wrappers' bookkeeping) and AgentPolicy.predict send, for
-    a = 0, the float32 bits SlidingModeController.for_env(env, **TUNED_10MS_GAINS).predict does:
+    a = 0, the float32 bits the base controller's predict does (smc-residual:
+    SlidingModeController.for_env(env, **TUNED_10MS_GAINS); blend-residual: BlendedController.for_env(env)):
     on one observation and on a batch, with the torque limit binding on some of them."""
+    am = RESIDUALS[design][0]
     env = _env()
-    smc = SlidingModeController.for_env(env, **TUNED_10MS_GAINS)
+    smc = _base_for(design, env)
     obs = _observations(64).astype(np.float32)  # the env's observations are float32
     want = smc.predict(obs)[0]
     assert np.any(np.abs(want) == 1.0) and np.any(np.abs(want) < 1.0)  # the limit binds, and not everywhere
     base = env.unwrapped
-    tracker = feat.FeatureTracker(64, base.params, base.dt, base.max_torque, action_map=SMC_RESIDUAL)
+    tracker = feat.FeatureTracker(64, base.params, base.dt, base.max_torque, action_map=am)
     tracker.reset(obs)
     np.testing.assert_array_equal(_bits(tracker.act(np.zeros((64, 1), np.float32))), _bits(want))
-    agent = AgentPolicy(ZeroModel(), base.params, base.dt, 100.0, action_map=SMC_RESIDUAL).for_env(env)
+    agent = AgentPolicy(ZeroModel(), base.params, base.dt, 100.0, action_map=am).for_env(env)
     np.testing.assert_array_equal(_bits(agent.predict(obs)[0]), _bits(want))
     for o in obs[:16]:
         np.testing.assert_array_equal(_bits(agent.predict(o)[0]), _bits(smc.predict(o)[0]))
-        one = feat.FeatureTracker(1, base.params, base.dt, base.max_torque, action_map=SMC_RESIDUAL)
+        one = feat.FeatureTracker(1, base.params, base.dt, base.max_torque, action_map=am)
         one.reset(o[None])
         np.testing.assert_array_equal(_bits(one.act(np.zeros((1, 1), np.float32))[0]), _bits(smc.predict(o)[0]))
 
@@ -214,12 +239,13 @@ class RecordActions(gym.Wrapper):
         return self.env.step(action)
 
 
-def test_zero_action_through_feature_wrapper_is_the_tuned_smc_episode():
+@pytest.mark.parametrize("design", RESIDUALS)
+def test_zero_action_through_feature_wrapper_is_the_base_controllers_episode(design):
     """A whole episode under FeatureWrapper with zero actions: every env action and every state is the
-    tuned SMC's episode's, bit for bit (the torque limit binding at the start)."""
+    base controller's episode's, bit for bit (the torque limit binding at the start)."""
     smc_env, env = _env(), RecordActions(_env())
-    smc = SlidingModeController.for_env(smc_env, **TUNED_10MS_GAINS)
-    wrapped = FeatureWrapper(env, action=SMC_RESIDUAL)
+    smc = _base_for(design, smc_env)
+    wrapped = FeatureWrapper(env, action=RESIDUALS[design][0])
     wrapped.reset(seed=1_000_123)
     obs, _ = smc_env.reset(seed=1_000_123)
     done, saturated = False, 0
@@ -235,8 +261,10 @@ def test_zero_action_through_feature_wrapper_is_the_tuned_smc_episode():
     assert saturated > 0 and len(env.actions) == SCENARIO.n_steps
 
 
-def test_zero_action_through_feature_vec_env_is_the_tuned_smc():
-    """FeatureVecEnv (flexjoint train's env) sends, for a = 0, the SMC's batched actions, step after step."""
+@pytest.mark.parametrize("design", RESIDUALS)
+def test_zero_action_through_feature_vec_env_is_the_base_controller(design):
+    """FeatureVecEnv (flexjoint train's env) sends, for a = 0, the base controller's batched actions,
+    step after step."""
     pytest.importorskip("stable_baselines3")
     from stable_baselines3.common.vec_env import VecEnvWrapper
 
@@ -257,8 +285,9 @@ def test_zero_action_through_feature_vec_env_is_the_tuned_smc():
             return (self.obs, *rest)
 
     record = Record(SB3VecEnv(4, scenario=SCENARIO, max_torque=LIMIT))
-    venv = FeatureVecEnv(record, action_map=SMC_RESIDUAL)
-    smc = SlidingModeController(venv.tracker.params, max_torque=LIMIT, **TUNED_10MS_GAINS)
+    am, build = RESIDUALS[design]
+    venv = FeatureVecEnv(record, action_map=am)
+    smc = build(venv.tracker.params, LIMIT)
     venv.seed(1_000_200)
     venv.reset()
     saturated = 0
@@ -296,16 +325,19 @@ def _zero_agent_folder(folder, action_map: ActionMap) -> None:
     (folder / "manifest.json").write_text(json.dumps(manifest))
 
 
-def test_a_loaded_zero_agent_plays_the_tuned_smcs_episodes(tmp_path):
+@pytest.mark.parametrize("design", RESIDUALS)
+def test_a_loaded_zero_agent_plays_the_base_controllers_episodes(tmp_path, design):
     """AgentPolicy.load (manifest + policy.npz) carries the design: a zero actor's episodes, alone and
-    batched, are the tuned SMC's bit for bit; a manifest with other SMC gains is refused."""
+    batched, are the base controller's bit for bit; a manifest with other SMC gains (or another
+    blend) is refused."""
     from baselines.benchmark.batch import rollout_batch
 
-    _zero_agent_folder(tmp_path, SMC_RESIDUAL)
+    am = RESIDUALS[design][0]
+    _zero_agent_folder(tmp_path, am)
     agent = AgentPolicy.load(tmp_path)
-    assert agent.action_map == SMC_RESIDUAL
+    assert agent.action_map == am
     env = _env()
-    smc = SlidingModeController.for_env(env, **TUNED_10MS_GAINS)
+    smc = _base_for(design, env)
     mine, theirs = rollout(env, agent.for_env(env), 1_000_300), rollout(env, smc, 1_000_300)
     assert np.any(np.abs(theirs.torque) == LIMIT)
     for name in ("t", "state", "torque", "reward"):
@@ -316,7 +348,15 @@ def test_a_loaded_zero_agent_plays_the_tuned_smcs_episodes(tmp_path):
         np.testing.assert_array_equal(a.state, b.state)
         np.testing.assert_array_equal(a.torque, b.torque)
     manifest = json.loads((tmp_path / "manifest.json").read_text())
-    manifest["action"]["smc_gains"]["delta"] = 5.77
+    if design == "smc-residual":
+        manifest["action"]["smc_gains"]["delta"] = 5.77
+    else:
+        manifest["action"]["blend"]["smc_gains"]["delta"] = 5.77
     (tmp_path / "manifest.json").write_text(json.dumps(manifest))
-    with pytest.raises(AgentFileError, match="smc_gains"):
+    with pytest.raises(AgentFileError, match="smc_gains" if design == "smc-residual" else "blend"):
+        AgentPolicy.load(tmp_path)
+    manifest["action"] = {**am.to_config(), "blend": {**TUNED_BLEND, "q1": 100.0}}
+    manifest["action"].pop("smc_gains", None)
+    (tmp_path / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(AgentFileError, match="blend"):
         AgentPolicy.load(tmp_path)

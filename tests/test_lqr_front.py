@@ -38,10 +38,12 @@ def test_main_prints_a_row_per_design_and_writes_the_figure(tmp_path, capsys):
     figure = tmp_path / "front.png"
     assert (
         lqr_front.main(
-            ["--seeds", "1700000:1700003", "--q1", "100", "300", "--agents", "ppo-fast", "--figure", str(figure)]
+            ["--seeds", "1700000:1700003", "--q1", "100", "300", "--blend-q1", "125", "--agents", "ppo-fast"]
+            + ["--figure", str(figure)]
         )
         == 0
     )
     out = capsys.readouterr().out
     assert "| lqr, q1 = 100 | 1 |" in out and "| lqr, q1 = 300 |" in out and "| ppo-fast |" in out
+    assert "| blend, q1 = 125 |" in out
     assert figure.stat().st_size > 0

@@ -1,12 +1,13 @@
 """How an agent's action becomes the env's torque: :class:`ActionMap` (numpy only).
 
-==================  ===============================================  ==========================
-design              torque u [N·m]                                   a = 0 is
-==================  ===============================================  ==========================
-``direct``          ``max_torque · a``                               no torque
-``feedforward``     ``u_ff(reference) + residual_torque · c(a)``     the flatness feedforward
-``smc-residual``    ``u_smc(x, reference) + residual_torque · c(a)``  the tuned SMC, bit for bit
-==================  ===============================================  ==========================
+==================  ==================================================  ==========================
+design              torque u [N·m]                                      a = 0 is
+==================  ==================================================  ==========================
+``direct``          ``max_torque · a``                                  no torque
+``feedforward``     ``u_ff(reference) + residual_torque · c(a)``        the flatness feedforward
+``smc-residual``    ``u_smc(x, reference) + residual_torque · c(a)``    the tuned SMC, bit for bit
+``blend-residual``  ``u_blend(x, reference) + residual_torque · c(a)``  the LQR + SMC blend
+==================  ==================================================  ==========================
 
 With ``direct`` (the default) the agent commands the torque itself. With ``feedforward`` it
 commands a correction to the nominal model's flatness feedforward, where u_ff is the torque
@@ -19,6 +20,10 @@ computed from the raw observation): residual policy learning on top of the paper
 controller. A zero action is then exactly what ``SlidingModeController.for_env(env,
 **TUNED_10MS_GAINS).predict(obs)`` sends, to the float32 bit, at the torque limit too, so an
 actor whose weights start at zero (:mod:`baselines.rl.policies`) starts training as the SMC.
+With ``blend-residual`` the base is :class:`~baselines.controllers.blend.BlendedController` with
+:data:`~baselines.controllers.blend.TUNED_BLEND` on the nominal model: an LQR in the large and
+the tuned SMC on its sliding surface, so that the agent corrects a controller that already
+holds both the LQR's transient and the SMC's steady error.
 
 The curve ``c(a) = (1 − expo) a + expo a³`` (``expo`` as on a radio-control transmitter) gives
 fine resolution near zero correction, where the steady state lives, and the full range for the
@@ -41,6 +46,7 @@ from typing import Any
 
 import numpy as np
 
+from baselines.controllers.blend import TUNED_BLEND, BlendedController
 from baselines.controllers.smc import TUNED_10MS_GAINS, SlidingModeController
 from flexjoint_gym import observation as obs_layout
 from flexjoint_gym.enums import ChoiceEnum
@@ -48,7 +54,7 @@ from flexjoint_gym.model import flat_inverse
 from flexjoint_gym.params import FlexibleJointParams
 from flexjoint_gym.validation import check_real
 
-__all__ = ["SMC_GAINS", "ActionDesign", "ActionMap", "smc_torque"]
+__all__ = ["BLEND", "SMC_GAINS", "ActionDesign", "ActionMap", "base_controller", "smc_torque"]
 
 
 class ActionDesign(ChoiceEnum):
@@ -57,30 +63,54 @@ class ActionDesign(ChoiceEnum):
     DIRECT = "direct"  # u = max_torque · a
     FEEDFORWARD = "feedforward"  # u = u_ff(reference) + residual_torque · c(a)
     SMC_RESIDUAL = "smc-residual"  # u = u_smc(x, reference) + residual_torque · c(a), the tuned SMC's u_smc
+    BLEND_RESIDUAL = "blend-residual"  # u = u_blend(x, reference) + residual_torque · c(a), LQR + SMC blend
 
 
 #: the gains of the SMC under ``smc-residual`` (a manifest records them; an agent trained on others is refused)
 SMC_GAINS = TUNED_10MS_GAINS
 
 
+#: the settings of the blend under ``blend-residual`` (a manifest records them with the SMC's gains)
+BLEND = TUNED_BLEND
+
+
 def _gains_config() -> dict[str, Any]:
     return {k: (list(v) if isinstance(v, tuple) else v) for k, v in SMC_GAINS.items()}
 
 
-@functools.lru_cache(maxsize=16)
-def _smc(params: FlexibleJointParams) -> SlidingModeController:
-    return SlidingModeController(params, **SMC_GAINS)
+def _blend_config() -> dict[str, Any]:
+    return {**BLEND, "smc_gains": _gains_config()}
+
+
+def _build_base(design: ActionDesign, params: FlexibleJointParams):
+    if design is ActionDesign.SMC_RESIDUAL:
+        return SlidingModeController(params, **SMC_GAINS)
+    if design is ActionDesign.BLEND_RESIDUAL:
+        return BlendedController.with_q1(params, **BLEND)
+    raise ValueError(f"ActionMap: the {design.value} design has no base controller")
+
+
+_cached_base = functools.lru_cache(maxsize=16)(_build_base)
+
+
+def base_controller(design: ActionDesign, params: FlexibleJointParams):
+    """The controller whose torque a zero action commands under ``smc-residual`` or
+    ``blend-residual``, on the nominal model ``params``."""
+    try:
+        return _cached_base(design, params)
+    except TypeError:  # unhashable (array) parameters: not cached
+        return _build_base(design, params)
+
+
+def _control(ctrl, obs: np.ndarray) -> np.ndarray:
+    x, ref = obs_layout.split(np.asarray(obs, dtype=np.float64).reshape(-1, obs_layout.SIZE))
+    return np.asarray(ctrl.control(x, ref), dtype=np.float64).reshape(-1)
 
 
 def smc_torque(obs: np.ndarray, params: FlexibleJointParams) -> np.ndarray:
     """The tuned SMC's torque u_smc [N·m] ``(N,)`` in raw observations ``(N, 9)`` on the nominal
     model ``params``: what ``SlidingModeController(params, **TUNED_10MS_GAINS).control`` gives."""
-    x, ref = obs_layout.split(np.asarray(obs, dtype=np.float64).reshape(-1, obs_layout.SIZE))
-    try:
-        ctrl = _smc(params)
-    except TypeError:  # unhashable (array) parameters: not cached
-        ctrl = SlidingModeController(params, **SMC_GAINS)
-    return np.asarray(ctrl.control(x, ref), dtype=np.float64).reshape(-1)
+    return _control(base_controller(ActionDesign.SMC_RESIDUAL, params), obs)
 
 
 @dataclass(frozen=True)
@@ -89,9 +119,9 @@ class ActionMap:
 
     Args:
         design: :class:`ActionDesign` (or its value).
-        residual_torque: the torque [N·m] of a full action under ``feedforward`` and
-            ``smc-residual``; ignored under ``direct``, where a full action is the torque scale
-            the agent was trained at.
+        residual_torque: the torque [N·m] of a full action under the residual designs
+            (``feedforward``, ``smc-residual``, ``blend-residual``); ignored under ``direct``,
+            where a full action is the torque scale the agent was trained at.
         expo: the cubic share of the correction curve ``c(a) = (1 − expo) a + expo a³`` under
             the residual designs, in [0, 1): 0 is linear; near 1, small actions command very
             small torques.
@@ -116,7 +146,8 @@ class ActionMap:
 
     Under ``smc-residual``, :meth:`to_config` also records the SMC's gains (``smc_gains``), and
     :meth:`from_config` refuses settings whose gains are not :data:`SMC_GAINS`: an agent trained
-    on top of other gains would act on a controller it never saw.
+    on top of other gains would act on a controller it never saw. Under ``blend-residual`` it
+    records the blend (``blend``: :data:`BLEND` with the SMC's gains), checked the same way.
     """
 
     design: ActionDesign = ActionDesign.DIRECT
@@ -149,11 +180,18 @@ class ActionMap:
             raise ValueError(f"ActionMap: the action settings must be a mapping, got {raw!r}")
         kwargs = dict(raw or {})
         gains = kwargs.pop("smc_gains", None)
+        blend = kwargs.pop("blend", None)
         out = cls(**kwargs)
         if gains is not None and (out.design is not ActionDesign.SMC_RESIDUAL or gains != _gains_config()):
             raise ValueError(
                 f"ActionMap: smc_gains {gains!r} are not this package's {_gains_config()} "
                 f"(TUNED_10MS_GAINS, under design smc-residual only); the agent was trained on another SMC"
+            )
+        if blend is not None and (out.design is not ActionDesign.BLEND_RESIDUAL or blend != _blend_config()):
+            raise ValueError(
+                f"ActionMap: blend {blend!r} is not this package's {_blend_config()} "
+                f"(TUNED_BLEND with TUNED_10MS_GAINS, under design blend-residual only); "
+                f"the agent was trained on another blend"
             )
         return out
 
@@ -162,6 +200,8 @@ class ActionMap:
         out = {**dataclasses.asdict(self), "design": self.design.value}
         if self.design is ActionDesign.SMC_RESIDUAL:
             out["smc_gains"] = _gains_config()
+        elif self.design is ActionDesign.BLEND_RESIDUAL:
+            out["blend"] = _blend_config()
         return out
 
     def penalized(self, rewards: np.ndarray, applied: np.ndarray, previous: np.ndarray) -> np.ndarray:
@@ -213,9 +253,9 @@ class ActionMap:
         return self.smoothing ** (np.asarray(dt, dtype=np.float64) / self.smoothing_period)
 
     def base_torque(self, obs: np.ndarray, params: FlexibleJointParams) -> np.ndarray:
-        """What a zero action commands under a residual design [N·m] ``(N,)``: u_ff or u_smc."""
-        if self.design is ActionDesign.SMC_RESIDUAL:
-            return smc_torque(obs, params)
+        """What a zero action commands under a residual design [N·m] ``(N,)``: u_ff, u_smc or u_blend."""
+        if self.design in (ActionDesign.SMC_RESIDUAL, ActionDesign.BLEND_RESIDUAL):
+            return _control(base_controller(self.design, params), obs)
         if self.design is ActionDesign.FEEDFORWARD:
             return self.feedforward(obs, _coefficients(params))
         raise ValueError("ActionMap.base_torque: the direct design has no base torque")
