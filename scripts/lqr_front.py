@@ -31,7 +31,7 @@ from baselines.benchmark.evaluation import Episodes, evaluate
 from baselines.benchmark.seeds import parse_seeds
 from baselines.benchmark.statistics import iqm, paired_ratios
 from baselines.controllers.blend import BlendedController
-from baselines.controllers.lqr import DEFAULT_Q, DEFAULT_R, LQRController
+from baselines.controllers.lqr import DEFAULT_Q, DEFAULT_R, LQRController, q_with_link_weight
 from baselines.reporting import pyplot, save_figure
 from baselines.rl.agents import load_shipped, shipped, shipped_runs
 
@@ -47,8 +47,7 @@ RATIOS = (
 
 def lqr_with_q1(q1: float):
     """A builder of the LQR whose link-angle weight is ``q1`` (the rest of Q and R as the benchmark's)."""
-    Q = np.array(DEFAULT_Q, dtype=float)
-    Q[0, 0] = q1
+    Q = q_with_link_weight(q1)
 
     return lambda env: LQRController.for_env(env, Q=Q, R=DEFAULT_R)
 

@@ -28,8 +28,8 @@ def _observations(n: int, seed: int = 3) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _parts(params=FlexibleJointParams(), q1=100.0):  # noqa: B008 - frozen, immutable
-    Q = np.array(DEFAULT_Q, dtype=float)
-    Q[0, 0] = q1
+    Q = np.diag([q1, 1.0, 1.0, 0.1])  # DEFAULT_Q with q1 written out
+    assert np.array_equal(np.diag(DEFAULT_Q)[1:], [1.0, 1.0, 0.1])
     return LQRController(params, Q=Q, R=DEFAULT_R), SlidingModeController(params, **TUNED_10MS_GAINS)
 
 
@@ -118,5 +118,5 @@ def test_bad_parts_and_settings_raise(kwargs, error, match):
 
 
 def test_with_q1_checks_q1():
-    with pytest.raises(ValueError, match=r"BlendedController.q1 must be > 0.0"):
+    with pytest.raises(ValueError, match=r"LQRController.q1 must be > 0.0"):
         BlendedController.with_q1(q1=-1.0)

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines.controllers.lqr import DEFAULT_Q, DEFAULT_R, LQRController
+from baselines.controllers.lqr import DEFAULT_R, LQRController, q_with_link_weight
 from baselines.controllers.policy import DEFAULT_MAX_TORQUE, ObservationPolicy
 from baselines.controllers.smc import TUNED_10MS_GAINS, SlidingModeController
 from flexjoint_gym.params import FlexibleJointParams
@@ -88,9 +88,7 @@ class BlendedController(ObservationPolicy):
     ) -> BlendedController:
         """The blend of the LQR whose link-angle weight is ``q1`` (the rest of Q and R the
         benchmark LQR's) with the tuned SMC (:data:`~baselines.controllers.smc.TUNED_10MS_GAINS`)."""
-        Q = np.array(DEFAULT_Q, dtype=float)
-        Q[0, 0] = check_real(cls.__name__, "q1", q1, low=0.0, strict=True)
-        lqr = LQRController(params, Q=Q, R=DEFAULT_R, max_torque=max_torque)
+        lqr = LQRController(params, Q=q_with_link_weight(q1), R=DEFAULT_R, max_torque=max_torque)
         smc = SlidingModeController(params, max_torque=max_torque, **TUNED_10MS_GAINS)
         return cls(lqr, smc, sigma_scale=sigma_scale)
 

@@ -49,7 +49,7 @@ from flexjoint_gym.model import flat_inverse, state_and_reference
 from flexjoint_gym.params import FlexibleJointParams
 from flexjoint_gym.validation import check_array, check_real
 
-__all__ = ["DEFAULT_Q", "DEFAULT_R", "LQRController", "check_weights"]
+__all__ = ["DEFAULT_Q", "DEFAULT_R", "LQRController", "check_weights", "q_with_link_weight"]
 
 #: Default state weight: the link angle dominates (100 per rad²); motor angle and link
 #: velocity 1; motor velocity 0.1. With R = 0.01 the Table 1 closed loop has poles at
@@ -57,6 +57,14 @@ __all__ = ["DEFAULT_Q", "DEFAULT_R", "LQRController", "check_weights"]
 DEFAULT_Q = np.diag([100.0, 1.0, 1.0, 0.1])
 #: Default input weight [1/(N·m)²].
 DEFAULT_R = 0.01
+
+
+def q_with_link_weight(q1: float) -> np.ndarray:
+    """:data:`DEFAULT_Q` with the link-angle weight q₁ [1/rad²] in place of 100 (a faster, costlier
+    transient above it, a gentler one below), for the LQR fronts of ``scripts/lqr_front.py``."""
+    Q = np.array(DEFAULT_Q, dtype=float)
+    Q[0, 0] = check_real("LQRController", "q1", q1, low=0.0, strict=True)
+    return Q
 
 
 def _zoh(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
