@@ -91,6 +91,12 @@ def _lqr(env):
     return LQRController.for_env(env)
 
 
+def _blend(env):
+    from baselines.controllers.blend import TUNED_BLEND, BlendedController
+
+    return BlendedController.for_env(env, **TUNED_BLEND)
+
+
 def _fl(env):
     from baselines.controllers.feedback_linearization import FeedbackLinearizationController
 
@@ -103,6 +109,7 @@ POLICIES: dict[str, Callable] = {
     "smc-tuned": _smc_tuned,
     "lqr": _lqr,
     "feedback-lin": _fl,
+    "lqr-smc-blend": _blend,
 }
 #: The metrics of the summary and the bar charts: field and label (lower is better, but the return).
 METRICS = (
