@@ -116,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
             [r[1] for r in blends],
             [r[0] for r in blends],
             "D--",
-            color="tab:purple",
+            color="tab:cyan",
             label=f"LQR + SMC blend, σ₀ = {args.blend_scale:g}",
         )
         for q1, r in zip(args.blend_q1, blends, strict=True):
