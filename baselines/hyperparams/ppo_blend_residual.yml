@@ -27,6 +27,8 @@
 #     effort 200, size_weight 100                                   0.959  0.853  1.10  1.40
 #    5 N·m, expo 0.5, effort 200                                    0.980  0.905  1.09  1.32   <- this file
 #      size_weight 100: no checkpoint beat step 0 (the blend) on the selection's steady RMSE
+#      effort 300                                                   0.998  0.893  1.09  1.33
+#      effort 400                                                   1.000  0.880  1.09  1.31
 # With 60 N·m and effort 300 to 1000 the runs lost most validation episodes (torque collapse).
 # The correction's authority sets the torque: every design trades RMSE for torque along LQR's own
 # front (docs/rl_on_this_plant.md), and only the smallest keeps the blend's 1.09x while it
