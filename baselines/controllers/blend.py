@@ -11,10 +11,10 @@ so that on the sliding surface (σ = 0, where the SMC holds its small steady err
 SMC's torque exactly, and far from it (|σ| ≫ σ₀, a transient) u tends to LQR's. The weight is
 smooth in the state, so the blend adds no switching of its own.
 
-It is not one of the benchmark's classical policies. It shows what combining the two
-controllers' strengths reaches without learning (``scripts/lqr_front.py``), and it is the zero
-action of the ``blend-residual`` action design (:mod:`baselines.rl.actions`), with
-:data:`TUNED_BLEND`: LQR's link-angle weight q₁ = 125 (the benchmark's LQR has 100, with the
+It shows what combining the two controllers' strengths reaches without learning
+(``scripts/lqr_front.py``). With :data:`TUNED_BLEND` it is the benchmark's classical policy
+``lqr-smc-blend`` and the zero action of the ``blend-residual`` action design
+(:mod:`baselines.rl.actions`): LQR's link-angle weight q₁ = 125 (the benchmark's LQR has 100, with the
 same R = 0.01 and the rest of Q) and σ₀ = 1.5, chosen on validation episodes
 (1,700,000–1,700,199 in ``scripts/lqr_front.py``'s table) as the blend with an RMSE below
 LQR's at no more than 1.1× the tuned SMC's RMS torque, with a margin on both.
@@ -37,6 +37,11 @@ __all__ = ["TUNED_BLEND", "BlendedController"]
 
 #: The blend of ``blend-residual``: LQR with Q = diag(q1, 1, 1, 0.1), R = 0.01, the tuned SMC, σ₀.
 TUNED_BLEND: dict[str, float] = {"q1": 125.0, "sigma_scale": 1.5}
+
+
+def _mix(u_lqr, u_smc, z):
+    """u_lqr + g (u_smc − u_lqr) with g = 1 / (1 + z²), z = σ/σ₀: the blend's law, for floats and arrays alike."""
+    return u_lqr + (1.0 / (1.0 + z * z)) * (u_smc - u_lqr)
 
 
 def _same_model(a, b) -> bool:
@@ -116,10 +121,12 @@ class BlendedController(ObservationPolicy):
 
     def control(self, x: np.ndarray, reference: np.ndarray) -> np.ndarray:
         """u [N·m], unclipped, for x ((4,) or (N, 4)) and reference ((5,) or (N, 5))."""
-        u_lqr = self._lqr.control(x, reference)
-        return u_lqr + self.weight(x, reference) * (self._smc.control(x, reference) - u_lqr)
+        z = self._smc.sliding_variable(x, reference) * self._inv_scale
+        return _mix(self._lqr.control(x, reference), self._smc.control(x, reference), z)
 
     def control_values(self, values: list[float]) -> float:
-        z = float(self._smc.sliding_variable(np.array(values[:4]), np.array(values[4:]))) * self._inv_scale
-        u_lqr = self._lqr.control_values(values)
-        return u_lqr + (self._smc.control_values(values) - u_lqr) / (1.0 + z * z)
+        sigma = self._smc.sliding_variable(np.array(values[:4]), np.array(values[4:]))
+        if np.ndim(sigma) != 0:  # a batched model: the default path says why predict needs a batch
+            return super().control_values(values)
+        z = float(sigma) * self._inv_scale
+        return _mix(self._lqr.control_values(values), self._smc.control_values(values), z)
