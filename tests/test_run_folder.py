@@ -194,7 +194,10 @@ def test_a_kill_during_the_checkpoint_swap_loses_nothing(unfinished):
     assert temporary_files(unfinished) == [] and not (unfinished / "checkpoint.new").exists()
     (unfinished / "checkpoint.new").mkdir()  # a half-written new one: the old one stays
     (unfinished / "checkpoint.new" / "model.zip").write_bytes(b"half")
-    folder.clean()
+    # a kill in the middle of an atomic write inside it leaves a temporary file there too
+    (unfinished / "checkpoint.new" / ".state.xptq8_qh.tmp.json").write_text("{")
+    removed = folder.clean()
+    assert [p.name for p in removed] == ["checkpoint.new"]
     assert not (unfinished / "checkpoint.new").exists() and folder.checkpoint_state()["num_timesteps"] == 2 * ROLLOUT
 
 

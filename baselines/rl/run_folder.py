@@ -172,11 +172,14 @@ class RunFolder:
                         shutil.rmtree(self.checkpoint)
                     candidate.rename(self.checkpoint)
                     break
-        removed = [p for p in (new, old) if p.exists()]
-        removed += [p for p in self.path.rglob(".*.tmp*") if p.is_file()]
-        for p in removed:
-            shutil.rmtree(p) if p.is_dir() else p.unlink()
-        return removed
+        folders = [p for p in (new, old) if p.exists()]
+        # temporary files inside those folders go with them (listing them too would unlink them twice)
+        files = [p for p in self.path.rglob(".*.tmp*") if p.is_file() and not any(f in p.parents for f in folders)]
+        for p in folders:
+            shutil.rmtree(p)
+        for p in files:
+            p.unlink()
+        return folders + files
 
     # -- the manifest and the log of resumptions ---------------------------------------------
     def write_manifest(self, manifest: dict[str, Any]) -> None:
