@@ -29,7 +29,7 @@ from baselines.benchmark.metrics import rollout  # noqa: E402
 from baselines.benchmark.seeds import MANIFEST_VALIDATION_OFFSET, validation_seeds  # noqa: E402
 from baselines.rl import callbacks as cb  # noqa: E402
 from baselines.rl.agents import AgentPolicy, Algo  # noqa: E402
-from baselines.rl.hyperparams import ENV_ID, HYPERPARAMS_DIR, SELECT_BEST, HyperParams, RunError  # noqa: E402
+from baselines.rl.hyperparams import ENV_ID, HYPERPARAMS_DIR, SELECT_BEST, STOP_AT, HyperParams, RunError  # noqa: E402
 from baselines.rl.inference import NumpyActor  # noqa: E402
 from baselines.rl.model import build_model, model_kwargs  # noqa: E402
 from baselines.rl.vec_env import make_training_env  # noqa: E402
@@ -304,6 +304,13 @@ FEATURES = "baselines.rl.wrappers.FeatureWrapper"
         ({"frame_stack": 4}, r"does not support \['frame_stack'\]"),
         ({"learning_rate": "3e-4"}, "learning_rate must be a number or 'lin_<positive number>'"),
         ({"normalize": 3}, "normalize must be true, false"),
+        ({"callback": [{STOP_AT: {"timesteps": 0}}]}, r"StopAt takes one keyword, timesteps, a positive integer"),
+        ({"callback": [{STOP_AT: {"timesteps": 1.5e3}}]}, r"StopAt takes one keyword, .*got \{'timesteps': 1500.0\}"),
+        ({"callback": [{STOP_AT: {"steps": 1000}}]}, r"StopAt takes one keyword, timesteps, .*got \{'steps': 1000\}"),
+        (
+            {"n_timesteps": 2000, "callback": [{STOP_AT: {"timesteps": 2000}}]},
+            r"StopAt.timesteps must be below n_timesteps \(2000\), got 2000",
+        ),
     ],
 )
 def test_blocks_the_zoo_would_refuse_are_refused(change, message):
@@ -641,3 +648,38 @@ def test_control_periods_split_the_copies_each_at_its_own_period():
         make_training_env(HyperParams.parse({**block, "env_kwargs": {"dt": 0.02}}), "tracking", 0)
     with pytest.raises(ValueError, match=r"n_envs must be >= the number of control periods \(2\), got 1"):
         make_training_env(HyperParams.parse({**block, "n_envs": 1}), "tracking", 0)
+
+
+class _Snapshot(cb.BaseCallback):
+    """The policy's parameters at the rollout start of step ``at``."""
+
+    def __init__(self, at: int):
+        super().__init__()
+        self.at, self.state = at, None
+
+    def _on_rollout_start(self) -> None:
+        if self.model.num_timesteps == self.at:
+            self.state = {k: v.clone() for k, v in self.model.policy.state_dict().items()}
+
+    def _on_step(self) -> bool:
+        return True
+
+
+def test_stop_at_ends_the_run_as_the_first_part_of_the_longer_one(tmp_path):
+    """StopAt ends the run on the policy of the first rollout start at or after its timesteps,
+    bit for bit the policy the full-length run of the same seed held there: the learning rate's
+    schedule still spans the full length (a schedule over the shorter run would change every update)."""
+    total, changes = 8 * ROLLOUT, {"learning_rate": "lin_1.0e-3"}
+    snapshot = _Snapshot(4 * ROLLOUT)
+    full = run_tiny(tmp_path, "ppo", total, name="full", changes=changes, callbacks=[snapshot])
+    assert full["timesteps"] == total and snapshot.state is not None
+    stop = {**changes, "callback": [{STOP_AT: {"timesteps": 3 * ROLLOUT + 1}}]}
+    short = run_tiny(tmp_path, "ppo", total, name="short", changes=stop)
+    assert short["timesteps"] == 4 * ROLLOUT + N_ENVS  # the one step collected at that rollout start
+    state = _parameters(tmp_path / "short")
+    assert state.keys() == snapshot.state.keys()
+    for key, value in snapshot.state.items():
+        assert torch.equal(state[key], value), key
+    final = _parameters(tmp_path / "full")
+    assert any(not torch.equal(final[key], value) for key, value in snapshot.state.items())  # it did go on
+    assert HyperParams.parse(tr.load_hyperparams(Algo.PPO, tmp_path / "tiny_ppo.yml")).stop_at == 3 * ROLLOUT + 1

@@ -28,8 +28,13 @@
 #   (flexjoint compare --policies smc-tuned lqr ppo --conditions tracking --seeds 1700000:1700200),
 #   IQM of paired ratios to the tuned SMC over the five runs: steady RMSE 4.64 (with 20 episodes
 #   9.77), RMSE 0.491 (0.497), RMS torque 1.19 (1.24), TV(u)/s 1.62 (1.91); 0 of 1000 episodes
-#   lost track (7); worst run / median steady RMSE 2.08 (1.96). 10.4-12.2 min per run, the
-#   100-episode evaluations included (3,276-3,862 env-steps/s; 10.4 min with the other core idle).
+#   lost track (7); worst run / median steady RMSE 2.08 (1.96);
+# - `StopAt` ends each run at the first rollout start at or after 1.275M steps (1,277,952), while
+#   n_timesteps 2.4e6 still sets the learning rate's schedule: run for 2.4M steps, the five
+#   seeds' SelectBest chose checkpoints at 0.64M-1.22M steps (on validation episodes), so the
+#   second half changed no shipped policy and only cost time (10.4-12.2 min per run then). The
+#   stopped run is the first half of the 2.4M one to the bit (tests/test_train.py), and so are its
+#   selection and weights.
 # Shorter, tried on validation: 1.2e6 steps (the learning rate decaying to 0 there; every
 # shipped run's checkpoint is from before 1.23e6 steps), five runs (flexjoint sweep --seeds 0:5
 # --cpus 1), 4.6-4.9 min each at 4,057-4,383 env-steps/s. On the same 200 episodes per run:
@@ -60,6 +65,7 @@ FlexibleJoint-v0:
     log_std_init: -2.0
   callback:
     - baselines.rl.callbacks.SelectBest: {every: 50000, episodes: 100, metric: e1_rmse_after}
+    - baselines.rl.callbacks.StopAt: {timesteps: 1275000}
   env_wrapper:
     - baselines.rl.wrappers.FeatureWrapper:
         action: {design: feedforward, residual_torque: 20.0, expo: 0.0, smoothing: 0.0, change_weight: 1.0}

@@ -40,7 +40,7 @@ from baselines.rl.hyperparams import Selection
 from baselines.rl.vec_env import FeatureVecEnv
 from flexjoint_gym.validation import check_count
 
-__all__ = ["Checkpoint", "EveryNSteps", "ProgressBar", "SelectBest", "StopOnRequest", "agent_of"]
+__all__ = ["Checkpoint", "EveryNSteps", "ProgressBar", "SelectBest", "StopAt", "StopOnRequest", "agent_of"]
 
 
 class StopOnRequest(BaseCallback):
@@ -52,6 +52,30 @@ class StopOnRequest(BaseCallback):
 
     def _on_step(self) -> bool:
         return not self.requested
+
+
+class StopAt(BaseCallback):
+    """End the training at the first rollout that starts at or after ``timesteps`` steps, while
+    ``n_timesteps`` keeps setting the length of the schedules (``lin_<value>`` learning rates).
+
+    The run then is the first part of the ``n_timesteps`` run of the same seed, to the bit: it
+    ends on the policy of that rollout start (no update on the one step it collects there), the
+    one a :class:`Checkpoint` or :class:`SelectBest` at that rollout start sees. In a file::
+
+        callback:
+          - baselines.rl.callbacks.StopAt: {timesteps: 1275000}
+    """
+
+    def __init__(self, timesteps: int):
+        super().__init__()
+        self.timesteps = check_count(type(self).__name__, "timesteps", timesteps)
+        self.reached = False
+
+    def _on_rollout_start(self) -> None:
+        self.reached = self.model.num_timesteps >= self.timesteps
+
+    def _on_step(self) -> bool:
+        return not self.reached
 
 
 class ProgressBar(BaseCallback):

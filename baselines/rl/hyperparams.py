@@ -17,7 +17,8 @@ key                 meaning (as the zoo reads it)
                     control periods [s]) may come first: each episode runs at one of them
 ``callback``        ``baselines.rl.callbacks.SelectBest`` with ``every``, ``episodes``, ``metric``,
                     ``condition`` and ``limits`` (:class:`Selection`): early stopping on
-                    validation episodes
+                    validation episodes; ``baselines.rl.callbacks.StopAt`` with ``timesteps``:
+                    the run ends there, the schedules still spanning ``n_timesteps``
 ``normalize``       ``VecNormalize``'s keywords, e.g. ``{norm_obs: false, norm_reward: true}``
                     (the algorithm's ``gamma`` is added), ``true`` for both, or absent
 ``policy_kwargs``   a mapping, or the zoo's string ``"dict(activation_fn=nn.Tanh, ...)"``, which
@@ -53,6 +54,7 @@ __all__ = [
     "HYPERPARAMS_DIR",
     "SELECT_BEST",
     "SELECT_METRICS",
+    "STOP_AT",
     "HyperParams",
     "RunError",
     "Selection",
@@ -66,6 +68,7 @@ HYPERPARAMS_DIR = Path(__file__).resolve().parents[1] / "hyperparams"
 FEATURE_WRAPPER = "baselines.rl.wrappers.FeatureWrapper"
 CONTROL_PERIODS = "baselines.rl.wrappers.ControlPeriods"
 SELECT_BEST = "baselines.rl.callbacks.SelectBest"
+STOP_AT = "baselines.rl.callbacks.StopAt"
 #: the metrics ``SelectBest`` can minimize (medians over the validation episodes that did not fail)
 SELECT_METRICS = ("e1_rmse", "e1_rmse_after", "e1_rmse_geomean", "steady_amplitude", "torque_rms", "torque_tv_rate")
 NOISE_TYPES = ("normal", "ornstein-uhlenbeck")
@@ -243,6 +246,7 @@ class HyperParams:
     noise: tuple[str, float] | None
     model: dict[str, Any]
     control_periods: tuple[float, ...] | None = None  # ControlPeriods' periods [s], if the block has it
+    stop_at: int | None = None  # StopAt's timesteps, if the block has it: the run ends there
 
     @classmethod
     def parse(cls, raw: dict[str, Any]) -> HyperParams:
@@ -254,7 +258,10 @@ class HyperParams:
         if bad:
             raise RunError(f"flexjoint train does not support {bad}; train such blocks with rl_zoo3")
         action_map, feature_set, periods = _wrapper(rest.pop("env_wrapper", None))
-        selection, callbacks = _callbacks(rest.pop("callback", None))
+        selection, stop_at, callbacks = _callbacks(rest.pop("callback", None))
+        n_timesteps = int(float(rest.pop("n_timesteps", 100_000)))
+        if stop_at is not None and stop_at >= n_timesteps:
+            raise RunError(f"StopAt.timesteps must be below n_timesteps ({n_timesteps}), got {stop_at}")
         for key in SCHEDULED:
             if key in rest:
                 _check_schedule(key, rest[key])
@@ -263,7 +270,7 @@ class HyperParams:
         return cls(
             raw=json.loads(json.dumps(raw)),
             n_envs=int(rest.pop("n_envs", 1)),
-            n_timesteps=int(float(rest.pop("n_timesteps", 100_000))),
+            n_timesteps=n_timesteps,
             policy=rest.pop("policy", "MlpPolicy"),
             env_kwargs=rest.pop("env_kwargs", {}) or {},
             normalize=_normalize(rest.pop("normalize", False), rest.get("gamma")),
@@ -274,6 +281,7 @@ class HyperParams:
             noise=_noise(rest.pop("noise_type", None), rest.pop("noise_std", None)),
             model=rest,
             control_periods=periods,
+            stop_at=stop_at,
         )
 
 
@@ -311,16 +319,28 @@ def check_periods(periods: Any) -> tuple[float, ...]:
     return tuple(float(p) for p in periods)
 
 
-def _callbacks(value: Any) -> tuple[Selection | None, tuple]:
+def _callbacks(value: Any) -> tuple[Selection | None, int | None, tuple]:
+    """The block's ``SelectBest`` (as a :class:`Selection`), ``StopAt``'s timesteps and the other callbacks."""
     if value is None:
-        return None, ()
-    selection, others = None, []
+        return None, None, ()
+    selection, stop_at, others = None, None, []
     for name, kwargs in _entries("callback", value):
         if name == SELECT_BEST:
             selection = Selection.from_config(kwargs)
+        elif name == STOP_AT:
+            stop_at = _stop_at(kwargs)
         else:
             others.append((name, kwargs))
-    return selection, tuple(others)
+    return selection, stop_at, tuple(others)
+
+
+def _stop_at(kwargs: dict[str, Any]) -> int:
+    value = kwargs.get("timesteps")
+    if set(kwargs) != {"timesteps"} or isinstance(value, bool) or not isinstance(value, int) or value <= 0:
+        raise RunError(
+            f"StopAt takes one keyword, timesteps, a positive integer, e.g. {{timesteps: 1275000}}; got {kwargs!r}"
+        )
+    return value
 
 
 def _normalize(value: Any, gamma: Any) -> dict[str, Any] | None:

@@ -356,7 +356,7 @@ def train(
 def _run(plan: Plan, folder: RunFolder, model: Any, wall_before: float, progress_bar: bool,
          on_checkpoint: Callable[[int, Path], None] | None, extra: list) -> dict[str, Any]:  # fmt: skip
     """Train to the config's timesteps, checkpointing; then the final files and the manifest."""
-    from baselines.rl.callbacks import Checkpoint, ProgressBar, SelectBest, StopOnRequest
+    from baselines.rl.callbacks import Checkpoint, ProgressBar, SelectBest, StopAt, StopOnRequest
 
     cfg, hp, started = plan.cfg, plan.hp, time.time()
 
@@ -380,8 +380,12 @@ def _run(plan: Plan, folder: RunFolder, model: Any, wall_before: float, progress
         )
         callbacks.append(select)
     remaining = cfg.timesteps - int(model.num_timesteps)
-    if progress_bar and _has_progress_bar() and remaining > 0:
-        callbacks.append(ProgressBar(remaining))
+    expected = remaining
+    if hp.stop_at is not None and hp.stop_at < cfg.timesteps:  # not when --timesteps asks for fewer
+        callbacks.append(StopAt(hp.stop_at))
+        expected = min(remaining, hp.stop_at - int(model.num_timesteps))
+    if progress_bar and _has_progress_bar() and expected > 0:
+        callbacks.append(ProgressBar(expected))
     stop = StopOnRequest()
     learn(model, remaining, callbacks, resume=plan.resume, folder=folder, stop=stop)
     checkpoint(model)
