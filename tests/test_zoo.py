@@ -98,14 +98,24 @@ def test_zoo_trains_on_every_hyperparameter_file(tmp_path, conf):
 @pytest.mark.slow
 def test_select_best_runs_in_the_zoo(tmp_path):
     """The SelectBest callback, named in the file, evaluates during a zoo run and leaves the
-    selected parameters in the model the zoo saves."""
+    selected parameters in the model the zoo saves; its StopAt ends the zoo's run too."""
     text = (HYPERPARAMS_DIR / "ppo.yml").read_text()
-    for old, new in ((r"every: 50000, episodes: \d+", "every: 256, episodes: 1"), ("n_envs: 16", "n_envs: 2")):
+    changes = (
+        (r"every: 50000, episodes: \d+", "every: 256, episodes: 1"),
+        ("n_envs: 16", "n_envs: 2"),
+        (r"StopAt: \{timesteps: \d+\}", "StopAt: {timesteps: 1000}"),
+    )
+    for old, new in changes:
         assert re.search(old, text)
         text = re.sub(old, new, text)
     text = text.replace("n_steps: 256", "n_steps: 128").replace("batch_size: 512", "batch_size: 128")
     conf = tmp_path / "small.yml"
     conf.write_text(text)
-    done = zoo(tmp_path, "ppo", conf, 768)
+    done = zoo(tmp_path, "ppo", conf, 2048)
     assert done.returncode == 0, done.stderr[-3000:]
     assert "select_best/" in done.stdout  # the logger groups select_best/value and select_best/failed
+    from stable_baselines3 import PPO
+
+    (saved,) = (tmp_path / "logs" / "ppo").glob("FlexibleJoint-v0_1/FlexibleJoint-v0.zip")
+    # rollouts of 128 steps x 2 copies: the first to start at or after 1000 starts at 1024
+    assert PPO.load(saved, device="cpu").num_timesteps == 1024 + 2
