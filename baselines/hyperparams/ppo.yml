@@ -34,7 +34,9 @@
 #   seeds' SelectBest chose checkpoints at 0.64M-1.22M steps (on validation episodes), so the
 #   second half changed no shipped policy and only cost time (10.4-12.2 min per run then). The
 #   stopped run is the first half of the 2.4M one to the bit (tests/test_train.py), and so are its
-#   selection and weights.
+#   selection and weights: the five shipped runs, retrained with it (flexjoint sweep --algos ppo
+#   --seeds 0:5 --cpus 2), have the same sha256 as before, in 6.1-7.3 min per run at 2,919-3,476
+#   env-steps/s.
 # Shorter, tried on validation: 1.2e6 steps (the learning rate decaying to 0 there; every
 # shipped run's checkpoint is from before 1.23e6 steps), five runs (flexjoint sweep --seeds 0:5
 # --cpus 1), 4.6-4.9 min each at 4,057-4,383 env-steps/s. On the same 200 episodes per run:
