@@ -42,6 +42,11 @@
 # --cpus 1), 4.6-4.9 min each at 4,057-4,383 env-steps/s. On the same 200 episodes per run:
 # steady RMSE / SMC 7.65 (this file: 4.64), RMSE / SMC 0.506 (0.491), RMS torque 1.15 (1.19),
 # TV(u)/s 1.50 (1.62), 0 of 1000 lost; worst run / median steady 3.6 (2.08). Not taken.
+# A finer selection grid, tried on seed 1 (the recipe's worst run, whose selected checkpoint
+# scores 0.00082 rad): SelectBest every 8192 steps (two rollouts) instead of 50000, 158
+# checkpoints through 1.278M steps (flexjoint train --seed 1, 8.7 min). Its best 100-episode
+# median was 0.00097 rad at 1,007,616 steps: no checkpoint on that grid beat the 50k grid's, so
+# the spread is the runs', not the grid's. Not taken.
 # A smaller critic, tried on validation: vf [128, 128], everything else as here, seeds 0 and 1
 # (flexjoint sweep --cpus 2, on a machine where both took 24.3-24.4 min at 1,635-1,646
 # env-steps/s). Their selected checkpoints' median steady RMSE on the 100 SelectBest episodes was
