@@ -683,3 +683,18 @@ def test_stop_at_ends_the_run_as_the_first_part_of_the_longer_one(tmp_path):
     final = _parameters(tmp_path / "full")
     assert any(not torch.equal(final[key], value) for key, value in snapshot.state.items())  # it did go on
     assert HyperParams.parse(tr.load_hyperparams(Algo.PPO, tmp_path / "tiny_ppo.yml")).stop_at == 3 * ROLLOUT + 1
+
+
+def test_a_resumed_run_stops_where_its_stop_at_says(tmp_path, monkeypatch):
+    """Interrupted before its StopAt, a resumed run goes on to the same rollout start and ends there."""
+    total, stop = 8 * ROLLOUT, {"callback": [{STOP_AT: {"timesteps": 3 * ROLLOUT + 1}}]}
+    instrument(monkeypatch, stop_at=2 * ROLLOUT + 10)
+    with pytest.raises(Interrupted):
+        run_tiny(tmp_path, "ppo", total, changes=stop, checkpoint_every=ROLLOUT)
+    run = tmp_path / "run"
+    assert json.loads((run / "checkpoint/state.json").read_text())["num_timesteps"] == 2 * ROLLOUT
+    monkeypatch.undo()
+    seen = instrument(monkeypatch)
+    manifest = tr.train("ppo", out=run, resume=True, progress_bar=False, evaluate_seeds=0)
+    assert manifest["timesteps"] == 4 * ROLLOUT + N_ENVS
+    assert seen["steps"] == 2 * ROLLOUT + N_ENVS
