@@ -35,7 +35,13 @@
 # The failures left under mismatch-40% (11 of 1000 validation episodes, seeds 1,700,000-999, for
 # the run of seed 0) are plants with k at 0.61-0.77 and I at 1.17-1.40 of nominal, which LQR and
 # the tuned SMC lose too. Variants tried against that rate, seed 0, failures in the same 1000
-# episodes: ±30% plants 10, ±40% plants 24, SelectBest on 100 episodes per condition 14.
+# episodes: ±30% plants 10, ±40% plants 24, SelectBest on 100 episodes per condition 14; the
+# blend-residual design in its place (this file with `design: blend-residual, residual_torque: 20.0,
+# expo: 0.9`, 6.2 min) 59, about its base's rate: on those episodes the blend (lqr-smc-blend)
+# loses 58, LQR 42, the tuned SMC 227 and this file's five runs 11, 11, 19, 10 and 11. Every one
+# of those failures is a lost track (steady RMSE above 0.1 rad), none a divergence, and a stiffer
+# loop loses fewer: LQR with q1 = 10, 30, 100, 300, 1000 (scripts/lqr_front.py's designs) loses
+# 82, 62, 42, 33, 24 (one of them diverged at 1000).
 # Use: flexjoint train --algo ppo --hyperparams baselines/hyperparams/ppo_smc_residual_robust.yml --out runs/ppo-robust
 FlexibleJoint-v0:
   n_envs: 16
