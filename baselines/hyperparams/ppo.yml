@@ -42,6 +42,12 @@
 # --cpus 1), 4.6-4.9 min each at 4,057-4,383 env-steps/s. On the same 200 episodes per run:
 # steady RMSE / SMC 7.65 (this file: 4.64), RMSE / SMC 0.506 (0.491), RMS torque 1.15 (1.19),
 # TV(u)/s 1.50 (1.62), 0 of 1000 lost; worst run / median steady 3.6 (2.08). Not taken.
+# With the smc-residual recipes' logarithmic error term (reward log_error 2.0, log_error_scale
+# 5e-5), five runs (flexjoint sweep --seeds 0:5 --cpus 2, 6.8-8.0 min each at 2,650-3,134
+# env-steps/s), on the same 200 validation episodes per run: steady RMSE / SMC 2.41 (this file:
+# 4.64), RMSE / SMC 0.505 (0.491), RMS torque 1.33 (1.19), TV(u)/s 2.25 (1.62), 0 of 1000 lost;
+# worst run / median steady 2.31 (2.09). The rule fixed before looking (spread at most 2, steady
+# no worse, RMSE, torque and TV within 5 %) rejects it: not taken.
 # A finer selection grid, tried on seed 1 (the recipe's worst run, whose selected checkpoint
 # scores 0.00082 rad): SelectBest every 8192 steps (two rollouts) instead of 50000, 158
 # checkpoints through 1.278M steps (flexjoint train --seed 1, 8.7 min). Its best 100-episode
