@@ -16,6 +16,14 @@ Beside the pure LQRs it scores the blend of each ``--blend-q1`` LQR with the tun
 (:class:`~baselines.controllers.blend.BlendedController`, σ₀ = ``--blend-scale``): LQR in the
 large, the SMC on its sliding surface, what combining the two controllers reaches without
 learning. ``--blend-q1`` with no value leaves the blends out.
+
+``--weights A B C`` replaces the other three weights of Q (link velocity, motor angle, motor
+velocity; the benchmark's 1, 1, 0.1) in every design, LQR and blend alike. ``--condition`` runs
+another benchmark condition than ``tracking`` (e.g. ``mismatch-40%``); the last column counts the
+failed episodes (diverged or lost track), which the ratios leave out::
+
+    python scripts/lqr_front.py --condition mismatch-40% --seeds 1700000:1701000 --q1 10 30 100 300 1000 \
+        --blend-q1 --agents --figure /tmp/front.png
 """
 
 from __future__ import annotations
@@ -27,11 +35,13 @@ from pathlib import Path
 import numpy as np
 
 from baselines.benchmark.compare import POLICIES
+from baselines.benchmark.conditions import CONDITIONS
 from baselines.benchmark.evaluation import Episodes, evaluate
 from baselines.benchmark.seeds import parse_seeds
 from baselines.benchmark.statistics import iqm, paired_ratios
 from baselines.controllers.blend import BlendedController
 from baselines.controllers.lqr import DEFAULT_Q, DEFAULT_R, LQRController, q_with_link_weight
+from baselines.controllers.smc import TUNED_10MS_GAINS, SlidingModeController
 from baselines.reporting import pyplot, save_figure
 from baselines.rl.agents import load_shipped, shipped, shipped_runs
 
@@ -45,16 +55,35 @@ RATIOS = (
 )
 
 
-def lqr_with_q1(q1: float):
-    """A builder of the LQR whose link-angle weight is ``q1`` (the rest of Q and R as the benchmark's)."""
+def weights(q1: float, rest: tuple[float, float, float] | None = None) -> np.ndarray:
+    """Q with the link-angle weight ``q1`` and, if given, ``rest`` as its other three diagonal weights."""
     Q = q_with_link_weight(q1)
+    if rest is not None:
+        Q[1, 1], Q[2, 2], Q[3, 3] = rest
+    return Q
+
+
+def lqr_with_q1(q1: float, rest: tuple[float, float, float] | None = None):
+    """A builder of the LQR whose link-angle weight is ``q1`` (the rest of Q, unless ``rest``, and R
+    as the benchmark's)."""
+    Q = weights(q1, rest)
 
     return lambda env: LQRController.for_env(env, Q=Q, R=DEFAULT_R)
 
 
-def blend_with_q1(q1: float, sigma_scale: float):
+def blend_with_q1(q1: float, sigma_scale: float, rest: tuple[float, float, float] | None = None):
     """A builder of the blend of :func:`lqr_with_q1`'s LQR with the tuned SMC, σ₀ = ``sigma_scale``."""
-    return lambda env: BlendedController.for_env(env, q1=q1, sigma_scale=sigma_scale)
+    if rest is None:  # the benchmark's lqr-smc-blend at its settings
+        return lambda env: BlendedController.for_env(env, q1=q1, sigma_scale=sigma_scale)
+
+    def build(env):
+        base = env.unwrapped
+        torque = float(base.max_torque)
+        lqr = LQRController(base.params, Q=weights(q1, rest), R=DEFAULT_R, max_torque=torque)
+        smc = SlidingModeController(base.params, max_torque=torque, **TUNED_10MS_GAINS)
+        return BlendedController(lqr, smc, sigma_scale=sigma_scale)
+
+    return build
 
 
 def ratios(runs: list[Episodes], references: dict[str, list[Episodes]]) -> list[float]:
@@ -69,6 +98,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--blend-q1", type=float, nargs="*", default=[100, 125, 150, 200])
     ap.add_argument("--blend-scale", type=float, default=1.5, help="σ₀ of the blends")
     ap.add_argument(
+        "--weights",
+        type=float,
+        nargs=3,
+        default=None,
+        metavar=("Q2", "Q3", "Q4"),
+        help="Q's link-velocity, motor-angle and motor-velocity weights (default: the benchmark's 1, 1, 0.1)",
+    )
+    ap.add_argument("--condition", default="tracking", choices=list(CONDITIONS), help="the benchmark condition")
+    ap.add_argument(
         "--agents",
         nargs="*",
         default=None,
@@ -81,30 +119,37 @@ def main(argv: list[str] | None = None) -> int:
     if args.agents is None:
         args.agents = [name for name, folder in shipped().items() if len(shipped_runs(folder)) > 1]
 
-    references = {name: [evaluate(POLICIES[name], "tracking", seeds)] for name in ("lqr", "smc-tuned")}
+    cond, rest = args.condition, None if args.weights is None else tuple(args.weights)
+    references = {name: [evaluate(POLICIES[name], cond, seeds)] for name in ("lqr", "smc-tuned")}
     rows: dict[str, list[float]] = {}
+    failed: dict[str, str] = {}
+
+    def add(name: str, runs: list[Episodes]) -> None:
+        rows[name] = ratios(runs, references)
+        failed[name] = f"{sum(r.n_failed for r in runs)} / {sum(len(r) for r in runs)}"
+
     for q1 in args.q1:
-        rows[f"lqr, q1 = {q1:g}"] = ratios([evaluate(lqr_with_q1(q1), "tracking", seeds)], references)
+        add(f"lqr, q1 = {q1:g}", [evaluate(lqr_with_q1(q1, rest), cond, seeds)])
     front = list(rows.values())
     for q1 in args.blend_q1:
-        blend = evaluate(blend_with_q1(q1, args.blend_scale), "tracking", seeds)
-        rows[f"blend, q1 = {q1:g}"] = ratios([blend], references)
+        add(f"blend, q1 = {q1:g}", [evaluate(blend_with_q1(q1, args.blend_scale, rest), cond, seeds)])
     blends = [rows[f"blend, q1 = {q1:g}"] for q1 in args.blend_q1]
     for recipe in args.agents:
-        runs = [
-            evaluate(load_shipped(recipe, k), "tracking", seeds) for k in range(len(shipped_runs(shipped()[recipe])))
-        ]
-        rows[recipe] = ratios(runs, references)
+        add(
+            recipe,
+            [evaluate(load_shipped(recipe, k), cond, seeds) for k in range(len(shipped_runs(shipped()[recipe])))],
+        )
 
+    shape = "" if rest is None else f"; Q's other weights {', '.join(f'{w:g}' for w in rest)} in every design"
     print(
-        f"tracking, {len(seeds)} episodes (seeds {args.seeds}); IQM of paired ratios; "
-        f"the benchmark's LQR is q1 = {DEFAULT_Q[0][0]:g}, R = {DEFAULT_R:g}; "
-        f"a blend is the LQR of its q1 with the tuned SMC, sigma_scale {args.blend_scale:g}\n"
+        f"{cond}, {len(seeds)} episodes (seeds {args.seeds}); IQM of paired ratios over the episodes that "
+        f"neither policy failed; the benchmark's LQR is q1 = {DEFAULT_Q[0][0]:g}, R = {DEFAULT_R:g}; "
+        f"a blend is the LQR of its q1 with the tuned SMC, sigma_scale {args.blend_scale:g}{shape}\n"
     )
-    print("| policy | " + " | ".join(label for label, _, _ in RATIOS) + " |")
-    print("|---|" + "---:|" * len(RATIOS))
+    print("| policy | " + " | ".join(label for label, _, _ in RATIOS) + " | failed |")
+    print("|---|" + "---:|" * (len(RATIOS) + 1))
     for name, values in rows.items():
-        print(f"| {name} | " + " | ".join(f"{v:.3g}" for v in values) + " |")
+        print(f"| {name} | " + " | ".join(f"{v:.3g}" for v in values) + f" | {failed[name]} |")
 
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(8.6, 4.4))

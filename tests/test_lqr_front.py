@@ -47,3 +47,24 @@ def test_main_prints_a_row_per_design_and_writes_the_figure(tmp_path, capsys):
     assert "| lqr, q1 = 100 | 1 |" in out and "| lqr, q1 = 300 |" in out and "| ppo-fast |" in out
     assert "| blend, q1 = 125 |" in out
     assert figure.stat().st_size > 0
+
+
+def test_the_benchmarks_other_weights_give_the_same_designs_bit_for_bit():
+    rest = tuple(float(DEFAULT_Q[i, i]) for i in (1, 2, 3))
+    assert (lqr_front.weights(100.0, rest) == DEFAULT_Q).all()
+    assert lqr_front.weights(125.0, (0.1, 2.0, 0.01)).diagonal().tolist() == [125.0, 0.1, 2.0, 0.01]
+    given = evaluate(lqr_front.blend_with_q1(125.0, 1.5, rest), "tracking", SEEDS)
+    default = evaluate(POLICIES["lqr-smc-blend"], "tracking", SEEDS)
+    assert [e.metrics for e in given] == [e.metrics for e in default]
+    other = evaluate(lqr_front.blend_with_q1(125.0, 1.5, (0.1, 1.0, 0.1)), "tracking", SEEDS)
+    assert [e.metrics for e in other] != [e.metrics for e in default]
+
+
+def test_main_counts_the_failures_of_another_condition(tmp_path, capsys):
+    argv = ["--seeds", "1700000:1700004", "--q1", "100", "--blend-q1", "125", "--agents", "--weights", "1", "1", "0.1"]
+    assert lqr_front.main(argv + ["--condition", "mismatch-40%", "--figure", str(tmp_path / "f.png")]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("mismatch-40%, 4 episodes") and "Q's other weights 1, 1, 0.1 in every design" in out
+    lqr = evaluate(POLICIES["lqr"], "mismatch-40%", [1_700_000 + i for i in range(4)])
+    (row,) = [line for line in out.splitlines() if line.startswith("| lqr, q1 = 100 |")]
+    assert row.startswith("| lqr, q1 = 100 | 1 | ") and row.endswith(f" | {lqr.n_failed} / 4 |")
