@@ -41,7 +41,8 @@
 # loses 58, LQR 42, the tuned SMC 227 and this file's five runs 11, 11, 19, 10 and 11. Every one
 # of those failures is a lost track (steady RMSE above 0.1 rad), none a divergence, and a stiffer
 # loop loses fewer: LQR with q1 = 10, 30, 100, 300, 1000 (scripts/lqr_front.py's designs) loses
-# 82, 62, 42, 33, 24 (one of them diverged at 1000).
+# 82, 62, 42, 33, 25 (one of the 25 diverged; python scripts/lqr_front.py --condition mismatch-40%
+# --seeds 1700000:1701000 --q1 10 30 100 300 1000 --blend-q1 125 --agents).
 # Use: flexjoint train --algo ppo --hyperparams baselines/hyperparams/ppo_smc_residual_robust.yml --out runs/ppo-robust
 FlexibleJoint-v0:
   n_envs: 16
