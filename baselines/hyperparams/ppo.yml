@@ -15,8 +15,8 @@
 # - observations are already scaled features (baselines/rl/features.py): no observation
 #   normalization, only the reward's (`normalize`);
 # - the agent commands a correction to the nominal model's flatness feedforward, not the
-#   torque (the wrapper's `action`): 20 N·m at full action, linear, with a small penalty (weight 1) on the
-#   change of the correction instead of the env's effort and action-change terms (which
+#   torque (the wrapper's `action`): 20 N·m at full action, linear, with penalties on the
+#   change and the size of the correction instead of the env's effort and action-change terms (which
 #   would penalize the feedforward too). Commanding the torque directly, PPO learned to bang
 #   between the limits (5.5x the SMC's RMS torque);
 # - the reward weighs the absolute error as much as the squared one (precision near zero)
@@ -34,20 +34,28 @@
 #   seeds' SelectBest chose checkpoints at 0.64M-1.22M steps (on validation episodes), so the
 #   second half changed no shipped policy and only cost time (10.4-12.2 min per run then). The
 #   stopped run is the first half of the 2.4M one to the bit (tests/test_train.py), and so are its
-#   selection and weights: the five shipped runs, retrained with it (flexjoint sweep --algos ppo
-#   --seeds 0:5 --cpus 2), have the same sha256 as before, in 6.1-7.3 min per run at 2,919-3,476
-#   env-steps/s.
-# Shorter, tried on validation: 1.2e6 steps (the learning rate decaying to 0 there; every
+#   selection and weights: the five runs of the recipe without the next item's changes, retrained
+#   with it (flexjoint sweep --algos ppo --seeds 0:5 --cpus 2), kept their sha256, in 6.1-7.3 min
+#   per run at 2,919-3,476 env-steps/s;
+# - the reward's logarithmic error term (log_error 2 at 50 µrad, as the smc-residual recipes) and
+#   their penalties on the correction (change_weight 3 instead of 1, size_weight 20). Chosen on
+#   validation: five runs of each (flexjoint sweep --algos ppo --seeds 0:5 --cpus 2), 200
+#   validation episodes per run (seeds 1,700,000-199), IQM of paired ratios to the tuned SMC. The
+#   rule, fixed before looking: worst run / median steady RMSE at most 2, the steady RMSE no worse,
+#   and RMSE, torque and TV within 5 % of the recipe without the changes:
+#
+#     recipe                                     steady  RMSE   torque  TV(u)/s  spread  min per run
+#     without them (the runs shipped before)     4.64    0.491  1.19    1.62     2.09    6.1-7.3
+#     + the log term                             2.41    0.505  1.33    2.25     2.31    6.8-8.0
+#     + the log term + the penalties (this file) 2.18    0.505  1.15    1.41     1.74    5.7-8.6
+#
+#   0 of 1000 episodes lost in each. The shipped runs are this file's five (2,467-3,710 env-steps/s).
+# Tried before the log term and the penalties, each against the recipe without them:
+# Shorter, on validation: 1.2e6 steps (the learning rate decaying to 0 there; every
 # shipped run's checkpoint is from before 1.23e6 steps), five runs (flexjoint sweep --seeds 0:5
 # --cpus 1), 4.6-4.9 min each at 4,057-4,383 env-steps/s. On the same 200 episodes per run:
-# steady RMSE / SMC 7.65 (this file: 4.64), RMSE / SMC 0.506 (0.491), RMS torque 1.15 (1.19),
+# steady RMSE / SMC 7.65 (then: 4.64), RMSE / SMC 0.506 (0.491), RMS torque 1.15 (1.19),
 # TV(u)/s 1.50 (1.62), 0 of 1000 lost; worst run / median steady 3.6 (2.08). Not taken.
-# With the smc-residual recipes' logarithmic error term (reward log_error 2.0, log_error_scale
-# 5e-5), five runs (flexjoint sweep --seeds 0:5 --cpus 2, 6.8-8.0 min each at 2,650-3,134
-# env-steps/s), on the same 200 validation episodes per run: steady RMSE / SMC 2.41 (this file:
-# 4.64), RMSE / SMC 0.505 (0.491), RMS torque 1.33 (1.19), TV(u)/s 2.25 (1.62), 0 of 1000 lost;
-# worst run / median steady 2.31 (2.09). The rule fixed before looking (spread at most 2, steady
-# no worse, RMSE, torque and TV within 5 %) rejects it: not taken.
 # A finer selection grid, tried on seed 1 (the recipe's worst run, whose selected checkpoint
 # scores 0.00082 rad): SelectBest every 8192 steps (two rollouts) instead of 50000, 158
 # checkpoints through 1.278M steps (flexjoint train --seed 1, 8.7 min). Its best 100-episode
@@ -56,7 +64,7 @@
 # A smaller critic, tried on validation: vf [128, 128], everything else as here, seeds 0 and 1
 # (flexjoint sweep --cpus 2, on a machine where both took 24.3-24.4 min at 1,635-1,646
 # env-steps/s). Their selected checkpoints' median steady RMSE on the 100 SelectBest episodes was
-# 0.00116 and 0.00192 rad, where this file's five runs selected 0.00030-0.00082. Stopped after
+# 0.00116 and 0.00192 rad, where that recipe's five runs selected 0.00030-0.00082. Stopped after
 # those two and not taken.
 FlexibleJoint-v0:
   n_envs: 16
@@ -81,7 +89,7 @@ FlexibleJoint-v0:
     - baselines.rl.callbacks.StopAt: {timesteps: 1275000}
   env_wrapper:
     - baselines.rl.wrappers.FeatureWrapper:
-        action: {design: feedforward, residual_torque: 20.0, expo: 0.0, smoothing: 0.0, change_weight: 1.0}
+        action: {design: feedforward, residual_torque: 20.0, expo: 0.0, smoothing: 0.0, change_weight: 3.0, size_weight: 20.0}
         features: {integral: true}
   env_kwargs:
-    reward_weights: {error: 100.0, abs_error: 100.0, velocity_error: 10.0, effort: 0.0, action_change: 0.0, error_clip: 1.0}
+    reward_weights: {error: 100.0, abs_error: 100.0, log_error: 2.0, log_error_scale: 5.0e-5, velocity_error: 10.0, effort: 0.0, action_change: 0.0, error_clip: 1.0}
