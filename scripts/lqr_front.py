@@ -41,7 +41,6 @@ from baselines.benchmark.seeds import parse_seeds
 from baselines.benchmark.statistics import iqm, paired_ratios
 from baselines.controllers.blend import BlendedController
 from baselines.controllers.lqr import DEFAULT_Q, DEFAULT_R, LQRController, q_with_link_weight
-from baselines.controllers.smc import TUNED_10MS_GAINS, SlidingModeController
 from baselines.reporting import pyplot, save_figure
 from baselines.rl.agents import load_shipped, shipped, shipped_runs
 
@@ -73,17 +72,8 @@ def lqr_with_q1(q1: float, rest: tuple[float, float, float] | None = None):
 
 def blend_with_q1(q1: float, sigma_scale: float, rest: tuple[float, float, float] | None = None):
     """A builder of the blend of :func:`lqr_with_q1`'s LQR with the tuned SMC, σ₀ = ``sigma_scale``."""
-    if rest is None:  # the benchmark's lqr-smc-blend at its settings
-        return lambda env: BlendedController.for_env(env, q1=q1, sigma_scale=sigma_scale)
-
-    def build(env):
-        base = env.unwrapped
-        torque = float(base.max_torque)
-        lqr = LQRController(base.params, Q=weights(q1, rest), R=DEFAULT_R, max_torque=torque)
-        smc = SlidingModeController(base.params, max_torque=torque, **TUNED_10MS_GAINS)
-        return BlendedController(lqr, smc, sigma_scale=sigma_scale)
-
-    return build
+    lqr = lqr_with_q1(q1, rest)
+    return lambda env: BlendedController.with_lqr(lqr(env), sigma_scale)
 
 
 def ratios(runs: list[Episodes], references: dict[str, list[Episodes]]) -> list[float]:

@@ -120,3 +120,16 @@ def test_bad_parts_and_settings_raise(kwargs, error, match):
 def test_with_q1_checks_q1():
     with pytest.raises(ValueError, match=r"LQRController.q1 must be > 0.0"):
         BlendedController.with_q1(q1=-1.0)
+
+
+def test_with_lqr_pairs_a_built_lqr_with_the_tuned_smc_on_its_model():
+    params = FlexibleJointParams(k=80.0)
+    lqr = LQRController(params, Q=np.diag([125.0, 0.1, 1.0, 0.1]), max_torque=40.0)
+    smc = SlidingModeController(params, max_torque=40.0, **TUNED_10MS_GAINS)
+    x, ref = _observations(8)
+    built = BlendedController.with_lqr(lqr, sigma_scale=0.5)
+    assert built.max_torque == 40.0 and built.sigma_scale == 0.5
+    want = BlendedController(lqr, smc, sigma_scale=0.5).control(x, ref)
+    np.testing.assert_array_equal(built.control(x, ref), want)
+    with pytest.raises(TypeError, match=r"BlendedController.lqr must be a LQRController"):
+        BlendedController.with_lqr(smc)

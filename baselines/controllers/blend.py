@@ -94,7 +94,14 @@ class BlendedController(ObservationPolicy):
         """The blend of the LQR whose link-angle weight is ``q1`` (the rest of Q and R the
         benchmark LQR's) with the tuned SMC (:data:`~baselines.controllers.smc.TUNED_10MS_GAINS`)."""
         lqr = LQRController(params, Q=q_with_link_weight(q1), R=DEFAULT_R, max_torque=max_torque)
-        smc = SlidingModeController(params, max_torque=max_torque, **TUNED_10MS_GAINS)
+        return cls.with_lqr(lqr, sigma_scale)
+
+    @classmethod
+    def with_lqr(cls, lqr: LQRController, sigma_scale: float = TUNED_BLEND["sigma_scale"]) -> BlendedController:
+        """The blend of a built ``lqr`` with the tuned SMC (:data:`~baselines.controllers.smc.TUNED_10MS_GAINS`)
+        on the LQR's model and torque scale (e.g. an LQR of other weights, ``scripts/lqr_front.py --weights``)."""
+        lqr = check_instance(cls.__name__, "lqr", lqr, LQRController)
+        smc = SlidingModeController(lqr.params, max_torque=lqr.max_torque, **TUNED_10MS_GAINS)
         return cls(lqr, smc, sigma_scale=sigma_scale)
 
     @classmethod
