@@ -1,24 +1,46 @@
 # An rl-zoo3 hyperparameter file (baselines/rl/hyperparams.py explains the keys), run by either of
 #   flexjoint train --algo ALGO --hyperparams FILE --out runs/NAME
 #   python -m rl_zoo3.train --algo ALGO --env FlexibleJoint-v0 --gym-packages flexjoint_gym -conf FILE
-# SAC on FlexibleJoint-v0, in the style of rl-baselines3-zoo's hyperparams/sac.yml.
+# SAC commanding the torque directly (ActionMap "direct", a 2 x 128 MLP actor): the recipe of the
+# shipped `sac` agent and the default of `flexjoint train --algo sac`. It is the `direct` entry of
+# the recipe matrix (tests/test_zoo.py), so there is no separate sac_direct.yml.
 # Starting point: the zoo's Pendulum-v1 block (n_timesteps 2e4, learning_rate 1e-3, defaults
 # otherwise). Changed for this plant: gamma 0.99 (100 steps of 10 ms per second of horizon),
-# a longer run, [128, 128] networks (twice the gradient steps per second of [256, 256] on
-# one CPU thread), and the reward of baselines/hyperparams/ppo.yml with a 10x heavier
-# action-change weight (100), which brought its torque and chattering to the SMC's level.
+# [128, 128] networks (twice the gradient steps per second of [256, 256] on one CPU thread), and
+# the reward of the first ppo.yml with a 10x heavier action-change weight (100), which brought
+# the torque and chattering to the SMC's level.
+# Throughput for five seeds within 10 min per run: 8 copies of the env and one gradient step per
+# vector step (one per 8 env-steps), about 800 env-steps/s with two runs side by side, so 4e5
+# steps (5e4 gradient steps) take about 8.5 min. SelectBest keeps the checkpoint, every 4e4
+# steps, with the fewest failed validation episodes, then the lowest median e1_rmse_geomean.
+# The single run shipped before (n_envs 1, a gradient step per env-step, 1.5e5 steps, no
+# selection) took 16.8 min at 149 env-steps/s. On the selection's 20 validation episodes (seeds
+# 1,000,000-019) it lost 1 at a median e1_rmse_geomean of 0.044 rad; this file's block with 20
+# selection episodes, seed 0, reached 2 failed at 0.050 (2.4e5 steps, 5 min) and 0 failed at
+# 0.053 (4.8e5), the failures moving between 0 and 4 from checkpoint to checkpoint, hence 50
+# selection episodes here. The tuned SMC scores 0.0021 there: pure RL with an MLP is far from it.
+# Tried before, seed 0: with ppo_direct_linear.yml's pure-RL design (a linear zero-start actor,
+# its reward with effort 1 and action-change 10, SelectBest on 100 episodes) and
+# sac_smc_residual.yml's throughput settings, it lost all 100 validation episodes at every
+# checkpoint through 80k steps (20k apart, 285 s of training), where PPO needs 266k-532k steps to
+# leave the zero start. With this file's MLP actor, 4 copies, 2 gradient steps per step, gamma
+# 0.995, ppo_direct_linear.yml's reward with action-change 100 and SelectBest on 100 episodes, it
+# lost 93 to 100 of the 100 validation episodes at every checkpoint through 100k steps (5 min).
+# Use: flexjoint train --algo sac --out runs/sac
 FlexibleJoint-v0:
-  n_envs: 1
-  n_timesteps: !!float 3.0e5
+  n_envs: 8
+  n_timesteps: !!float 4.0e5
   policy: MlpPolicy
   learning_rate: 1.0e-3
-  buffer_size: 300000
+  buffer_size: 400000
   batch_size: 256
   learning_starts: 5000
   gamma: 0.99
   tau: 0.005
   train_freq: 1
   gradient_steps: 1
+  callback:
+    - baselines.rl.callbacks.SelectBest: {every: 40000, episodes: 50, metric: e1_rmse_geomean}
   env_wrapper:
     - baselines.rl.wrappers.FeatureWrapper:
         action: {design: direct}
