@@ -16,15 +16,24 @@ from baselines.rl.hyperparams import HYPERPARAMS_DIR, HyperParams, load_hyperpar
 FILES = sorted(HYPERPARAMS_DIR.glob("*.yml"))
 ALGOS = ("ppo", "sac", "td3")
 DESIGNS = ("direct", "feedforward", "smc_residual")
+#: The design of each algorithm's default file, <algo>.yml (the shipped agent of that name): it
+#: is that design's recipe, and no <algo>_<design>.yml repeats it.
+DEFAULT_DESIGN = {"ppo": "feedforward", "sac": "direct", "td3": "direct"}
+
+
+def recipe(algo: str, design: str) -> str:
+    return f"{algo}.yml" if DEFAULT_DESIGN[algo] == design else f"{algo}_{design}.yml"
 
 
 def test_every_algorithm_has_a_recipe_on_every_design():
-    names = {f.stem for f in FILES}
-    missing = [f"{a}_{d}.yml" for a in ALGOS for d in DESIGNS if f"{a}_{d}" not in names]
+    names = {f.name for f in FILES}
+    missing = [recipe(a, d) for a in ALGOS for d in DESIGNS if recipe(a, d) not in names]
     assert not missing
+    repeated = [f"{a}_{d}.yml" for a, d in DEFAULT_DESIGN.items() if f"{a}_{d}.yml" in names]
+    assert not repeated, f"{repeated} repeat the default files {list(DEFAULT_DESIGN)}"
     for algo in ALGOS:
         for design in DESIGNS:
-            hp = HyperParams.parse(load_hyperparams(algo, HYPERPARAMS_DIR / f"{algo}_{design}.yml"))
+            hp = HyperParams.parse(load_hyperparams(algo, HYPERPARAMS_DIR / recipe(algo, design)))
             assert hp.action_map.design.value == design.replace("_", "-")
     robust = HyperParams.parse(load_hyperparams("ppo", HYPERPARAMS_DIR / "ppo_smc_residual_robust.yml"))
     # it trains on mismatched plants (the parameters the benchmark's mismatch conditions draw)
