@@ -6,9 +6,12 @@ Each run's ``SelectBest`` history (``manifest["selection"]["history"]``: step, m
 selection metric on its validation episodes, failed episodes, seconds of training) is one thin
 line; the recipe's median over its runs at each checkpoint is the thick one. A zero-start recipe
 (smc-residual, blend-residual) starts at its base controller's own score, drawn as a dashed line. Runs of a recipe
-share their checkpoint steps, so the median is taken per step, at the runs' median time.
-Recipes trained before the history recorded the wall time (the feedforward PPO, SAC and TD3 on
-direct torque) have no curve.
+share their checkpoint steps, so the median is taken per step, at the runs' median time, with
+the median number of failed validation episodes beside it. A checkpoint's value is the median
+over the episodes that did not fail; where the median run lost some, the thick line is marked
+with a cross, and a recipe whose runs keep losing episodes gets their count as a dotted red line
+on a second axis.
+A recipe whose runs' histories hold no wall time has no curve.
 """
 
 from __future__ import annotations
@@ -34,20 +37,28 @@ def curves(agents: dict[str, Path]) -> dict[str, Any]:
         histories = [m.get("selection", {}).get("history", []) for m in runs]
         if not histories or not all(h and len(h[0]) >= 4 for h in histories):
             continue
-        by_step: dict[int, list[tuple[float, float]]] = {}
+        by_step: dict[int, list[tuple[float, float | None, int]]] = {}
         for h in histories:
             for step, value, failed, seconds, *_ in h:
-                if value is not None and not failed:
-                    by_step.setdefault(step, []).append((seconds, value))
-        median = [
-            [step, statistics.median(s for s, _ in pts), statistics.median(v for _, v in pts), len(pts)]
-            for step, pts in sorted(by_step.items())
-        ]
+                by_step.setdefault(step, []).append((seconds, value, failed))
+        median = []
+        for step, pts in sorted(by_step.items()):
+            values = [v for _, v, _ in pts if v is not None]  # None: the checkpoint lost every episode
+            median.append(
+                [
+                    step,
+                    statistics.median(t for t, _, _ in pts),
+                    statistics.median(values) if values else None,
+                    len(values),
+                    statistics.median(f for _, _, f in pts),
+                ]
+            )
         sel = runs[0]["selection"]
         out[name] = {
             "metric": sel["metric"],
             "runs": histories,
-            "median": median,  # step, median seconds, median value, runs counted
+            # step, median seconds, median value (of the runs with one), those runs, median failed
+            "median": median,
             "wall_seconds": [m["wall_seconds"] for m in runs],
             "env_steps_per_second": [m["env_steps_per_second"] for m in runs],
             "timesteps": runs[0]["timesteps"],
@@ -68,10 +79,18 @@ def figure(data: dict[str, Any], path: Path) -> Path:
     fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False)
     for ax, (name, d) in zip(axes.flat, data.items(), strict=False):
         for h in d["runs"]:
-            pts = [(t / 60, v) for _, v, f, t, *_ in h if v is not None and not f]
+            pts = [(t / 60, v) for _, v, f, t, *_ in h if v is not None]
             ax.plot(*zip(*pts, strict=True), color="tab:blue", lw=0.6, alpha=0.5)
-        med = [(t / 60, v) for _, t, v, _ in d["median"]]
+        med = [(t / 60, v) for _, t, v, *_ in d["median"] if v is not None]
         ax.plot(*zip(*med, strict=True), color="tab:blue", lw=2, label="median of the runs")
+        lost = [(t / 60, v) for _, t, v, _, f in d["median"] if f and v is not None]
+        if lost:
+            ax.plot(*zip(*lost, strict=True), "x", color="tab:red", ms=5, label="median run lost episodes")
+        if sum(f > 0 for *_, f in d["median"]) > 2:  # more than a start: the failures are the curve too
+            twin = ax.twinx()
+            twin.plot([t / 60 for _, t, *_ in d["median"]], [f for *_, f in d["median"]], color="tab:red", lw=1, ls=":")
+            twin.set_ylabel("failed validation episodes (median run)", color="tab:red", fontsize=8)
+            twin.set_ylim(bottom=0)
         first = d["runs"][0][0]
         if first[0] == 0 and d["design"] in BASES and first[1] is not None:
             ax.axhline(first[1], color="k", ls="--", lw=1, label=f"step 0: {BASES[d['design']]}")
@@ -98,7 +117,7 @@ def main() -> int:
     write_json(args.json, data)
     figure(data, args.image)
     for name, d in data.items():
-        last = d["median"][-1]
+        last = [row for row in d["median"] if row[2] is not None][-1]  # the end; the selected checkpoint may be earlier
         print(
             f"{name}: {len(d['runs'])} runs, {d['timesteps']:,} steps, wall "
             f"{min(d['wall_seconds']) / 60:.1f}–{max(d['wall_seconds']) / 60:.1f} min, "

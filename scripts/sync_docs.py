@@ -364,12 +364,17 @@ def robust_scorecard(summary: dict[str, Any]) -> str:
     return _table(header, rows, "|---|" + "---:|" * (len(header) - 1))
 
 
+def _failed(row: list) -> str:
+    """A median curve's point: its median number of failed validation episodes, if any."""
+    return f" ({row[4]:g} failed)" if row[4] else ""
+
+
 def learning_curves(data: dict[str, Any]) -> str:
     """Per recipe with a timed history: steps, wall time and throughput per run, and its validation curve."""
     rows = []
     for name, d in data.items():
-        med = d["median"]
-        start, end = med[0], min(med, key=lambda r: r[2])
+        med = [r for r in d["median"] if r[2] is not None]  # step, seconds, value, runs, failed
+        start, end = med[0], min(med, key=lambda r: (r[4], r[2]))  # the fewest failed, then the lowest value
         w = d["wall_seconds"]
         rows.append(
             [
@@ -380,7 +385,7 @@ def learning_curves(data: dict[str, Any]) -> str:
                 f"{min(w) / 60:.1f}–{max(w) / 60:.1f} min",
                 f"{statistics.median(d['env_steps_per_second']):,.0f}",
                 d["metric"],
-                f"{num(start[2])} → {num(end[2])} at {end[1] / 60:.1f} min",
+                f"{num(start[2])}{_failed(start)} → {num(end[2])}{_failed(end)} at {end[1] / 60:.1f} min",
             ]
         )
     header = [
@@ -391,7 +396,7 @@ def learning_curves(data: dict[str, Any]) -> str:
         "wall time per run",
         "env-steps/s (median)",
         "selection metric",
-        "validation median: step 0 → best",
+        "validation median: first scored → best",
     ]
     return _table(header, rows, "|---|---|---:|---:|---:|---:|---|---|")
 

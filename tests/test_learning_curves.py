@@ -17,13 +17,15 @@ _spec.loader.exec_module(learning_curves)
 
 def test_each_timed_recipe_is_its_runs_histories_and_their_median_per_step():
     data = learning_curves.curves(shipped())
-    assert {"ppo", "ppo-smc-residual"} <= set(data) and "sac" not in data  # the direct SAC's run has no wall clock
+    assert set(data) == set(shipped())  # every shipped recipe has a timed selection history
     for name, d in data.items():
         manifests = [json.loads((run / "manifest.json").read_text()) for run in shipped_runs(SHIPPED_DIR / name)]
         assert d["runs"] == [m["selection"]["history"] for m in manifests]
         assert d["wall_seconds"] == [m["wall_seconds"] for m in manifests]
-        for step, seconds, value, n in d["median"]:
-            points = [(t, v) for m in manifests for s, v, f, t, *_ in m["selection"]["history"] if s == step and not f]
-            assert n == len(points) and value == statistics.median(v for _, v in points)
-            assert seconds == statistics.median(t for t, _ in points)
+        for step, seconds, value, n, failed in d["median"]:
+            points = [(t, v, f) for m in manifests for s, v, f, t, *_ in m["selection"]["history"] if s == step]
+            values = [v for _, v, _ in points if v is not None]  # a checkpoint that lost every episode has none
+            assert n == len(values) and value == (statistics.median(values) if values else None)
+            assert seconds == statistics.median(t for t, _, _ in points)
+            assert failed == statistics.median(f for _, _, f in points)
         assert [row[0] for row in d["median"]] == sorted(row[0] for row in d["median"])
