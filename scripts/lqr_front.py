@@ -9,8 +9,9 @@ runs each design on nominal ``tracking``, and prints IQM of per-episode paired r
 benchmark does: RMSE e1 / the benchmark's LQR, RMS torque, TV(u)/s and steady RMSE / the tuned
 SMC. Each ``--agents`` recipe (default: every shipped one with several runs) is one point over
 all its runs. It writes the front as a figure (``--figure``, default docs/images/lqr_front.png):
-RMSE against torque, the LQR designs as a line, the agents as points, and the corner that the
-best learned policy is asked to reach (an RMSE below LQR's at ≤ 1.1× the tuned SMC's torque).
+RMSE against torque, the LQR designs as a line, the agents as points (one outside the designs'
+region is named in the legend with its point), and the corner that the best learned policy is
+asked to reach (an RMSE below LQR's at ≤ 1.1× the tuned SMC's torque).
 
 Beside the pure LQRs it scores the blend of each ``--blend-q1`` LQR with the tuned SMC
 (:class:`~baselines.controllers.blend.BlendedController`, σ₀ = ``--blend-scale``): LQR in the
@@ -156,8 +157,16 @@ def main(argv: list[str] | None = None) -> int:
         )
         for q1, r in zip(args.blend_q1, blends, strict=True):
             ax.annotate(f"{q1:g}", (r[1], r[0]), textcoords="offset points", xytext=(4, -10), fontsize=8)
+    # the view is the controllers' region; a recipe outside it is named with its point
+    designs = front + blends
+    x0, x1 = min(r[1] for r in designs) - 0.05, max(r[1] for r in designs) + 0.15
+    y0, y1 = min(r[0] for r in designs) - 0.1, max(r[0] for r in designs) + 0.1
     for recipe in args.agents:
-        ax.plot(rows[recipe][1], rows[recipe][0], "s", label=recipe)
+        y, x = rows[recipe][0], rows[recipe][1]
+        inside = x0 <= x <= x1 and y0 <= y <= y1
+        ax.plot(x, y, "s", label=recipe if inside else f"{recipe}: off the plot at ({x:.2f}, {y:.2f})")
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
     ax.axhline(1.0, color="0.7", lw=0.8)
     ax.axvline(1.1, color="0.7", lw=0.8)
     ax.fill_between(
@@ -170,7 +179,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     ax.set_xlabel("RMS torque / tuned SMC")
     ax.set_ylabel("RMSE e1 / LQR (q₁ = 100)")
-    ax.set_title(f"Nominal tracking, {len(seeds)} validation episodes")
+    ax.set_title(f"{cond}, {len(seeds)} validation episodes")
     ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
     fig.tight_layout()
     save_figure(fig, args.figure)
