@@ -8,7 +8,8 @@ line; the recipe's median over its runs at each checkpoint is the thick one. A z
 (smc-residual, blend-residual) starts at its base controller's own score, drawn as a dashed line. Runs of a recipe
 share their checkpoint steps, so the median is taken per step, at the runs' median time, with
 the median number of failed validation episodes beside it. A checkpoint's value is the median
-over the episodes that did not fail; where the median run lost some, the thick line is marked
+over the episodes that did not fail (a checkpoint that lost every one has none, and counts as
+the worst in the median over runs); where the median run lost some, the thick line is marked
 with a cross, and a recipe whose runs keep losing episodes gets their count as a dotted red line
 on a second axis.
 A recipe whose runs' histories hold no wall time has no curve.
@@ -17,6 +18,7 @@ A recipe whose runs' histories hold no wall time has no curve.
 from __future__ import annotations
 
 import argparse
+import math
 import statistics
 import sys
 from pathlib import Path
@@ -43,13 +45,14 @@ def curves(agents: dict[str, Path]) -> dict[str, Any]:
                 by_step.setdefault(step, []).append((seconds, value, failed))
         median = []
         for step, pts in sorted(by_step.items()):
-            values = [v for _, v, _ in pts if v is not None]  # None: the checkpoint lost every episode
+            # a run whose checkpoint lost every episode (no value) counts as the worst one
+            value = statistics.median(math.inf if v is None else v for _, v, _ in pts)
             median.append(
                 [
                     step,
                     statistics.median(t for t, _, _ in pts),
-                    statistics.median(values) if values else None,
-                    len(values),
+                    None if math.isinf(value) else value,
+                    sum(v is not None for _, v, _ in pts),
                     statistics.median(f for _, _, f in pts),
                 ]
             )
@@ -57,7 +60,7 @@ def curves(agents: dict[str, Path]) -> dict[str, Any]:
         out[name] = {
             "metric": sel["metric"],
             "runs": histories,
-            # step, median seconds, median value (of the runs with one), those runs, median failed
+            # step, median seconds, median value (None if the median run has none), runs with one, median failed
             "median": median,
             "wall_seconds": [m["wall_seconds"] for m in runs],
             "env_steps_per_second": [m["env_steps_per_second"] for m in runs],

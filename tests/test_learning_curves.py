@@ -24,8 +24,14 @@ def test_each_timed_recipe_is_its_runs_histories_and_their_median_per_step():
         assert d["wall_seconds"] == [m["wall_seconds"] for m in manifests]
         for step, seconds, value, n, failed in d["median"]:
             points = [(t, v, f) for m in manifests for s, v, f, t, *_ in m["selection"]["history"] if s == step]
-            values = [v for _, v, _ in points if v is not None]  # a checkpoint that lost every episode has none
-            assert n == len(values) and value == (statistics.median(values) if values else None)
+            values = sorted(v for _, v, _ in points if v is not None)  # a checkpoint that lost every episode has none
+            assert n == len(values)
+            if 2 * len(values) <= len(points):  # the median run, or one of the two middle ones, has none
+                assert value is None
+            else:  # those without a value rank last, so the median is the values' own middle element(s)
+                k = len(points)
+                middle = values[(k - 1) // 2 : k // 2 + 1]
+                assert value == statistics.median(middle)
             assert seconds == statistics.median(t for t, _, _ in points)
             assert failed == statistics.median(f for _, _, f in points)
         assert [row[0] for row in d["median"]] == sorted(row[0] for row in d["median"])
