@@ -82,6 +82,20 @@ def ratios(runs: list[Episodes], references: dict[str, list[Episodes]]) -> list[
     return [iqm(np.concatenate(paired_ratios(runs, references[ref], key)).tolist()) for _, key, ref in RATIOS]
 
 
+def view(designs: list[list[float]]) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The figure's (torque, RMSE) limits: the controllers' designs (rows of :func:`ratios`) with a margin."""
+    x = [r[1] for r in designs]
+    y = [r[0] for r in designs]
+    return (min(x) - 0.05, max(x) + 0.15), (min(y) - 0.1, max(y) + 0.1)
+
+
+def point_label(recipe: str, row: list[float], box: tuple[tuple[float, float], tuple[float, float]]) -> str:
+    """A recipe's legend entry: its name, and its point if that lies outside the figure's ``box``."""
+    (x0, x1), (y0, y1) = box
+    y, x = row[0], row[1]
+    return recipe if x0 <= x <= x1 and y0 <= y <= y1 else f"{recipe}: off the plot at ({x:.2f}, {y:.2f})"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", default="1700000:1700200", help="reset seeds, A:B (B excluded) or a,b,c")
@@ -157,14 +171,9 @@ def main(argv: list[str] | None = None) -> int:
         )
         for q1, r in zip(args.blend_q1, blends, strict=True):
             ax.annotate(f"{q1:g}", (r[1], r[0]), textcoords="offset points", xytext=(4, -10), fontsize=8)
-    # the view is the controllers' region; a recipe outside it is named with its point
-    designs = front + blends
-    x0, x1 = min(r[1] for r in designs) - 0.05, max(r[1] for r in designs) + 0.15
-    y0, y1 = min(r[0] for r in designs) - 0.1, max(r[0] for r in designs) + 0.1
+    (x0, x1), (y0, y1) = box = view(front + blends)
     for recipe in args.agents:
-        y, x = rows[recipe][0], rows[recipe][1]
-        inside = x0 <= x <= x1 and y0 <= y <= y1
-        ax.plot(x, y, "s", label=recipe if inside else f"{recipe}: off the plot at ({x:.2f}, {y:.2f})")
+        ax.plot(rows[recipe][1], rows[recipe][0], "s", label=point_label(recipe, rows[recipe], box))
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
     ax.axhline(1.0, color="0.7", lw=0.8)

@@ -68,3 +68,12 @@ def test_main_counts_the_failures_of_another_condition(tmp_path, capsys):
     lqr = evaluate(POLICIES["lqr"], "mismatch-40%", [1_700_000 + i for i in range(4)])
     (row,) = [line for line in out.splitlines() if line.startswith("| lqr, q1 = 100 |")]
     assert row.startswith("| lqr, q1 = 100 | 1 | ") and row.endswith(f" | {lqr.n_failed} / 4 |")
+
+
+def test_the_view_holds_the_designs_and_names_a_recipe_outside_it():
+    designs = [[1.27, 1.05, 1.05, 21.8], [1.0, 1.08, 1.12, 13.5], [0.714, 1.26, 1.53, 4.78]]
+    (x0, x1), (y0, y1) = box = lqr_front.view(designs)
+    assert all(x0 < r[1] < x1 and y0 < r[0] < y1 for r in designs)
+    assert lqr_front.point_label("ppo-fast", [1.08, 1.23, 1.87, 1.1], box) == "ppo-fast"
+    assert lqr_front.point_label("td3", [2.38, 3.59, 54.1, 391], box) == "td3: off the plot at (3.59, 2.38)"
+    assert lqr_front.point_label("low", [0.5, 1.1, 1.0, 1.0], box) == "low: off the plot at (1.10, 0.50)"
