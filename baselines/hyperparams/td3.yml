@@ -19,7 +19,7 @@
 # (8.4 min), at a median e1_rmse_geomean of 0.051 rad (the tuned SMC: 0.0021), the failures
 # moving between 3 and 14 from checkpoint to checkpoint, hence 50 selection episodes here.
 # Next to try: a 50 N·m torque range (env_kwargs max_torque 50, as sac.yml). With it, seed 0
-# lost 3 to 6 of the 50 selection episodes from 2.8e5 steps on (9 to 24 at 100 N·m) and none of
+# lost 3 to 6 of the 50 selection episodes from 2.8e5 steps on (9 to 43 at 100 N·m) and none of
 # its 20 manifest episodes (6 at 100 N·m), in 8.5 min; not yet trained over five seeds.
 # Tried before, seed 0: with ppo_direct_linear.yml's pure-RL design (a linear zero-start actor,
 # its reward with effort 1 and action-change 10, SelectBest on 100 episodes), td3_smc_residual.yml's
