@@ -19,12 +19,15 @@
 # selection episodes, seed 0, reached 2 failed at 0.050 (2.4e5 steps, 5 min) and 0 failed at
 # 0.053 (4.8e5), the failures moving between 0 and 4 from checkpoint to checkpoint, hence 50
 # selection episodes here. The tuned SMC scores 0.0021 there: pure RL with an MLP is far from it.
-# A 50 N·m torque range (env_kwargs max_torque 50, as ppo_direct_linear.yml): the five runs of
-# the 100 N·m range lost 11, 34, 26, 0 and 5 of 100 benchmark episodes, 49 of the 76 by
-# divergence. With 50 N·m, seed 0 lost 0 or 1 of the 50 selection episodes at every checkpoint
-# from 1.6e5 steps on (3 to 11 at 100 N·m), and none of its 20 manifest episodes (3). Adopted
-# by the rule set before the five runs: fewer failed episodes than the 100 N·m runs' 22 of 150 on
-# the sweep's validation episodes (30 per run, seeds 1,700,000-029), at an IQM RMSE within 5%.
+# Tried, not taken: a 50 N·m torque range (env_kwargs max_torque 50, as ppo_direct_linear.yml).
+# The five runs of this file's 100 N·m range lost 11, 34, 26, 0 and 5 of 100 benchmark episodes,
+# 49 of the 76 by divergence. With 50 N·m, seed 0 lost 0 or 1 of the 50 selection episodes at
+# every checkpoint from 1.6e5 steps on (3 to 11 at 100 N·m). The rule, set before its five runs
+# (flexjoint sweep --algos sac --seeds 0:5, 8.3-9.1 min per run): fewer failed episodes than the
+# 100 N·m runs' 22 of 150 on the sweep's validation episodes (30 per run, seeds 1,700,000-029), at
+# an IQM RMSE within 5% of theirs. The 50 N·m runs lost 4 of 150, but at an IQM RMSE of 0.0607 rad
+# against 0.0546 (1.11x; both over the episodes that did not fail), so the rule kept 100 N·m. It
+# is the lead to follow: it trades a little transient for far fewer lost episodes.
 # Tried before, seed 0: with ppo_direct_linear.yml's pure-RL design (a linear zero-start actor,
 # its reward with effort 1 and action-change 10, SelectBest on 100 episodes) and
 # sac_smc_residual.yml's throughput settings, it lost all 100 validation episodes at every
@@ -54,5 +57,4 @@ FlexibleJoint-v0:
   policy_kwargs:
     net_arch: [128, 128]
   env_kwargs:
-    max_torque: 50.0
     reward_weights: {error: 100.0, abs_error: 10.0, velocity_error: 0.1, effort: 1.0, action_change: 100.0, error_clip: 1.0}
