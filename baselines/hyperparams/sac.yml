@@ -10,8 +10,9 @@
 # the reward of the first ppo.yml with a 10x heavier action-change weight (100), which brought
 # the torque and chattering to the SMC's level.
 # Throughput for five seeds within 10 min per run: 8 copies of the env and one gradient step per
-# vector step (one per 8 env-steps), about 800 env-steps/s with two runs side by side, so 4e5
-# steps (5e4 gradient steps) take about 8.5 min. SelectBest keeps the checkpoint, every 4e4
+# vector step (one per 8 env-steps). The five shipped runs, two side by side, ran at 679-777
+# env-steps/s, so 4e5 steps (5e4 gradient steps) took 8.6-9.8 min (their manifests;
+# python scripts/learning_curves.py). SelectBest keeps the checkpoint, every 4e4
 # steps, with the fewest failed validation episodes, then the lowest median e1_rmse_geomean.
 # The single run shipped before (n_envs 1, a gradient step per env-step, 1.5e5 steps, no
 # selection) took 16.8 min at 149 env-steps/s. On the selection's 20 validation episodes (seeds

@@ -9,8 +9,9 @@
 # net_arch [400, 300]). Changed for this plant: gamma 0.99 and the reward of the first ppo.yml
 # with an action-change weight of 10.
 # Throughput for five seeds within 10 min per run: 8 copies of the env, one gradient step per
-# vector step (one per 8 env-steps) and [128, 128] networks instead of [400, 300], about 1200
-# env-steps/s with two runs side by side, so 6e5 steps take about 8.5 min. SelectBest keeps the
+# vector step (one per 8 env-steps) and [128, 128] networks instead of [400, 300]. The five
+# shipped runs, two side by side, ran at 1,020-1,192 env-steps/s, so 6e5 steps took 8.4-9.8 min
+# (their manifests; python scripts/learning_curves.py). SelectBest keeps the
 # checkpoint, every 4e4 steps, with the fewest failed validation episodes, then the lowest
 # median e1_rmse_geomean.
 # The single run shipped before (n_envs 1, [400, 300], 1e5 steps, no selection) took 23.7 min at
