@@ -29,6 +29,11 @@
 # an IQM RMSE within 5% of theirs. The 50 N·m runs lost 4 of 150, but at an IQM RMSE of 0.0607 rad
 # against 0.0546 (1.11x; both over the episodes that did not fail), so the rule kept 100 N·m. It
 # is the lead to follow: it trades a little transient for far fewer lost episodes.
+# The rule for the 50 N·m range over five runs (set before they ran): on validation episodes
+# not used before, nominal tracking, seeds 1,800,000-199 (200 per run, 1,000 per recipe; flexjoint
+# compare --conditions tracking --seeds 1800000:1800200), 50 N·m replaces 100 N·m if it loses
+# fewer episodes and its median e1 RMSE over all 1,000, a failed episode counting as the worst,
+# is no higher. A failure counts as the worst RMSE, so the rule weighs both at once.
 # Tried before, seed 0: with ppo_direct_linear.yml's pure-RL design (a linear zero-start actor,
 # its reward with effort 1 and action-change 10, SelectBest on 100 episodes) and
 # sac_smc_residual.yml's throughput settings, it lost all 100 validation episodes at every

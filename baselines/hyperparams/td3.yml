@@ -22,6 +22,11 @@
 # Next to try: a 50 N·m torque range (env_kwargs max_torque 50, as sac.yml). With it, seed 0
 # lost 3 to 6 of the 50 selection episodes from 2.8e5 steps on (9 to 43 at 100 N·m) and none of
 # its 20 manifest episodes (6 at 100 N·m), in 8.5 min; not yet trained over five seeds.
+# The rule for the 50 N·m range over five runs (set before they ran): on validation episodes
+# not used before, nominal tracking, seeds 1,800,000-199 (200 per run, 1,000 per recipe; flexjoint
+# compare --conditions tracking --seeds 1800000:1800200), 50 N·m replaces 100 N·m if it loses
+# fewer episodes and its median e1 RMSE over all 1,000, a failed episode counting as the worst,
+# is no higher. A failure counts as the worst RMSE, so the rule weighs both at once.
 # Tried before, seed 0: with ppo_direct_linear.yml's pure-RL design (a linear zero-start actor,
 # its reward with effort 1 and action-change 10, SelectBest on 100 episodes), td3_smc_residual.yml's
 # throughput settings and an action noise of 0.15, it lost 84 to 100 of the 100 validation
