@@ -120,12 +120,13 @@ def main() -> int:
     write_json(args.json, data)
     figure(data, args.image)
     for name, d in data.items():
-        last = [row for row in d["median"] if row[2] is not None][-1]  # the end; the selected checkpoint may be earlier
+        scored = [row for row in d["median"] if row[2] is not None]
+        # the end; the selected checkpoint may be earlier
+        end = f"{scored[-1][2]:.3g} at {scored[-1][1] / 60:.1f} min" if scored else "never scored"
         print(
             f"{name}: {len(d['runs'])} runs, {d['timesteps']:,} steps, wall "
             f"{min(d['wall_seconds']) / 60:.1f}–{max(d['wall_seconds']) / 60:.1f} min, "
-            f"{statistics.median(d['env_steps_per_second']):,.0f} env-steps/s; median {d['metric']} "
-            f"{last[2]:.3g} at {last[1] / 60:.1f} min"
+            f"{statistics.median(d['env_steps_per_second']):,.0f} env-steps/s; median {d['metric']} {end}"
         )
     print(f"wrote {args.json} and {args.image}")
     return 0

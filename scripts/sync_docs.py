@@ -374,7 +374,11 @@ def learning_curves(data: dict[str, Any]) -> str:
     rows = []
     for name, d in data.items():
         med = [r for r in d["median"] if r[2] is not None]  # step, seconds, value, runs, failed
-        start, end = med[0], min(med, key=lambda r: (r[4], r[2]))  # the fewest failed, then the lowest value
+        if med:
+            start, end = med[0], min(med, key=lambda r: (r[4], r[2]))  # the fewest failed, then the lowest value
+            curve = f"{num(start[2])}{_failed(start)} → {num(end[2])}{_failed(end)} at {end[1] / 60:.1f} min"
+        else:
+            curve = "never scored: the median run lost every validation episode at every checkpoint"
         w = d["wall_seconds"]
         rows.append(
             [
@@ -385,7 +389,7 @@ def learning_curves(data: dict[str, Any]) -> str:
                 f"{min(w) / 60:.1f}–{max(w) / 60:.1f} min",
                 f"{statistics.median(d['env_steps_per_second']):,.0f}",
                 d["metric"],
-                f"{num(start[2])}{_failed(start)} → {num(end[2])}{_failed(end)} at {end[1] / 60:.1f} min",
+                curve,
             ]
         )
     header = [

@@ -59,6 +59,20 @@ def test_a_stale_block_is_found(tmp_path):
         sync_docs.render("r.md#c", tmp_path)
 
 
+def test_the_recipe_table_names_a_recipe_that_never_scored():
+    """A recipe whose median run lost every validation episode at every checkpoint gets a row that
+    says so; one that scored gets its first scored and its best checkpoint."""
+    recipe = {"design": "direct", "runs": [[], []], "timesteps": 1000, "wall_seconds": [60.0, 120.0]}
+    recipe |= {"env_steps_per_second": [10.0, 20.0], "metric": "e1_rmse_geomean"}
+    never = recipe | {"median": [[500, 30.0, None, 0, 50], [1000, 60.0, None, 1, 50]]}
+    scored = recipe | {"median": [[500, 30.0, None, 0, 50], [1000, 60.0, 0.25, 2, 3], [1500, 90.0, 0.5, 2, 0]]}
+    table = sync_docs.learning_curves({"never": never, "scored": scored})
+    rows = {line.split("|")[1].strip(): line for line in table.splitlines()[2:]}
+    assert "never scored" in rows["never"] and "1.0–2.0 min" in rows["never"]
+    # the best is the fewest failed (0 at 1500 steps, 1.5 min), not the lowest value (0.25 with 3 failed)
+    assert "never scored" not in rows["scored"] and rows["scored"].rstrip(" |").endswith("at 1.5 min")
+
+
 def _links(text: str) -> list[str]:
     return [t for t in re.findall(r"\]\(([^)\s]+)\)", _prose(text)) if not re.match(r"[a-z]+:|#", t)]
 
