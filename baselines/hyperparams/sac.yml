@@ -23,17 +23,21 @@
 # Tried, not taken: a 50 N·m torque range (env_kwargs max_torque 50, as ppo_direct_linear.yml).
 # The five runs of this file's 100 N·m range lost 11, 34, 26, 0 and 5 of 100 benchmark episodes,
 # 49 of the 76 by divergence. With 50 N·m, seed 0 lost 0 or 1 of the 50 selection episodes at
-# every checkpoint from 1.6e5 steps on (3 to 11 at 100 N·m). The rule, set before its five runs
-# (flexjoint sweep --algos sac --seeds 0:5, 8.3-9.1 min per run): fewer failed episodes than the
-# 100 N·m runs' 22 of 150 on the sweep's validation episodes (30 per run, seeds 1,700,000-029), at
-# an IQM RMSE within 5% of theirs. The 50 N·m runs lost 4 of 150, but at an IQM RMSE of 0.0607 rad
-# against 0.0546 (1.11x; both over the episodes that did not fail), so the rule kept 100 N·m. It
-# is the lead to follow: it trades a little transient for far fewer lost episodes.
-# The rule for the 50 N·m range over five runs (set before they ran): on validation episodes
-# not used before, nominal tracking, seeds 1,800,000-199 (200 per run, 1,000 per recipe; flexjoint
-# compare --conditions tracking --seeds 1800000:1800200), 50 N·m replaces 100 N·m if it loses
-# fewer episodes and its median e1 RMSE over all 1,000, a failed episode counting as the worst,
-# is no higher. A failure counts as the worst RMSE, so the rule weighs both at once.
+# every checkpoint from 1.6e5 steps on (3 to 11 at 100 N·m). Its five runs (flexjoint sweep
+# --algos sac --hyperparams FILE --seeds 0:5 --cpus 2, FILE this file with max_torque 50; 9.0-11.3
+# min per run) were judged twice, each time by a rule set before the runs:
+#  1. On the sweep's validation episodes (30 per run, seeds 1,700,000-029): fewer failed than the
+#     100 N·m runs' 22 of 150, at an IQM RMSE within 5% of theirs. 4 of 150 failed, but at an IQM
+#     RMSE of 0.0607 rad against 0.0546 (1.11x; over the episodes that did not fail): not taken.
+#  2. That bound left out the 100 N·m runs' hardest episodes, so the second rule weighs both at
+#     once: on validation episodes not used before (seeds 1,800,000-199, 1,000 per recipe;
+#     flexjoint compare --conditions tracking --seeds 1800000:1800200), fewer failed and a median
+#     e1 RMSE over all 1,000, a failed episode counting as the worst, no higher. 29 failed against
+#     109 (per run 0, 4, 17, 3, 5 against 16, 53, 36, 0, 4), but at a median of 0.0561 rad against
+#     0.0555 (1.01x): not taken. Over the episodes that did not fail, its IQM RMSE is 0.0566
+#     against 0.0517, RMS torque 8.35 against 7.17 N·m and TV(u)/s 77 against 91 N·m/s.
+# The second rule moved td3.yml to 50 N·m. Here it is the lead still: far fewer lost episodes for
+# a slightly slower transient.
 # Tried before, seed 0: with ppo_direct_linear.yml's pure-RL design (a linear zero-start actor,
 # its reward with effort 1 and action-change 10, SelectBest on 100 episodes) and
 # sac_smc_residual.yml's throughput settings, it lost all 100 validation episodes at every
