@@ -37,7 +37,13 @@
 #     0.0555 (1.01x): not taken. Over the episodes that did not fail, its IQM RMSE is 0.0566
 #     against 0.0517, RMS torque 8.35 against 7.17 N·m and TV(u)/s 77 against 91 N·m/s.
 # The second rule moved td3.yml to 50 N·m. Here it is the lead still: far fewer lost episodes for
-# a slightly slower transient.
+# a slightly slower transient. A probe of the next step: 50 N·m with the effort and action-change
+# weights quartered (0.25 and 25, the same penalty per N·m, as ppo_direct_linear.yml did), seeds
+# 0 and 1 (flexjoint sweep --seeds 0:2 --cpus 2, 11.4-11.7 min per run on a machine then at 580
+# env-steps/s): selected checkpoints at 1 and 0 of 50 failed and a median e1_rmse_geomean of
+# 0.024 and 0.028 rad (unquartered: 0 and 0 failed, 0.045 and 0.047); on the sweep's 60
+# validation episodes 2 failed and per-run median steady RMSEs of 0.0185 and 0.0246 rad
+# (unquartered 0.0406 and 0.0409). Not yet over five seeds, nor judged by a rule.
 # Tried before, seed 0: with ppo_direct_linear.yml's pure-RL design (a linear zero-start actor,
 # its reward with effort 1 and action-change 10, SelectBest on 100 episodes) and
 # sac_smc_residual.yml's throughput settings, it lost all 100 validation episodes at every
