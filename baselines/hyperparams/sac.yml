@@ -39,8 +39,8 @@
 # The second rule moved td3.yml to 50 N·m. Here it is the lead still: far fewer lost episodes for
 # a slightly slower transient. A probe of the next step: 50 N·m with the effort and action-change
 # weights quartered (0.25 and 25, the same penalty per N·m, as ppo_direct_linear.yml did), seeds
-# 0 and 1 (flexjoint sweep --seeds 0:2 --cpus 2, 11.4-11.7 min per run on a machine then at 580
-# env-steps/s): selected checkpoints at 1 and 0 of 50 failed and a median e1_rmse_geomean of
+# 0 and 1 (flexjoint sweep --algos sac --hyperparams FILE --seeds 0:2 --cpus 2, FILE this file with
+# those weights and max_torque 50; 11.4-11.7 min per run on a machine then at 580 env-steps/s): selected checkpoints at 1 and 0 of 50 failed and a median e1_rmse_geomean of
 # 0.024 and 0.028 rad (unquartered: 0 and 0 failed, 0.045 and 0.047); on the sweep's 60
 # validation episodes 2 failed and per-run median steady RMSEs of 0.0185 and 0.0246 rad
 # (unquartered 0.0406 and 0.0409). Not yet over five seeds, nor judged by a rule.
