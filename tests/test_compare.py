@@ -152,5 +152,5 @@ def test_main_writes_the_report_and_its_provenance(tmp_path, capsys):
 
 def test_available_policies_lists_only_shipped_agents():
     names = compare.available_policies()
-    assert names[:5] == ["smc-paper", "smc-tuned", "lqr", "feedback-lin", "lqr-smc-blend"]
-    assert names[5:] == sorted(shipped()) and {"ppo", "sac", "td3"} <= set(names)
+    assert names[:6] == ["smc-paper", "smc-tuned", "smc-adaptive", "lqr", "feedback-lin", "lqr-smc-blend"]
+    assert names[6:] == sorted(shipped()) and {"ppo", "sac", "td3"} <= set(names)

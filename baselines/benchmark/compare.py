@@ -85,6 +85,12 @@ def _smc_tuned(env):
     return SlidingModeController.for_env(env, **TUNED_10MS_GAINS)
 
 
+def _smc_adaptive(env):
+    from baselines.controllers.adaptive_smc import AdaptiveSlidingModeController
+
+    return AdaptiveSlidingModeController.for_env(env)
+
+
 def _lqr(env):
     from baselines.controllers.lqr import LQRController
 
@@ -107,6 +113,7 @@ def _fl(env):
 POLICIES: dict[str, Callable] = {
     "smc-paper": _smc_paper,
     "smc-tuned": _smc_tuned,
+    "smc-adaptive": _smc_adaptive,
     "lqr": _lqr,
     "feedback-lin": _fl,
     "lqr-smc-blend": _blend,

@@ -52,7 +52,7 @@ import numpy as np
 from baselines.controllers.policy import DEFAULT_MAX_TORQUE, ObservationPolicy, check_params
 from flexjoint_gym.enums import ChoiceEnum
 from flexjoint_gym.model import error_coordinates, input_gain, state_and_reference
-from flexjoint_gym.params import FlexibleJointParams
+from flexjoint_gym.params import FlexibleJointParams, PlantCoefficients
 from flexjoint_gym.validation import check_real
 
 __all__ = ["PAPER_GAINS", "TUNED_10MS_GAINS", "SlidingModeController", "Switching", "check_alpha"]
@@ -280,13 +280,15 @@ class SlidingModeController(ObservationPolicy):
         )
 
     # -- the law ---------------------------------------------------------------------------
-    def _law(self, x1, x2, x3, x4, xd, xd1, xd2, xd3, xd4, sin, cos, switch):
-        e1, e2, e3, e4, w = error_coordinates(x1, x2, x3, x4, xd, xd1, xd2, xd3, xd4, self._coeffs, sin, cos)
+    def _law(self, x1, x2, x3, x4, xd, xd1, xd2, xd3, xd4, sin, cos, switch, coeffs=None, inv_B=None):
+        if coeffs is None:
+            coeffs, inv_B = self._coeffs, self._inv_B
+        e1, e2, e3, e4, w = error_coordinates(x1, x2, x3, x4, xd, xd1, xd2, xd3, xd4, coeffs, sin, cos)
         a1, a2, a3 = self._alpha
         sigma = a1 * e1 + a2 * e2 + a3 * e3 + e4
         drift = a1 * e2 + a2 * e3 + a3 * e4 + w  # A
         # u = u_e + u_s = -(A + Γ switch(σ/ε) + δσ) / B (eqs. (16), (17); docs/ERRATA.md items 6, 10, 11)
-        return -(drift + self._gamma * switch(sigma * self._inv_epsilon) + self._delta * sigma) * self._inv_B
+        return -(drift + self._gamma * switch(sigma * self._inv_epsilon) + self._delta * sigma) * inv_B
 
     def control(self, x: np.ndarray, reference: np.ndarray) -> np.ndarray:
         """Motor torque u = u_e + u_s [N·m].
@@ -304,6 +306,17 @@ class SlidingModeController(ObservationPolicy):
             Unclipped torque.
         """
         return self._law(*state_and_reference(x, reference), np.sin, np.cos, self._switch_array)
+
+    def control_on(self, x: np.ndarray, reference: np.ndarray, coeffs: PlantCoefficients) -> np.ndarray:
+        """The same law with the model's coefficients replaced by ``coeffs`` [N·m].
+
+        ``coeffs`` is a :class:`~flexjoint_gym.params.PlantCoefficients` of floats or of (N,)
+        arrays, one model per state (an adaptive controller's estimates,
+        :mod:`baselines.controllers.identification`); the gains, Γ included, stay this
+        controller's. ``control_on(x, r, self.params.coefficients())`` is ``control(x, r)``.
+        """
+        inv_B = 1.0 / (np.asarray(coeffs.k_i, dtype=np.float64) * np.asarray(coeffs.b, dtype=np.float64))
+        return self._law(*state_and_reference(x, reference), np.sin, np.cos, self._switch_array, coeffs, inv_B)
 
     def control_values(self, values: list[float]) -> float:
         if not self._scalar_model:

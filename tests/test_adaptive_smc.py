@@ -1,0 +1,186 @@
+"""The online coefficient estimator and the SMC on its model (certainty-equivalence adaptive SMC).
+
+Oracles: the closed-form regularized least-squares solution that the recursive filter must
+equal, regressors written out by hand from the state equations, each episode's true plant,
+and the tuned SMC itself (which the adaptive one must be before any data).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.evaluation import evaluate_policy
+
+from baselines.benchmark.compare import POLICIES
+from baselines.benchmark.conditions import get_condition
+from baselines.benchmark.evaluation import evaluate
+from baselines.controllers.adaptive_smc import AdaptiveSlidingModeController
+from baselines.controllers.identification import CoefficientEstimate, CoefficientEstimator
+from baselines.controllers.smc import TUNED_10MS_GAINS, SlidingModeController
+from flexjoint_gym import FlexibleJointParams
+
+DT = 0.01
+
+
+def _by_hand(x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """∂x2'/∂(a, k/I) and ∂x4'/∂(k/J, 1/J), written out from the state equations."""
+    twist = x[:, 0] - x[:, 2]
+    return np.stack([-np.sin(x[:, 0]), -twist], axis=1), np.stack([twist, u], axis=1)
+
+
+def test_recursive_estimate_equals_regularized_least_squares():
+    """After n updates the Kalman estimate is the batch solution
+    θ = (P0⁻¹ + ΦᵀΦ/r)⁻¹ (P0⁻¹ θ0 + ΦᵀY/r), with the trapezoidal regressors and differences."""
+    rng = np.random.default_rng(3)
+    est = CoefficientEstimator(FlexibleJointParams(), DT, prior=0.4, noise=0.7)
+    steps, n = 60, 3
+    states = rng.normal(scale=[0.8, 2.0, 0.8, 2.0], size=(steps + 1, n, 4))
+    torques = rng.normal(scale=20.0, size=(steps, n))
+    memory = est.initial(n)
+    for k in range(steps + 1):
+        memory = est.update(memory, states[k])
+        if k < steps:
+            memory = est.applied(memory, states[k], torques[k])
+    theta0, r = est.nominal, est.noise**2
+    for i in range(n):
+        phi_l, phi_m, y_l, y_m = [], [], [], []
+        for k in range(steps):
+            l0, m0 = _by_hand(states[k, i : i + 1], torques[k, i : i + 1])
+            l1, m1 = _by_hand(states[k + 1, i : i + 1], torques[k, i : i + 1])
+            phi_l.append(0.5 * (l0 + l1)[0])
+            phi_m.append(0.5 * (m0 + m1)[0])
+            y_l.append((states[k + 1, i, 1] - states[k, i, 1]) / DT)
+            y_m.append((states[k + 1, i, 3] - states[k, i, 3]) / DT)
+        for cols, phi, y in ((slice(0, 2), phi_l, y_l), (slice(2, 4), phi_m, y_m)):
+            phi, y, mean = np.array(phi), np.array(y), theta0[cols]
+            p0_inv = np.diag(1.0 / (est.prior * mean) ** 2)
+            expected = np.linalg.solve(p0_inv + phi.T @ phi / r, p0_inv @ mean + phi.T @ y / r)
+            np.testing.assert_allclose(memory.theta[i, cols], expected, rtol=1e-9)
+
+
+def test_before_any_data_the_estimate_is_the_prior_and_the_controller_is_the_tuned_smc():
+    env = get_condition("mismatch-40%").make_env()
+    try:
+        ctrl = AdaptiveSlidingModeController.for_env(env)
+        smc = SlidingModeController.for_env(env, **TUNED_10MS_GAINS)
+        obs, _ = env.reset(seed=11)
+    finally:
+        env.close()
+    action, state = ctrl.predict(obs, episode_start=np.ones(1, dtype=bool))
+    expected, _ = smc.predict(obs)
+    assert action.dtype == np.float32 and action.shape == (1,)
+    np.testing.assert_array_equal(action, expected)
+    np.testing.assert_array_equal(CoefficientEstimate(*state).theta[0], ctrl.estimator.nominal)
+
+
+def test_control_on_the_nominal_coefficients_is_control_bit_for_bit():
+    rng = np.random.default_rng(0)
+    smc = SlidingModeController.tuned_for_10ms(FlexibleJointParams())
+    x, ref = rng.normal(size=(50, 4)), rng.normal(size=(50, 5))
+    np.testing.assert_array_equal(smc.control_on(x, ref, smc.params.coefficients()), smc.control(x, ref))
+
+
+@pytest.mark.parametrize("seed", [1810003, 1810011])
+def test_the_estimate_converges_to_the_episodes_own_plant(seed):
+    """Under ±40 % mismatch and no noise, the estimate after one episode is within 0.1 % of the
+    true plant's link coefficients (``plant_params``) and within 3 % of its motor ones (the
+    bounded disturbance acts on the motor), from a prior at the nominal model."""
+    env = get_condition("mismatch-40%").make_env()
+    try:
+        ctrl = AdaptiveSlidingModeController.for_env(env)
+        obs, _ = env.reset(seed=seed)
+        truth = env.unwrapped.plant_params.coefficients()
+        state, start, done = None, np.ones(1, dtype=bool), False
+        while not done:
+            action, state = ctrl.predict(obs, state=state, episode_start=start)
+            start = np.zeros(1, dtype=bool)
+            obs, _, terminated, truncated, _ = env.step(action)
+            done = terminated or truncated
+        state = ctrl.estimator.update(CoefficientEstimate(*state), obs[None, :4])
+    finally:
+        env.close()
+    expected = np.array([truth.a, truth.k_i, truth.k_j, truth.b])
+    nominal = ctrl.estimator.nominal
+    assert np.max(np.abs(expected / nominal - 1.0)) > 0.1  # a plant well away from nominal
+    np.testing.assert_allclose(state.theta[0, :2], expected[:2], rtol=1e-3)
+    np.testing.assert_allclose(state.theta[0, 2:], expected[2:], rtol=0.03)
+
+
+def test_batched_and_single_env_episodes_are_the_same():
+    seeds = [1810020, 1810021, 1810022]
+    batched = evaluate(POLICIES["smc-adaptive"], "mismatch-40%", seeds)
+    single = evaluate(POLICIES["smc-adaptive"], "mismatch-40%", seeds, batched=False)
+    for a, b in zip(batched, single, strict=True):
+        assert a.seed == b.seed
+        assert a.metrics.e1_rmse == pytest.approx(b.metrics.e1_rmse, rel=1e-9)
+        assert a.metrics.torque_tv_rate == pytest.approx(b.metrics.torque_tv_rate, rel=1e-9)
+
+
+def test_it_keeps_the_mismatched_plants_the_tuned_smc_loses():
+    """Validation seeds of ``mismatch-40%`` (none is a benchmark seed): the tuned SMC loses
+    about a quarter of them, the same law on the identified model none."""
+    seeds = range(1810000, 1810060)
+    adaptive = evaluate(POLICIES["smc-adaptive"], "mismatch-40%", seeds)
+    tuned = evaluate(POLICIES["smc-tuned"], "mismatch-40%", seeds)
+    assert adaptive.n_failed == 0
+    assert tuned.n_failed >= 6
+    nominal = evaluate(POLICIES["smc-adaptive"], "tracking", seeds[:20])
+    reference = evaluate(POLICIES["smc-tuned"], "tracking", seeds[:20])
+    ratio = [a.metrics.e1_rmse_after / b.metrics.e1_rmse_after for a, b in zip(nominal, reference, strict=True)]
+    assert nominal.n_failed == 0 and 0.8 < float(np.median(ratio)) < 1.25
+
+
+def test_episode_start_resets_only_its_copies_and_a_non_finite_state_is_skipped():
+    est = CoefficientEstimator(FlexibleJointParams(), DT)
+    memory = est.initial(3)
+    x0 = np.array([[0.1, 0.2, 0.0, 0.1]] * 3)
+    x1 = np.array([[0.11, 0.0, 0.01, 0.5], [math.nan, 0.0, 0.0, 0.0], [0.11, 0.0, 0.01, 0.5]])
+    memory = est.update(est.applied(est.update(memory, x0), x0, np.full(3, 30.0)), x1)
+    assert np.all(np.isfinite(memory.theta))
+    np.testing.assert_array_equal(memory.theta[1], est.nominal)  # NaN observation: no update
+    assert not np.array_equal(memory.theta[0], est.nominal)
+    reset = est.reset_where(memory, np.array([True, False, False]))
+    np.testing.assert_array_equal(reset.theta[0], est.nominal)
+    assert np.isnan(reset.last_state[0]).all()
+    np.testing.assert_array_equal(reset.theta[2], memory.theta[2])
+
+
+def test_sb3_evaluate_policy_runs_it_with_memory():
+    env = make_vec_env("FlexibleJoint-v0", n_envs=2, seed=1810030)
+    try:
+        ctrl = AdaptiveSlidingModeController.for_env(env.envs[0])
+        mean, std = evaluate_policy(ctrl, env, n_eval_episodes=2, deterministic=True)
+    finally:
+        env.close()
+    assert math.isfinite(mean) and math.isfinite(std)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"dt": 0.0}, r"CoefficientEstimator\.dt"),
+        ({"prior": -1.0}, r"CoefficientEstimator\.prior"),
+        ({"noise": math.nan}, r"CoefficientEstimator\.noise"),
+        ({"bounds": (1.2, 3.0)}, r"CoefficientEstimator\.bounds must satisfy 0 < low <= 1 <= high"),
+        ({"bounds": (0.5,)}, r"CoefficientEstimator\.bounds must be a \(low, high\) pair"),
+        ({"params": FlexibleJointParams(k=np.array([90.0, 110.0]))}, r"CoefficientEstimator\.params must have scalar"),
+    ],
+)
+def test_bad_estimator_settings_are_named(kwargs, match):
+    settings = {"params": FlexibleJointParams(), "dt": DT, **kwargs}
+    with pytest.raises(ValueError, match=match):
+        CoefficientEstimator(**settings)
+
+
+def test_bad_controller_inputs_are_named():
+    est = CoefficientEstimator(FlexibleJointParams(), DT)
+    with pytest.raises(ValueError, match="same nominal model"):
+        AdaptiveSlidingModeController(SlidingModeController(FlexibleJointParams(k=80.0)), est)
+    with pytest.raises(TypeError, match="smc"):
+        AdaptiveSlidingModeController("smc", est)
+    ctrl = AdaptiveSlidingModeController(SlidingModeController(), est)
+    with pytest.raises(ValueError, match=r"observation must have shape \(9,\) or \(N, 9\)"):
+        ctrl.predict(np.zeros(4))
