@@ -1,4 +1,5 @@
-"""The online coefficient estimator and the SMC on its model (certainty-equivalence adaptive SMC).
+"""The online coefficient estimator, the SMC on its model (certainty-equivalence adaptive SMC),
+and the ``adaptive-smc-residual`` action design on top of it.
 
 Oracles: the closed-form regularized least-squares solution that the recursive filter must
 equal, regressors written out by hand from the state equations, each episode's true plant,
@@ -7,8 +8,10 @@ and the tuned SMC itself (which the adaptive one must be before any data).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
+import gymnasium as gym
 import numpy as np
 import pytest
 from stable_baselines3.common.env_util import make_vec_env
@@ -20,7 +23,11 @@ from baselines.benchmark.evaluation import evaluate
 from baselines.controllers.adaptive_smc import AdaptiveSlidingModeController
 from baselines.controllers.identification import CoefficientEstimate, CoefficientEstimator
 from baselines.controllers.smc import TUNED_10MS_GAINS, SlidingModeController
+from baselines.rl.actions import ActionMap
+from baselines.rl.agents import AgentPolicy
+from baselines.rl.wrappers import FeatureWrapper
 from flexjoint_gym import FlexibleJointParams
+from flexjoint_gym.scenarios import get_scenario
 
 DT = 0.01
 
@@ -184,3 +191,101 @@ def test_bad_controller_inputs_are_named():
     ctrl = AdaptiveSlidingModeController(SlidingModeController(), est)
     with pytest.raises(ValueError, match=r"observation must have shape \(9,\) or \(N, 9\)"):
         ctrl.predict(np.zeros(4))
+
+
+# -- adaptive-smc-residual: a zero action is the adaptive SMC, bit for bit, wherever actions are mapped --
+ADAPTIVE = ActionMap("adaptive-smc-residual", residual_torque=20.0)
+SHORT = dataclasses.replace(get_scenario("tracking"), episode_seconds=2.0)
+
+
+class ZeroModel:
+    """An actor whose every action is 0 (what a zero-initialized actor commands)."""
+
+    def predict(self, features, deterministic=True):
+        return np.zeros((np.asarray(features).shape[0], 1), dtype=np.float32), None
+
+
+def _zero_agent() -> AgentPolicy:
+    return AgentPolicy(ZeroModel(), FlexibleJointParams(), DT, 100.0, action_map=ADAPTIVE)
+
+
+@pytest.mark.parametrize("condition", ["mismatch-40%", "torque-40Nm", "dt-20ms"])
+def test_a_zero_agent_plays_the_adaptive_smcs_episodes(condition):
+    """AgentPolicy (the benchmark's agent, adapted to each condition's env) with a zero actor: every
+    torque of every episode is the adaptive SMC's, batched and in a single env."""
+    seeds = [1810040, 1810041, 1810042, 1810043]
+    for batched in (True, False):
+        mine = evaluate(_zero_agent(), condition, seeds, record=True, batched=batched)
+        theirs = evaluate(POLICIES["smc-adaptive"], condition, seeds, record=True, batched=batched)
+        for a, b in zip(mine, theirs, strict=True):
+            np.testing.assert_array_equal(a.trajectory.torque, b.trajectory.torque)
+            np.testing.assert_array_equal(a.trajectory.state, b.trajectory.state)
+
+
+def test_zero_actions_in_the_training_wrappers_are_the_adaptive_smc():
+    """FeatureVecEnv (flexjoint train's env, across its autoresets) and FeatureWrapper (rl-zoo3's),
+    with zero actions on ±40 % plants, send the adaptive SMC's actions step after step; its memory
+    restarts where an episode ends, as SB3's episode_start tells a policy."""
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    from baselines.rl.vec_env import FeatureVecEnv
+    from flexjoint_gym.sb3 import SB3VecEnv
+
+    class Record(VecEnvWrapper):
+        def reset(self):
+            self.obs = self.venv.reset()
+            return self.obs
+
+        def step_async(self, actions):
+            self.sent = np.array(actions, copy=True)
+            self.venv.step_async(actions)
+
+        def step_wait(self):
+            self.obs, rewards, self.dones, infos = self.venv.step_wait()
+            return self.obs, rewards, self.dones, infos
+
+    randomized = {name: 0.4 for name in ("k", "I", "J", "m")}
+    record = Record(SB3VecEnv(3, scenario=SHORT, param_randomization=randomized))
+    venv = FeatureVecEnv(record, action_map=ADAPTIVE)
+    ctrl = AdaptiveSlidingModeController(
+        SlidingModeController(venv.tracker.params, max_torque=100.0, **TUNED_10MS_GAINS),
+        CoefficientEstimator(venv.tracker.params, DT),
+    )
+    venv.seed(1810050)
+    venv.reset()
+    state, start, ends = None, np.ones(3, dtype=bool), 0
+    for _ in range(SHORT.n_steps + 40):  # through one autoreset of every copy
+        want, state = ctrl.predict(record.obs, state=state, episode_start=start)
+        venv.step(np.zeros((3, 1), np.float32))
+        np.testing.assert_array_equal(record.sent, want)
+        start, ends = record.dones.copy(), ends + int(record.dones.sum())
+    assert ends == 3
+
+    single = FeatureWrapper(
+        gym.make("FlexibleJoint-v0", scenario=SHORT, param_randomization=randomized), action=ADAPTIVE
+    )
+    twin = gym.make("FlexibleJoint-v0", scenario=SHORT, param_randomization=randomized)
+    single.reset(seed=1810051)
+    obs, _ = twin.reset(seed=1810051)
+    state, done = None, False
+    while not done:
+        want, state = ctrl.predict(obs, state=state)
+        obs, _, terminated, truncated, info = twin.step(want)
+        *_, info2 = single.step(np.zeros(1, np.float32))
+        np.testing.assert_array_equal(info2["torque"], info["torque"])
+        done = terminated or truncated
+
+
+def test_the_adaptive_design_round_trips_and_needs_its_model():
+    assert ActionMap.from_config(ADAPTIVE.to_config()) == ADAPTIVE
+    assert ADAPTIVE.to_config()["smc_gains"]["delta"] == TUNED_10MS_GAINS["delta"]
+    with pytest.raises(ValueError, match="smc_gains"):
+        ActionMap.from_config(
+            {**ADAPTIVE.to_config(), "smc_gains": {**ADAPTIVE.to_config()["smc_gains"], "delta": 1.0}}
+        )
+    obs = np.zeros((2, 9))
+    with pytest.raises(ValueError, match=r"adaptive-smc-residual needs the identified model \(coeffs\)"):
+        ADAPTIVE.base_torque(obs, FlexibleJointParams())
+    with pytest.raises(ValueError, match="one control period"):
+        ADAPTIVE.estimator(FlexibleJointParams(), np.array([0.01, 0.02]))
+    assert ActionMap("smc-residual").estimator(FlexibleJointParams(), DT) is None

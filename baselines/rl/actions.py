@@ -1,13 +1,14 @@
 """How an agent's action becomes the env's torque: :class:`ActionMap` (numpy only).
 
-==================  ==================================================  ==========================
-design              torque u [N·m]                                      a = 0 is
-==================  ==================================================  ==========================
-``direct``          ``max_torque · a``                                  no torque
-``feedforward``     ``u_ff(reference) + residual_torque · c(a)``        the flatness feedforward
-``smc-residual``    ``u_smc(x, reference) + residual_torque · c(a)``    the tuned SMC, bit for bit
-``blend-residual``  ``u_blend(x, reference) + residual_torque · c(a)``  the LQR + SMC blend
-==================  ==================================================  ==========================
+=========================  ========================================================  ==========================
+design                     torque u [N·m]                                            a = 0 is
+=========================  ========================================================  ==========================
+``direct``                 ``max_torque · a``                                        no torque
+``feedforward``            ``u_ff(reference) + residual_torque · c(a)``              the flatness feedforward
+``smc-residual``           ``u_smc(x, reference) + residual_torque · c(a)``          the tuned SMC, bit for bit
+``blend-residual``         ``u_blend(x, reference) + residual_torque · c(a)``        the LQR + SMC blend
+``adaptive-smc-residual``  ``u_smc(x, reference; θ̂) + residual_torque · c(a)``        the adaptive SMC
+=========================  ========================================================  ==========================
 
 With ``direct`` (the default) the agent commands the torque itself. With ``feedforward`` it
 commands a correction to the nominal model's flatness feedforward, where u_ff is the torque
@@ -23,7 +24,12 @@ actor whose weights start at zero (:mod:`baselines.rl.policies`) starts training
 With ``blend-residual`` the base is :class:`~baselines.controllers.blend.BlendedController` with
 :data:`~baselines.controllers.blend.TUNED_BLEND` on the nominal model: an LQR in the large and
 the tuned SMC on its sliding surface, so that the agent corrects a controller that already
-holds both the LQR's transient and the SMC's steady error.
+holds both the LQR's transient and the SMC's steady error. With ``adaptive-smc-residual`` the
+base is the same tuned SMC law on the model identified online,
+:class:`~baselines.controllers.adaptive_smc.AdaptiveSlidingModeController`: the estimate θ̂ of
+(a, k/I, k/J, 1/J) is part of the agent's memory (:class:`~baselines.rl.features.FeatureTracker`
+in training, SB3's ``state`` in :class:`~baselines.rl.agents.AgentPolicy`), and the methods
+below take its coefficients as ``coeffs``. A zero action is then what the adaptive SMC sends.
 
 The curve ``c(a) = (1 − expo) a + expo a³`` (``expo`` as on a radio-control transmitter) gives
 fine resolution near zero correction, where the steady state lives, and the full range for the
@@ -47,6 +53,7 @@ from typing import Any
 import numpy as np
 
 from baselines.controllers.blend import TUNED_BLEND, BlendedController
+from baselines.controllers.identification import CoefficientEstimator
 from baselines.controllers.smc import TUNED_10MS_GAINS, SlidingModeController
 from flexjoint_gym import observation as obs_layout
 from flexjoint_gym.enums import ChoiceEnum
@@ -64,6 +71,7 @@ class ActionDesign(ChoiceEnum):
     FEEDFORWARD = "feedforward"  # u = u_ff(reference) + residual_torque · c(a)
     SMC_RESIDUAL = "smc-residual"  # u = u_smc(x, reference) + residual_torque · c(a), the tuned SMC's u_smc
     BLEND_RESIDUAL = "blend-residual"  # u = u_blend(x, reference) + residual_torque · c(a), LQR + SMC blend
+    ADAPTIVE_SMC_RESIDUAL = "adaptive-smc-residual"  # u = u_smc on the identified model + residual_torque · c(a)
 
 
 #: the gains of the SMC under ``smc-residual`` (a manifest records them; an agent trained on others is refused)
@@ -82,8 +90,12 @@ def _blend_config() -> dict[str, Any]:
     return {**BLEND, "smc_gains": _gains_config()}
 
 
+#: the designs whose base is the tuned SMC's law (on the nominal model, or on the identified one)
+_SMC_DESIGNS = (ActionDesign.SMC_RESIDUAL, ActionDesign.ADAPTIVE_SMC_RESIDUAL)
+
+
 def _build_base(design: ActionDesign, params: FlexibleJointParams):
-    if design is ActionDesign.SMC_RESIDUAL:
+    if design in _SMC_DESIGNS:
         return SlidingModeController(params, **SMC_GAINS)
     if design is ActionDesign.BLEND_RESIDUAL:
         return BlendedController.with_q1(params, **BLEND)
@@ -93,9 +105,15 @@ def _build_base(design: ActionDesign, params: FlexibleJointParams):
 _cached_base = functools.lru_cache(maxsize=16)(_build_base)
 
 
+@functools.lru_cache(maxsize=16)
+def _estimator(params: FlexibleJointParams, dt: float) -> CoefficientEstimator:
+    return CoefficientEstimator(params, dt)
+
+
 def base_controller(design: ActionDesign, params: FlexibleJointParams):
     """The controller whose torque a zero action commands under ``smc-residual`` or
-    ``blend-residual``, on the nominal model ``params``."""
+    ``blend-residual``, on the nominal model ``params`` (under ``adaptive-smc-residual``: the
+    tuned SMC, whose law then runs on the identified model)."""
     try:
         return _cached_base(design, params)
     except TypeError:  # unhashable (array) parameters: not cached
@@ -182,10 +200,11 @@ class ActionMap:
         gains = kwargs.pop("smc_gains", None)
         blend = kwargs.pop("blend", None)
         out = cls(**kwargs)
-        if gains is not None and (out.design is not ActionDesign.SMC_RESIDUAL or gains != _gains_config()):
+        if gains is not None and (out.design not in _SMC_DESIGNS or gains != _gains_config()):
             raise ValueError(
                 f"ActionMap: smc_gains {gains!r} are not this package's {_gains_config()} "
-                f"(TUNED_10MS_GAINS, under design smc-residual only); the agent was trained on another SMC"
+                f"(TUNED_10MS_GAINS, under designs smc-residual and adaptive-smc-residual only); "
+                f"the agent was trained on another SMC"
             )
         if blend is not None and (out.design is not ActionDesign.BLEND_RESIDUAL or blend != _blend_config()):
             raise ValueError(
@@ -198,7 +217,7 @@ class ActionMap:
     def to_config(self) -> dict[str, Any]:
         """The settings as JSON-ready keywords (with the SMC's gains under ``smc-residual``)."""
         out = {**dataclasses.asdict(self), "design": self.design.value}
-        if self.design is ActionDesign.SMC_RESIDUAL:
+        if self.design in _SMC_DESIGNS:
             out["smc_gains"] = _gains_config()
         elif self.design is ActionDesign.BLEND_RESIDUAL:
             out["blend"] = _blend_config()
@@ -215,6 +234,20 @@ class ActionMap:
         return rewards
 
     @property
+    def adaptive(self) -> bool:
+        """The base runs on the identified model (``adaptive-smc-residual``): the methods need ``coeffs``."""
+        return self.design is ActionDesign.ADAPTIVE_SMC_RESIDUAL
+
+    def estimator(self, params: FlexibleJointParams, dt: float | np.ndarray) -> CoefficientEstimator | None:
+        """The online identification of the base's model at control period ``dt`` [s] (with its
+        default settings), or None unless :attr:`adaptive`. ValueError for per-copy periods."""
+        if not self.adaptive:
+            return None
+        if np.ndim(dt) != 0:
+            raise ValueError("ActionMap: the adaptive-smc-residual design needs one control period for all copies")
+        return _estimator(params, float(dt))
+
+    @property
     def passes_through(self) -> bool:
         """The env's action is the agent's (``direct`` without smoothing): nothing to compute."""
         return self.design is ActionDesign.DIRECT and not self.smoothing
@@ -227,13 +260,15 @@ class ActionMap:
         max_torque: float,
         prev: np.ndarray | None = None,
         dt: float | np.ndarray | None = None,
+        coeffs: tuple | None = None,
     ) -> np.ndarray:
         """The ``(N,)`` torque [N·m] that actions ``(N, 1)`` command in raw observations ``(N, 9)``.
 
         ``params`` is the nominal model (of the feedforward and the SMC); ``max_torque`` the
         torque scale the agent was trained with; ``prev`` the previous applied actions (the
         memory's ``prev_action``) and ``dt`` the control period [s], scalar or one per row
-        (``smoothing_period`` if omitted), which ``smoothing`` needs.
+        (``smoothing_period`` if omitted), which ``smoothing`` needs; ``coeffs`` the identified
+        model (:meth:`CoefficientEstimator.coefficients`) under ``adaptive-smc-residual``.
         """
         a = np.clip(np.asarray(action, dtype=np.float64).reshape(-1), -1.0, 1.0)
         c = self._curve(a)
@@ -243,7 +278,7 @@ class ActionMap:
             c = keep * before + (1.0 - keep) * c
         if self.design is ActionDesign.DIRECT:
             return max_torque * c
-        base = self.base_torque(obs, params)
+        base = self.base_torque(obs, params, coeffs)
         # where the correction is exactly 0, u is the base torque itself (-0.0 + 0.0 would lose its sign bit)
         return np.where(c == 0.0, base, base + self.residual_torque * c)
 
@@ -252,8 +287,14 @@ class ActionMap:
         smoothing_period)``, exactly ``smoothing`` at ``smoothing_period`` (x ** 1.0 is x)."""
         return self.smoothing ** (np.asarray(dt, dtype=np.float64) / self.smoothing_period)
 
-    def base_torque(self, obs: np.ndarray, params: FlexibleJointParams) -> np.ndarray:
-        """What a zero action commands under a residual design [N·m] ``(N,)``: u_ff, u_smc or u_blend."""
+    def base_torque(self, obs: np.ndarray, params: FlexibleJointParams, coeffs: tuple | None = None) -> np.ndarray:
+        """What a zero action commands under a residual design [N·m] ``(N,)``: u_ff, u_smc, u_blend,
+        or under ``adaptive-smc-residual`` u_smc on the model ``coeffs`` (required there)."""
+        if self.adaptive:
+            if coeffs is None:
+                raise ValueError("ActionMap.base_torque: adaptive-smc-residual needs the identified model (coeffs)")
+            x, ref = obs_layout.split(np.asarray(obs, dtype=np.float64).reshape(-1, obs_layout.SIZE))
+            return np.asarray(base_controller(self.design, params).control_on(x, ref, coeffs), dtype=np.float64)
         if self.design in (ActionDesign.SMC_RESIDUAL, ActionDesign.BLEND_RESIDUAL):
             return _control(base_controller(self.design, params), obs)
         if self.design is ActionDesign.FEEDFORWARD:
@@ -274,19 +315,25 @@ class ActionMap:
         env_max_torque: float,
         prev: np.ndarray | None = None,
         dt: float | np.ndarray | None = None,
+        coeffs: tuple | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """The env's normalized ``(N, 1)`` float32 action for actions in raw observations, and the
         applied action (:meth:`applied`, for the memory) once the env's limit ``env_max_torque`` clips u."""
-        u = np.clip(self.torque(action, obs, params, max_torque, prev, dt), -env_max_torque, env_max_torque)
-        return (u / env_max_torque).astype(np.float32).reshape(-1, 1), self.applied(u, obs, params, max_torque)
+        u = np.clip(self.torque(action, obs, params, max_torque, prev, dt, coeffs), -env_max_torque, env_max_torque)
+        return (u / env_max_torque).astype(np.float32).reshape(-1, 1), self.applied(u, obs, params, max_torque, coeffs)
 
     def applied(
-        self, torque: np.ndarray, obs: np.ndarray, params: FlexibleJointParams, max_torque: float
+        self,
+        torque: np.ndarray,
+        obs: np.ndarray,
+        params: FlexibleJointParams,
+        max_torque: float,
+        coeffs: tuple | None = None,
     ) -> np.ndarray:
         """The action that commands ``torque``: the inverse of :meth:`torque`, clipped to [-1, 1]."""
         if self.design is ActionDesign.DIRECT:
             return np.clip(torque / max_torque, -1.0, 1.0)
-        c = np.clip((torque - self.base_torque(obs, params)) / self.residual_torque, -1.0, 1.0)
+        c = np.clip((torque - self.base_torque(obs, params, coeffs)) / self.residual_torque, -1.0, 1.0)
         if not self.expo:
             return c
         # the one real root of expo a³ + (1 − expo) a − c = 0 (Cardano; the cubic is increasing)

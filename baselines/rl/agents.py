@@ -27,9 +27,11 @@ from typing import Any
 
 import numpy as np
 
+from baselines.controllers.identification import CoefficientEstimate
 from baselines.rl import features as feat
 from baselines.rl.actions import ActionMap
 from baselines.rl.inference import ActorError, NumpyActor, sha256_file
+from flexjoint_gym import observation as obs_layout
 from flexjoint_gym.enums import ChoiceEnum
 from flexjoint_gym.params import FlexibleJointParams
 
@@ -113,21 +115,40 @@ class AgentPolicy:
         single = obs.ndim == 1
         obs2 = obs.reshape(-1, obs.shape[-1])
         n = obs2.shape[0]
+        estimator = self.action_map.estimator(self.params, self.dt)  # None unless adaptive-smc-residual
+        plant = None
         if state is None:
             memory = feat.Memory.zeros(n)
+            if estimator is not None:
+                plant = estimator.initial(n)
         else:
-            prev = feat.Memory(*state)
+            prev = feat.Memory(*state[:2])
             memory = feat.advance(prev, obs2, prev.prev_action, self.dt)
+            if estimator is not None:
+                plant = estimator.update(CoefficientEstimate(*state[2:]), obs2[:, obs_layout.STATE])
             if episode_start is not None:
                 memory = feat.reset_where(memory, episode_start)
+                if estimator is not None:
+                    plant = estimator.reset_where(plant, np.asarray(episode_start, dtype=bool).reshape(n))
         action, _ = self.model.predict(
             feat.features(obs2, memory, self.coeffs, self.feature_set), deterministic=deterministic
         )
         if not self.action_map.passes_through:
             env_action, applied = self.action_map.env_action(
-                action, obs2, self.params, self.max_torque, self.env_max_torque, prev=memory.prev_action, dt=self.dt
+                action,
+                obs2,
+                self.params,
+                self.max_torque,
+                self.env_max_torque,
+                prev=memory.prev_action,
+                dt=self.dt,
+                coeffs=None if estimator is None else estimator.coefficients(plant),
             )
-            return (env_action[0] if single else env_action), (memory.integral, applied)
+            new_state = (memory.integral, applied)
+            if estimator is not None:  # the memory holds the plant's estimate and the torque the env applies
+                torque = env_action[:, 0].astype(np.float64) * self.env_max_torque
+                new_state += tuple(estimator.applied(plant, obs2[:, obs_layout.STATE], torque))
+            return (env_action[0] if single else env_action), new_state
         scale = self.max_torque / self.env_max_torque
         action = np.clip(np.asarray(action, dtype=np.float64).reshape(n, -1) * scale, -1.0, 1.0)
         # the memory holds the applied action in the agent's own units, as in training

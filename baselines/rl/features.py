@@ -164,6 +164,12 @@ class FeatureTracker:
         max_torque: the env's torque limit [N·m], which is also the agent's torque scale.
         action_map: how actions become torque (direct if omitted).
         feature_set: the optional features (all of them if omitted).
+
+    Under the ``adaptive-smc-residual`` design the tracker also identifies each copy's plant
+    (:attr:`plant`, a :class:`~baselines.controllers.identification.CoefficientEstimate`): the
+    estimate takes in each step's end state in :meth:`observe`, the base torque of :meth:`act`
+    runs on it, and it is back at the prior when an episode ends. The features stay those of
+    the nominal model.
     """
 
     def __init__(
@@ -184,6 +190,8 @@ class FeatureTracker:
         self.memory = Memory.zeros(n)
         self._applied = np.zeros(n)
         self._obs = np.zeros((n, obs_layout.SIZE))
+        self.estimator = self.action_map.estimator(params, self.dt)
+        self.plant = None if self.estimator is None else self.estimator.initial(n)
 
     def features(self, obs: np.ndarray, memory: Memory | None = None) -> np.ndarray:
         """The ``(N, 12)`` features of raw observations under ``memory`` (the current one if omitted)."""
@@ -193,6 +201,9 @@ class FeatureTracker:
         """Every copy starts an episode at raw observations ``obs`` ``(N, 9)``: their features."""
         self._obs = np.asarray(obs).reshape(-1, obs_layout.SIZE)
         self.memory = Memory.zeros(self._obs.shape[0])
+        if self.action_map.adaptive:  # at the episode's period (ControlPeriods may have changed dt)
+            self.estimator = self.action_map.estimator(self.params, self.dt)
+            self.plant = self.estimator.initial(self._obs.shape[0])
         return self.features(self._obs)
 
     def act(self, actions: np.ndarray) -> np.ndarray:
@@ -200,9 +211,20 @@ class FeatureTracker:
         if self.action_map.passes_through:
             self._applied = np.asarray(actions)  # advance() clips it
             return actions
+        coeffs = None if self.estimator is None else self.estimator.coefficients(self.plant)
         env_actions, self._applied = self.action_map.env_action(
-            actions, self._obs, self.params, self.max_torque, self.max_torque, prev=self.memory.prev_action, dt=self.dt
+            actions,
+            self._obs,
+            self.params,
+            self.max_torque,
+            self.max_torque,
+            prev=self.memory.prev_action,
+            dt=self.dt,
+            coeffs=coeffs,
         )
+        if self.estimator is not None:  # the torque the env applies until the next observation
+            torque = env_actions[:, 0].astype(np.float64) * self.max_torque
+            self.plant = self.estimator.applied(self.plant, self._obs[:, obs_layout.STATE], torque)
         return env_actions
 
     def observe(
@@ -218,5 +240,8 @@ class FeatureTracker:
         finished = advance(self.memory, after, self._applied, self.dt)
         rewards = self.action_map.penalized(rewards, finished.prev_action, self.memory.prev_action)
         self.memory = reset_where(finished, dones)
+        if self.estimator is not None:
+            after_state = np.asarray(after, dtype=np.float64).reshape(-1, obs_layout.SIZE)[:, obs_layout.STATE]
+            self.plant = self.estimator.reset_where(self.estimator.update(self.plant, after_state), dones)
         self._obs = np.asarray(after if next_obs is None else next_obs).reshape(-1, obs_layout.SIZE)
         return rewards, finished
