@@ -59,6 +59,21 @@ def test_every_algorithm_has_a_recipe_on_every_design():
     }
 
 
+@pytest.mark.parametrize("algo", ALGOS)
+def test_each_adaptive_residual_recipe_is_its_smc_residual_twin_on_the_identified_model(algo):
+    """<algo>_adaptive_smc_residual.yml differs from <algo>_smc_residual.yml in the base only: the
+    design, adaptive-smc-residual, and no setting of its own."""
+    adaptive = HyperParams.parse(load_hyperparams(algo, HYPERPARAMS_DIR / f"{algo}_adaptive_smc_residual.yml"))
+    twin = HyperParams.parse(load_hyperparams(algo, HYPERPARAMS_DIR / f"{algo}_smc_residual.yml"))
+    assert adaptive.action_map.design.value == "adaptive-smc-residual"
+    assert twin.action_map.design.value == "smc-residual"
+    assert adaptive.action_map.to_config() == {**twin.action_map.to_config(), "design": "adaptive-smc-residual"}
+    assert {k: v for k, v in adaptive.raw.items() if k != "env_wrapper"} == {
+        k: v for k, v in twin.raw.items() if k != "env_wrapper"
+    }
+    assert adaptive.feature_set == twin.feature_set
+
+
 @pytest.mark.parametrize("conf", FILES, ids=[f.stem for f in FILES])
 def test_every_file_builds_its_model_and_a_zero_actor_starts_at_zero(conf):
     """flexjoint train understands every key (the model and its env build); a file naming a

@@ -1,0 +1,34 @@
+# An rl-zoo3 hyperparameter file (baselines/rl/hyperparams.py explains the keys), run by either of
+#   flexjoint train --algo ALGO --hyperparams FILE --out runs/NAME
+#   python -m rl_zoo3.train --algo ALGO --env FlexibleJoint-v0 --gym-packages flexjoint_gym -conf FILE
+# SAC commanding a correction to the adaptive SMC's torque (ActionMap "adaptive-smc-residual":
+# u = u_smc(x, reference; θ̂) + 60 N·m · c(a), the law of SlidingModeController with
+# TUNED_10MS_GAINS on the model θ̂ = (a, k/I, k/J, 1/J) that
+# baselines.controllers.identification.CoefficientEstimator identifies online; a zero action is
+# the benchmark's smc-adaptive, bit for bit, tests/test_adaptive_smc.py).
+# It is sac_smc_residual.yml with the base changed and nothing else (tests/test_zoo.py checks it):
+# that file's comments say how its settings were chosen, on validation episodes. Training runs on
+# the nominal plant; the identification is what carries the residual to mismatched plants.
+# Use: flexjoint train --algo sac --hyperparams baselines/hyperparams/sac_adaptive_smc_residual.yml --out runs/sac-adaptive-residual
+FlexibleJoint-v0:
+  n_envs: 4
+  n_timesteps: !!float 1.2e5
+  policy: baselines.rl.policies.ZeroActorSACPolicy
+  learning_rate: 1.0e-3
+  buffer_size: 200000
+  batch_size: 256
+  learning_starts: 5000
+  gamma: 0.995
+  tau: 0.005
+  train_freq: 1
+  gradient_steps: 2
+  policy_kwargs:
+    net_arch: {pi: [], qf: [128, 128]}
+  callback:
+    - baselines.rl.callbacks.SelectBest: {every: 20000, episodes: 20, metric: e1_rmse_geomean}
+  env_wrapper:
+    - baselines.rl.wrappers.FeatureWrapper:
+        action: {design: adaptive-smc-residual, residual_torque: 60.0, expo: 0.95, smoothing: 0.0, change_weight: 3.0, size_weight: 20.0}
+        features: {integral: true}
+  env_kwargs:
+    reward_weights: {error: 100.0, abs_error: 100.0, log_error: 2.0, log_error_scale: 5.0e-5, velocity_error: 10.0, effort: 100.0, action_change: 0.0, error_clip: 1.0}
