@@ -69,8 +69,9 @@ DEFAULT_EPISODES = 100
 OVERLAY_CONDITION = "tracking"
 #: The metrics of ``summary.md``, ``summary.json`` and the bar charts (``episodes.csv`` holds every metric).
 TABLE_KEYS = ("e1_rmse", "e1_rmse_after", "torque_rms", "torque_tv_rate")
-#: The controllers every policy is paired against.
-REFERENCES = ("smc-tuned", "lqr")
+#: The controllers every policy is paired against: the tuned SMC, LQR, and the SMC on the
+#: identified model (the one classical controller that holds ``mismatch-40%``).
+REFERENCES = ("smc-tuned", "lqr", "smc-adaptive")
 
 
 def _smc_paper(env):
