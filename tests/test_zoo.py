@@ -59,12 +59,17 @@ def test_every_algorithm_has_a_recipe_on_every_design():
     }
 
 
-@pytest.mark.parametrize("algo", ALGOS)
-def test_each_adaptive_residual_recipe_is_its_smc_residual_twin_on_the_identified_model(algo):
-    """<algo>_adaptive_smc_residual.yml differs from <algo>_smc_residual.yml in the base only: the
+ADAPTIVE_TWINS = [(algo, f"{algo}_adaptive_smc_residual", f"{algo}_smc_residual") for algo in ALGOS] + [
+    ("ppo", "ppo_adaptive_smc_residual_robust", "ppo_smc_residual_robust")
+]
+
+
+@pytest.mark.parametrize(("algo", "file", "twin_file"), ADAPTIVE_TWINS, ids=[t[1] for t in ADAPTIVE_TWINS])
+def test_each_adaptive_residual_recipe_is_its_smc_residual_twin_on_the_identified_model(algo, file, twin_file):
+    """Each ..._adaptive_smc_residual...yml differs from its smc_residual twin in the base only: the
     design, adaptive-smc-residual, and no setting of its own."""
-    adaptive = HyperParams.parse(load_hyperparams(algo, HYPERPARAMS_DIR / f"{algo}_adaptive_smc_residual.yml"))
-    twin = HyperParams.parse(load_hyperparams(algo, HYPERPARAMS_DIR / f"{algo}_smc_residual.yml"))
+    adaptive = HyperParams.parse(load_hyperparams(algo, HYPERPARAMS_DIR / f"{file}.yml"))
+    twin = HyperParams.parse(load_hyperparams(algo, HYPERPARAMS_DIR / f"{twin_file}.yml"))
     assert adaptive.action_map.design.value == "adaptive-smc-residual"
     assert twin.action_map.design.value == "smc-residual"
     assert adaptive.action_map.to_config() == {**twin.action_map.to_config(), "design": "adaptive-smc-residual"}
