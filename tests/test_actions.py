@@ -266,25 +266,12 @@ def test_zero_action_through_feature_vec_env_is_the_base_controller(design):
     """FeatureVecEnv (flexjoint train's env) sends, for a = 0, the base controller's batched actions,
     step after step."""
     pytest.importorskip("stable_baselines3")
-    from stable_baselines3.common.vec_env import VecEnvWrapper
+    from _recording import RecordVecEnv
 
     from baselines.rl.vec_env import FeatureVecEnv
     from flexjoint_gym.sb3 import SB3VecEnv
 
-    class Record(VecEnvWrapper):
-        def reset(self):
-            self.obs = self.venv.reset()
-            return self.obs
-
-        def step_async(self, actions):
-            self.sent = np.array(actions, copy=True)
-            self.venv.step_async(actions)
-
-        def step_wait(self):
-            self.obs, *rest = self.venv.step_wait()
-            return (self.obs, *rest)
-
-    record = Record(SB3VecEnv(4, scenario=SCENARIO, max_torque=LIMIT))
+    record = RecordVecEnv(SB3VecEnv(4, scenario=SCENARIO, max_torque=LIMIT))
     am, build = RESIDUALS[design]
     venv = FeatureVecEnv(record, action_map=am)
     smc = build(venv.tracker.params, LIMIT)

@@ -226,26 +226,13 @@ def test_zero_actions_in_the_training_wrappers_are_the_adaptive_smc():
     """FeatureVecEnv (flexjoint train's env, across its autoresets) and FeatureWrapper (rl-zoo3's),
     with zero actions on ±40 % plants, send the adaptive SMC's actions step after step; its memory
     restarts where an episode ends, as SB3's episode_start tells a policy."""
-    from stable_baselines3.common.vec_env import VecEnvWrapper
+    from _recording import RecordVecEnv
 
     from baselines.rl.vec_env import FeatureVecEnv
     from flexjoint_gym.sb3 import SB3VecEnv
 
-    class Record(VecEnvWrapper):
-        def reset(self):
-            self.obs = self.venv.reset()
-            return self.obs
-
-        def step_async(self, actions):
-            self.sent = np.array(actions, copy=True)
-            self.venv.step_async(actions)
-
-        def step_wait(self):
-            self.obs, rewards, self.dones, infos = self.venv.step_wait()
-            return self.obs, rewards, self.dones, infos
-
     randomized = {name: 0.4 for name in ("k", "I", "J", "m")}
-    record = Record(SB3VecEnv(3, scenario=SHORT, param_randomization=randomized))
+    record = RecordVecEnv(SB3VecEnv(3, scenario=SHORT, param_randomization=randomized))
     venv = FeatureVecEnv(record, action_map=ADAPTIVE)
     ctrl = AdaptiveSlidingModeController(
         SlidingModeController(venv.tracker.params, max_torque=100.0, **TUNED_10MS_GAINS),
