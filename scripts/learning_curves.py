@@ -5,9 +5,10 @@
 Each run's ``SelectBest`` history (``manifest["selection"]["history"]``: step, median of the
 selection metric on its validation episodes, failed episodes, seconds of training) is one thin
 line; the recipe's median over its runs at each checkpoint is the thick one. A zero-start recipe
-(smc-residual, blend-residual) starts at its base controller's own score, drawn as a dashed line. Runs of a recipe
-share their checkpoint steps, so the median is taken per step, at the runs' median time, with
-the median number of failed validation episodes beside it. A checkpoint's value is the median
+(smc-residual, blend-residual, adaptive-smc-residual) starts at its base controller's own score,
+drawn as a dashed line. Runs of a recipe share their checkpoint steps, so the median is taken
+per step, at the runs' median time, with the median number of failed validation episodes beside
+it. A checkpoint's value is the median
 over the episodes that did not fail (a checkpoint that lost every one has none, and counts as
 the worst in the median over runs); where the median run lost some, the thick line is marked
 with a cross, and a recipe whose runs keep losing episodes gets their count as a dotted red line
@@ -71,7 +72,11 @@ def curves(agents: dict[str, Path]) -> dict[str, Any]:
 
 
 #: the residual designs whose step 0 is a controller, drawn as a dashed line: design → its name
-BASES = {"smc-residual": "the tuned SMC", "blend-residual": "the LQR + SMC blend"}
+BASES = {
+    "smc-residual": "the tuned SMC",
+    "blend-residual": "the LQR + SMC blend",
+    "adaptive-smc-residual": "the adaptive SMC",
+}
 
 
 def figure(data: dict[str, Any], path: Path) -> Path:
