@@ -103,15 +103,6 @@ class AdaptiveSlidingModeController:
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self._smc!r}, {self._estimator!r})"
 
-    def step(self, memory: CoefficientEstimate, obs: np.ndarray) -> tuple[np.ndarray, CoefficientEstimate]:
-        """Torques [N·m] (N,) for observations ``obs`` (N, 9), clipped to ±max_torque, and the
-        memory after them: the estimate updated with the new states, then told the torques."""
-        x, reference = layout.split(np.asarray(obs, dtype=np.float64))
-        memory = self._estimator.update(memory, x)
-        u = self._smc.control_on(x, reference, self._estimator.coefficients(memory))
-        u = np.clip(u, -self.max_torque, self.max_torque)
-        return u, self._estimator.applied(memory, x, u)
-
     def predict(
         self,
         observation: np.ndarray,
@@ -136,8 +127,9 @@ class AdaptiveSlidingModeController:
             memory = CoefficientEstimate(*state)
             if episode_start is not None:
                 memory = self._estimator.reset_where(memory, np.asarray(episode_start, dtype=bool).reshape(n))
-        u, memory = self.step(memory, obs2)
-        action = (u / self.max_torque).astype(np.float32)[:, None]
-        # the estimator is told the torque the env applies: the float32 action times max_torque
-        memory = memory._replace(last_torque=action[:, 0].astype(np.float64) * self.max_torque)
+        x, reference = layout.split(obs2)
+        memory = self._estimator.update(memory, x)
+        u = self._smc.control_on(x, reference, self._estimator.coefficients(memory))
+        action = (np.clip(u, -self.max_torque, self.max_torque) / self.max_torque).astype(np.float32)[:, None]
+        memory = self._estimator.told_action(memory, x, action, self.max_torque)
         return (action[0] if single else action), tuple(memory)

@@ -182,6 +182,14 @@ class CoefficientEstimator:
             last_state=np.array(x, dtype=np.float64), last_torque=np.array(torque, dtype=np.float64).reshape(-1)
         )
 
+    @classmethod
+    def told_action(
+        cls, memory: CoefficientEstimate, x: np.ndarray, env_action: np.ndarray, max_torque: float
+    ) -> CoefficientEstimate:
+        """:meth:`applied` with the torque the env applies for its normalized ``(N, 1)`` float32
+        actions: ``float64(action) · max_torque``, as the env computes it."""
+        return cls.applied(memory, x, np.asarray(env_action)[:, 0].astype(np.float64) * max_torque)
+
     def coefficients(self, memory: CoefficientEstimate) -> PlantCoefficients:
         """The estimated model's coefficients, (N,) arrays, each clipped to ``bounds`` × nominal;
         the dampings are the nominal model's."""

@@ -120,9 +120,11 @@ def base_controller(design: ActionDesign, params: FlexibleJointParams):
         return _build_base(design, params)
 
 
-def _control(ctrl, obs: np.ndarray) -> np.ndarray:
+def _control(ctrl, obs: np.ndarray, coeffs: tuple | None = None) -> np.ndarray:
+    """``ctrl``'s torque in raw observations, on its own model or (the SMC) on ``coeffs``."""
     x, ref = obs_layout.split(np.asarray(obs, dtype=np.float64).reshape(-1, obs_layout.SIZE))
-    return np.asarray(ctrl.control(x, ref), dtype=np.float64).reshape(-1)
+    u = ctrl.control(x, ref) if coeffs is None else ctrl.control_on(x, ref, coeffs)
+    return np.asarray(u, dtype=np.float64).reshape(-1)
 
 
 def smc_torque(obs: np.ndarray, params: FlexibleJointParams) -> np.ndarray:
@@ -293,8 +295,7 @@ class ActionMap:
         if self.adaptive:
             if coeffs is None:
                 raise ValueError("ActionMap.base_torque: adaptive-smc-residual needs the identified model (coeffs)")
-            x, ref = obs_layout.split(np.asarray(obs, dtype=np.float64).reshape(-1, obs_layout.SIZE))
-            return np.asarray(base_controller(self.design, params).control_on(x, ref, coeffs), dtype=np.float64)
+            return _control(base_controller(self.design, params), obs, coeffs)
         if self.design in (ActionDesign.SMC_RESIDUAL, ActionDesign.BLEND_RESIDUAL):
             return _control(base_controller(self.design, params), obs)
         if self.design is ActionDesign.FEEDFORWARD:

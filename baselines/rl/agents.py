@@ -146,8 +146,9 @@ class AgentPolicy:
             )
             new_state = (memory.integral, applied)
             if estimator is not None:  # the memory holds the plant's estimate and the torque the env applies
-                torque = env_action[:, 0].astype(np.float64) * self.env_max_torque
-                new_state += tuple(estimator.applied(plant, obs2[:, obs_layout.STATE], torque))
+                new_state += tuple(
+                    estimator.told_action(plant, obs2[:, obs_layout.STATE], env_action, self.env_max_torque)
+                )
             return (env_action[0] if single else env_action), new_state
         scale = self.max_torque / self.env_max_torque
         action = np.clip(np.asarray(action, dtype=np.float64).reshape(n, -1) * scale, -1.0, 1.0)

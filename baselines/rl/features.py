@@ -190,8 +190,12 @@ class FeatureTracker:
         self.memory = Memory.zeros(n)
         self._applied = np.zeros(n)
         self._obs = np.zeros((n, obs_layout.SIZE))
-        self.estimator = self.action_map.estimator(params, self.dt)
         self.plant = None if self.estimator is None else self.estimator.initial(n)
+
+    @property
+    def estimator(self):
+        """The online identification at the current ``dt`` under ``adaptive-smc-residual``, else None."""
+        return self.action_map.estimator(self.params, self.dt)
 
     def features(self, obs: np.ndarray, memory: Memory | None = None) -> np.ndarray:
         """The ``(N, 12)`` features of raw observations under ``memory`` (the current one if omitted)."""
@@ -201,8 +205,7 @@ class FeatureTracker:
         """Every copy starts an episode at raw observations ``obs`` ``(N, 9)``: their features."""
         self._obs = np.asarray(obs).reshape(-1, obs_layout.SIZE)
         self.memory = Memory.zeros(self._obs.shape[0])
-        if self.action_map.adaptive:  # at the episode's period (ControlPeriods may have changed dt)
-            self.estimator = self.action_map.estimator(self.params, self.dt)
+        if self.estimator is not None:
             self.plant = self.estimator.initial(self._obs.shape[0])
         return self.features(self._obs)
 
@@ -211,7 +214,8 @@ class FeatureTracker:
         if self.action_map.passes_through:
             self._applied = np.asarray(actions)  # advance() clips it
             return actions
-        coeffs = None if self.estimator is None else self.estimator.coefficients(self.plant)
+        estimator = self.estimator
+        coeffs = None if estimator is None else estimator.coefficients(self.plant)
         env_actions, self._applied = self.action_map.env_action(
             actions,
             self._obs,
@@ -222,9 +226,8 @@ class FeatureTracker:
             dt=self.dt,
             coeffs=coeffs,
         )
-        if self.estimator is not None:  # the torque the env applies until the next observation
-            torque = env_actions[:, 0].astype(np.float64) * self.max_torque
-            self.plant = self.estimator.applied(self.plant, self._obs[:, obs_layout.STATE], torque)
+        if estimator is not None:  # the torque the env applies until the next observation
+            self.plant = estimator.told_action(self.plant, self._obs[:, obs_layout.STATE], env_actions, self.max_torque)
         return env_actions
 
     def observe(
@@ -240,8 +243,9 @@ class FeatureTracker:
         finished = advance(self.memory, after, self._applied, self.dt)
         rewards = self.action_map.penalized(rewards, finished.prev_action, self.memory.prev_action)
         self.memory = reset_where(finished, dones)
-        if self.estimator is not None:
+        estimator = self.estimator
+        if estimator is not None:
             after_state = np.asarray(after, dtype=np.float64).reshape(-1, obs_layout.SIZE)[:, obs_layout.STATE]
-            self.plant = self.estimator.reset_where(self.estimator.update(self.plant, after_state), dones)
+            self.plant = estimator.reset_where(estimator.update(self.plant, after_state), dones)
         self._obs = np.asarray(after if next_obs is None else next_obs).reshape(-1, obs_layout.SIZE)
         return rewards, finished
