@@ -4,6 +4,7 @@ run per file)."""
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import subprocess
 import sys
@@ -66,8 +67,8 @@ ADAPTIVE_TWINS = [(algo, f"{algo}_adaptive_smc_residual", f"{algo}_smc_residual"
 
 @pytest.mark.parametrize(("algo", "file", "twin_file"), ADAPTIVE_TWINS, ids=[t[1] for t in ADAPTIVE_TWINS])
 def test_each_adaptive_residual_recipe_is_its_smc_residual_twin_on_the_identified_model(algo, file, twin_file):
-    """Each ..._adaptive_smc_residual...yml differs from its smc_residual twin in the base only: the
-    design, adaptive-smc-residual, and no setting of its own."""
+    """Each ..._adaptive_smc_residual...yml differs from its smc_residual twin in the model only: the
+    design, adaptive-smc-residual, features on the identified model, and no setting of its own."""
     adaptive = HyperParams.parse(load_hyperparams(algo, HYPERPARAMS_DIR / f"{file}.yml"))
     twin = HyperParams.parse(load_hyperparams(algo, HYPERPARAMS_DIR / f"{twin_file}.yml"))
     assert adaptive.action_map.design.value == "adaptive-smc-residual"
@@ -76,7 +77,7 @@ def test_each_adaptive_residual_recipe_is_its_smc_residual_twin_on_the_identifie
     assert {k: v for k, v in adaptive.raw.items() if k != "env_wrapper"} == {
         k: v for k, v in twin.raw.items() if k != "env_wrapper"
     }
-    assert adaptive.feature_set == twin.feature_set
+    assert adaptive.feature_set == dataclasses.replace(twin.feature_set, identified=True)
 
 
 @pytest.mark.parametrize("conf", FILES, ids=[f.stem for f in FILES])

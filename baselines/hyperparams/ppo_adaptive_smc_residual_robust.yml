@@ -3,9 +3,10 @@
 #   python -m rl_zoo3.train --algo ALGO --env FlexibleJoint-v0 --gym-packages flexjoint_gym -conf FILE
 # The robust recipe on the adaptive SMC: ppo_smc_residual_robust.yml (±20 % plants, the
 # correction low-passed with smoothing 0.8, SelectBest on tracking and mismatch-40% validation
-# episodes) with the base changed to the identified model (ActionMap "adaptive-smc-residual",
-# as in ppo_adaptive_smc_residual.yml) and nothing else (tests/test_zoo.py checks it). That
-# file's comments say how its settings were chosen, on validation episodes.
+# episodes) with the base and the features' e3 and e4 on the identified model (ActionMap
+# "adaptive-smc-residual", features: identified: true, as in ppo_adaptive_smc_residual.yml) and
+# nothing else changed (tests/test_zoo.py checks it). That file's comments say how its settings
+# were chosen, on validation episodes.
 # Use: flexjoint train --algo ppo --hyperparams baselines/hyperparams/ppo_adaptive_smc_residual_robust.yml --out runs/ppo-adaptive-robust
 FlexibleJoint-v0:
   n_envs: 16
@@ -30,7 +31,7 @@ FlexibleJoint-v0:
   env_wrapper:
     - baselines.rl.wrappers.FeatureWrapper:
         action: {design: adaptive-smc-residual, residual_torque: 60.0, expo: 0.95, smoothing: 0.8, change_weight: 3.0, size_weight: 20.0}
-        features: {integral: true}
+        features: {integral: true, identified: true}
   env_kwargs:
     param_randomization: {k: 0.2, I: 0.2, J: 0.2, m: 0.2}
     reward_weights: {error: 100.0, abs_error: 100.0, log_error: 2.0, log_error_scale: 5.0e-5, velocity_error: 10.0, effort: 100.0, action_change: 0.0, error_clip: 1.0}

@@ -6,9 +6,13 @@
 # TUNED_10MS_GAINS on the model θ̂ = (a, k/I, k/J, 1/J) that
 # baselines.controllers.identification.CoefficientEstimator identifies online; a zero action is
 # the benchmark's smc-adaptive, bit for bit, tests/test_adaptive_smc.py).
-# It is sac_smc_residual.yml with the base changed and nothing else (tests/test_zoo.py checks it):
-# that file's comments say how its settings were chosen, on validation episodes. Training runs on
-# the nominal plant; the identification is what carries the residual to mismatched plants.
+# It is sac_smc_residual.yml with two things changed and nothing else (tests/test_zoo.py
+# checks it): the base, and the features' e3 and e4, computed on the same identified model
+# (features: identified: true). That file's comments say how its settings were chosen, on
+# validation episodes. Training runs on the nominal plant; the identification is what carries
+# the residual to mismatched plants. On the nominal model's features it did not: under
+# mismatch-40% the correction lost 33-55 of 1,000 validation episodes that smc-adaptive holds
+# (docs/rl_on_this_plant.md).
 # Use: flexjoint train --algo sac --hyperparams baselines/hyperparams/sac_adaptive_smc_residual.yml --out runs/sac-adaptive-residual
 FlexibleJoint-v0:
   n_envs: 4
@@ -29,6 +33,6 @@ FlexibleJoint-v0:
   env_wrapper:
     - baselines.rl.wrappers.FeatureWrapper:
         action: {design: adaptive-smc-residual, residual_torque: 60.0, expo: 0.95, smoothing: 0.0, change_weight: 3.0, size_weight: 20.0}
-        features: {integral: true}
+        features: {integral: true, identified: true}
   env_kwargs:
     reward_weights: {error: 100.0, abs_error: 100.0, log_error: 2.0, log_error_scale: 5.0e-5, velocity_error: 10.0, effort: 100.0, action_change: 0.0, error_clip: 1.0}

@@ -86,6 +86,7 @@ class AgentPolicy:
         self.model = model
         self.action_map = action_map or ActionMap()
         self.feature_set = feature_set or feat.FeatureSet()
+        self.feature_set.check(self.action_map)
         self.params = params
         self.coeffs = params.coefficients()
         self.dt = float(dt)
@@ -131,7 +132,8 @@ class AgentPolicy:
                 if estimator is not None:
                     plant = estimator.reset_where(plant, np.asarray(episode_start, dtype=bool).reshape(n))
         action, _ = self.model.predict(
-            feat.features(obs2, memory, self.coeffs, self.feature_set), deterministic=deterministic
+            feat.features(obs2, memory, self.feature_set.coefficients(self.coeffs, estimator, plant), self.feature_set),
+            deterministic=deterministic,
         )
         if not self.action_map.passes_through:
             env_action, applied = self.action_map.env_action(

@@ -23,7 +23,9 @@ file's ``features`` block): feature 10 is then 0. Every agent keeps the same 12-
 
 Every entry is clipped to ±:data:`CLIP`. e3 and e4 are the error coordinates of the sliding
 mode controller (:mod:`baselines.controllers.smc`), computed with the *nominal* model, as the SMC
-computes them; under parameter mismatch the features are as wrong as the SMC's model.
+computes them; under parameter mismatch the features are as wrong as the SMC's model. Under the
+``adaptive-smc-residual`` design a :class:`FeatureSet` can compute them on the model identified
+online instead (``identified: true``), the model the base torque already runs on.
 
 How an action becomes torque is :class:`baselines.rl.actions.ActionMap`.
 
@@ -86,13 +88,20 @@ class FeatureSet:
             already holds the reference's feedforward, and a linear residual that reads the
             reference adds a torque that never vanishes in the steady state, which the SMC then
             rejects as a disturbance.
+        identified: features 2–3 (e3, e4) are computed on the model identified online
+            (:class:`~baselines.controllers.identification.CoefficientEstimator`) rather than on the
+            nominal one. Only under the ``adaptive-smc-residual`` design, which identifies the plant.
+            Under mismatch the nominal model's e3 = f1(x) − xd'' is biased: in the steady state of
+            a plant with another gravity or stiffness it reads an acceleration error the link does
+            not have, and a residual that acts on it pushes the link off the reference.
     """
 
     integral: bool = True
     reference: bool = True
+    identified: bool = False
 
     def __post_init__(self):
-        for name in ("integral", "reference"):
+        for name in ("integral", "reference", "identified"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"FeatureSet.{name} must be true or false, got {getattr(self, name)!r}")
 
@@ -106,7 +115,22 @@ class FeatureSet:
         return cls(**(raw or {}))
 
     def to_config(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
+        out = dataclasses.asdict(self)
+        if not self.identified:  # the settings of every agent trained before the option, as they were written
+            del out["identified"]
+        return out
+
+    def check(self, action_map: ActionMap) -> None:
+        """Raise if these features cannot go with ``action_map`` (``identified`` needs its identification)."""
+        if self.identified and not action_map.adaptive:
+            raise ValueError(
+                "FeatureSet.identified needs the adaptive-smc-residual action design, which identifies the "
+                f"plant; got design {action_map.design.value!r}"
+            )
+
+    def coefficients(self, nominal: tuple, estimator: Any, plant: Any) -> tuple:
+        """The model the error features are computed on: ``plant``'s estimate if ``identified``, else ``nominal``."""
+        return estimator.coefficients(plant) if self.identified else nominal
 
 
 def space() -> spaces.Box:
@@ -168,8 +192,8 @@ class FeatureTracker:
     Under the ``adaptive-smc-residual`` design the tracker also identifies each copy's plant
     (:attr:`plant`, a :class:`~baselines.controllers.identification.CoefficientEstimate`): the
     estimate takes in each step's end state in :meth:`observe`, the base torque of :meth:`act`
-    runs on it, and it is back at the prior when an episode ends. The features stay those of
-    the nominal model.
+    runs on it, and it is back at the prior when an episode ends. The features are those of the
+    nominal model, or of the estimate with :attr:`FeatureSet.identified`.
     """
 
     def __init__(
@@ -187,6 +211,7 @@ class FeatureTracker:
         self.max_torque = float(max_torque)
         self.action_map = action_map or ActionMap()
         self.feature_set = feature_set or FeatureSet()
+        self.feature_set.check(self.action_map)
         self.memory = Memory.zeros(n)
         self._applied = np.zeros(n)
         self._obs = np.zeros((n, obs_layout.SIZE))
@@ -197,9 +222,11 @@ class FeatureTracker:
         """The online identification at the current ``dt`` under ``adaptive-smc-residual``, else None."""
         return self.action_map.estimator(self.params, self.dt)
 
-    def features(self, obs: np.ndarray, memory: Memory | None = None) -> np.ndarray:
-        """The ``(N, 12)`` features of raw observations under ``memory`` (the current one if omitted)."""
-        return features(obs, self.memory if memory is None else memory, self.coeffs, self.feature_set)
+    def features(self, obs: np.ndarray, memory: Memory | None = None, plant=None) -> np.ndarray:
+        """The ``(N, 12)`` features of raw observations under ``memory`` and ``plant`` (the current
+        ones if omitted)."""
+        coeffs = self.feature_set.coefficients(self.coeffs, self.estimator, self.plant if plant is None else plant)
+        return features(obs, self.memory if memory is None else memory, coeffs, self.feature_set)
 
     def reset(self, obs: np.ndarray) -> np.ndarray:
         """Every copy starts an episode at raw observations ``obs`` ``(N, 9)``: their features."""
@@ -232,20 +259,23 @@ class FeatureTracker:
 
     def observe(
         self, after: np.ndarray, rewards: np.ndarray, dones: np.ndarray, next_obs: np.ndarray | None = None
-    ) -> tuple[np.ndarray, Memory]:
-        """After a step: the rewards less the action map's penalties, and the memory each episode ended
-        the step with (``finished``).
+    ) -> tuple[np.ndarray, Memory, Any]:
+        """After a step: the rewards less the action map's penalties, and the memory and plant
+        estimate each episode ended the step with (``finished``, ``finished_plant``; the latter None
+        without identification), for the features of terminal observations.
 
         ``after`` are the raw observations the step ended at (terminal ones where ``dones``);
         ``next_obs`` those the agent acts on next (after an autoreset; ``after`` if omitted). The
-        memory of the copies that are done is zeroed for their next episode.
+        memory and estimate of the copies that are done start over for their next episode.
         """
         finished = advance(self.memory, after, self._applied, self.dt)
         rewards = self.action_map.penalized(rewards, finished.prev_action, self.memory.prev_action)
         self.memory = reset_where(finished, dones)
         estimator = self.estimator
+        finished_plant = None
         if estimator is not None:
             after_state = np.asarray(after, dtype=np.float64).reshape(-1, obs_layout.SIZE)[:, obs_layout.STATE]
-            self.plant = estimator.reset_where(estimator.update(self.plant, after_state), dones)
+            finished_plant = estimator.update(self.plant, after_state)
+            self.plant = estimator.reset_where(finished_plant, dones)
         self._obs = np.asarray(after if next_obs is None else next_obs).reshape(-1, obs_layout.SIZE)
-        return rewards, finished
+        return rewards, finished, finished_plant

@@ -304,7 +304,10 @@ def _wrapper(value: Any) -> tuple[ActionMap, FeatureSet, tuple[float, ...] | Non
     unknown = sorted(set(kwargs) - {"action", "features"})
     if unknown:
         raise RunError(f"FeatureWrapper takes the keywords action and features in a file, got {unknown}")
-    return ActionMap.from_config(kwargs.get("action")), FeatureSet.from_config(kwargs.get("features")), periods
+    action_map = ActionMap.from_config(kwargs.get("action"))
+    feature_set = FeatureSet.from_config(kwargs.get("features"))
+    feature_set.check(action_map)
+    return action_map, feature_set, periods
 
 
 def check_periods(periods: Any) -> tuple[float, ...]:

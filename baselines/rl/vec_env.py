@@ -106,10 +106,11 @@ class FeatureVecEnv(VecEnvWrapper):
         after = obs.copy()
         for i in np.flatnonzero(dones):
             after[i] = infos[i]["terminal_observation"]
-        rewards, finished = self.tracker.observe(after, rewards, dones, next_obs=obs)
+        rewards, finished, finished_plant = self.tracker.observe(after, rewards, dones, next_obs=obs)
         for i in np.flatnonzero(dones):
-            one = type(finished)(finished.integral[i : i + 1], finished.prev_action[i : i + 1])
-            infos[i]["terminal_observation"] = self.tracker.features(after[i], one)[0]
+            one = type(finished)(*(field[i : i + 1] for field in finished))
+            plant = None if finished_plant is None else type(finished_plant)(*(f[i : i + 1] for f in finished_plant))
+            infos[i]["terminal_observation"] = self.tracker.features(after[i], one, plant)[0]
         return self.tracker.features(obs), rewards, dones, infos
 
 

@@ -124,7 +124,7 @@ class FeatureWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     def step(self, action: np.ndarray):
         env_action = self.tracker.act(np.asarray(action).reshape(1, -1))
         obs, reward, terminated, truncated, info = self.env.step(np.asarray(env_action).reshape(-1))
-        rewards, finished = self.tracker.observe(
+        rewards, finished, finished_plant = self.tracker.observe(
             obs, np.array([reward], dtype=np.float64), np.array([terminated or truncated])
         )
-        return self.tracker.features(obs, finished)[0], float(rewards[0]), terminated, truncated, info
+        return self.tracker.features(obs, finished, finished_plant)[0], float(rewards[0]), terminated, truncated, info
