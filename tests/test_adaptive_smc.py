@@ -25,8 +25,10 @@ from baselines.controllers.identification import CoefficientEstimate, Coefficien
 from baselines.controllers.smc import TUNED_10MS_GAINS, SlidingModeController
 from baselines.rl.actions import ActionMap
 from baselines.rl.agents import AgentPolicy
+from baselines.rl.features import ERROR_SCALES, FeatureSet, FeatureTracker
 from baselines.rl.wrappers import FeatureWrapper
 from flexjoint_gym import FlexibleJointParams
+from flexjoint_gym.model import error_coordinates
 from flexjoint_gym.scenarios import get_scenario
 
 DT = 0.01
@@ -261,6 +263,61 @@ def test_zero_actions_in_the_training_wrappers_are_the_adaptive_smc():
         *_, info2 = single.step(np.zeros(1, np.float32))
         np.testing.assert_array_equal(info2["torque"], info["torque"])
         done = terminated or truncated
+
+
+class RecordingZeroModel(ZeroModel):
+    def __init__(self):
+        self.seen = []
+
+    def predict(self, features, deterministic=True):
+        self.seen.append(np.array(features))
+        return super().predict(features, deterministic)
+
+
+def test_identified_features_read_the_errors_of_the_episodes_own_plant():
+    """Under ±40 % mismatch, features 2–3 on the identified model (FeatureSet.identified) against
+    e3 and e4 of the plant the episode runs (error_coordinates on ``plant_params``): over the
+    episode's second half they are at least 100× closer to it than the nominal model's features."""
+    env = get_condition("mismatch-40%").make_env()
+    try:
+        model = RecordingZeroModel()
+        agent = AgentPolicy(model, FlexibleJointParams(), DT, 100.0, action_map=ADAPTIVE,
+                            feature_set=FeatureSet(identified=True)).for_env(env)  # fmt: skip
+        obs, _ = env.reset(seed=1810003)
+        truth = env.unwrapped.plant_params.coefficients()
+        observed, state, done = [], None, False
+        while not done:
+            observed.append(obs)
+            action, state = agent.predict(obs, state=state)
+            obs, _, terminated, truncated, _ = env.step(action)
+            done = terminated or truncated
+    finally:
+        env.close()
+    observed, seen = np.array(observed), np.concatenate(model.seen)
+    later = slice(len(observed) // 2, None)
+    cols = [observed[later, i] for i in range(9)]
+    true_e, nominal_e = (
+        np.stack(error_coordinates(*cols, coeffs)[2:4], axis=1) / ERROR_SCALES[2:4]
+        for coeffs in (truth, FlexibleJointParams().coefficients())
+    )
+    ident_err = np.sqrt(np.mean((seen[later, 2:4] - true_e) ** 2, axis=0))
+    nominal_err = np.sqrt(np.mean((nominal_e - true_e) ** 2, axis=0))
+    assert np.all(nominal_err > 0.05)  # the nominal features are well off: the test can tell them apart
+    assert np.all(ident_err < nominal_err / 100), (ident_err, nominal_err)
+
+
+def test_identified_features_need_the_identification():
+    nominal, smc_residual = FlexibleJointParams(), ActionMap("smc-residual")
+    for build in (
+        lambda fs: FeatureTracker(1, nominal, DT, 100.0, smc_residual, fs),
+        lambda fs: AgentPolicy(ZeroModel(), nominal, DT, action_map=smc_residual, feature_set=fs),
+    ):
+        with pytest.raises(ValueError, match="FeatureSet.identified needs the adaptive-smc-residual action design"):
+            build(FeatureSet(identified=True))
+    with pytest.raises(ValueError, match="FeatureSet.identified must be true or false"):
+        FeatureSet(identified="yes")
+    assert FeatureSet.from_config(FeatureSet(identified=True).to_config()) == FeatureSet(identified=True)
+    assert "identified" not in FeatureSet().to_config()  # older agents' settings read as they were written
 
 
 def test_the_adaptive_design_round_trips_and_needs_its_model():

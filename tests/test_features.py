@@ -155,8 +155,11 @@ def test_agent_rollout_sees_the_training_features():
         (RESIDUAL, feat.FeatureSet(integral=False)),
         (ActionMap("smc-residual", residual_torque=60.0, expo=0.3, smoothing=0.5), None),
         (ActionMap("smc-residual", residual_torque=60.0, expo=0.95), feat.FeatureSet(reference=False)),
+        (ActionMap("adaptive-smc-residual", residual_torque=60.0, expo=0.3, smoothing=0.5), None),
+        (ActionMap("adaptive-smc-residual", residual_torque=60.0, expo=0.3), feat.FeatureSet(identified=True)),
     ],
-    ids=["direct", "feedforward", "expo-smoothed", "no-integral", "smc-residual", "no-reference"],
+    ids=["direct", "feedforward", "expo-smoothed", "no-integral", "smc-residual", "no-reference"]
+    + ["adaptive", "identified"],
 )
 def test_batched_agent_with_episode_starts_equals_feature_vec_env(action_map, feature_set):
     """Three copies, several episodes each, ending at different steps (runaway terminations):
@@ -195,7 +198,7 @@ def test_batched_agent_with_episode_starts_equals_feature_vec_env(action_map, fe
         np.testing.assert_array_equal(raw_rew, f_rew)
         staggered |= bool(starts.any() and not starts.all())
         for i in np.flatnonzero(starts):
-            one_state = (state[0][i : i + 1], state[1][i : i + 1])
+            one_state = tuple(entry[i : i + 1] for entry in state)  # the memory (and the plant's estimate)
             terminal_policy.predict(
                 raw_infos[i]["terminal_observation"], state=one_state, episode_start=np.zeros(1, bool)
             )
@@ -209,6 +212,9 @@ def test_batched_agent_with_episode_starts_equals_feature_vec_env(action_map, fe
         assert np.all(f_obs[:, 10] == 0.0) and np.any(wrapped.memory.integral != 0.0)
     if feature_set is not None and not feature_set.reference:
         assert np.all(f_obs[:, 5:10] == 0.0)
+    if feature_set is not None and feature_set.identified:  # the estimate has moved off the nominal model
+        nominal = feat.features(raw_obs, wrapped.memory, FlexibleJointParams().coefficients())
+        assert np.all(f_obs[:, 2:4] != nominal[:, 2:4]) and np.array_equal(f_obs[:, :2], nominal[:, :2])
 
 
 @pytest.mark.parametrize("change_weight, size_weight", [(3.0, 0.0), (0.0, 5.0), (2.0, 5.0)])

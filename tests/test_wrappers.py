@@ -27,13 +27,14 @@ DESIGNS = [
     (ActionMap("feedforward", residual_torque=60.0, expo=0.5, smoothing=0.6), FeatureSet(integral=False)),
     (ActionMap(smoothing=0.7, change_weight=1.0), FeatureSet()),
     (ActionMap("smc-residual", residual_torque=30.0, expo=0.3, smoothing=0.4, change_weight=1.0), FeatureSet()),
+    (ActionMap("adaptive-smc-residual", residual_torque=30.0, smoothing=0.4), FeatureSet(identified=True)),
 ]
 
 
 @pytest.mark.parametrize(
     "action_map, feature_set",
     DESIGNS,
-    ids=["direct", "feedforward", "expo-smoothed", "direct-low-pass", "smc-residual"],
+    ids=["direct", "feedforward", "expo-smoothed", "direct-low-pass", "smc-residual", "identified"],
 )
 def test_wrapper_equals_feature_vec_env_step_for_step(action_map, feature_set):
     """The same actions into FeatureWrapper(gym.make(...)) and FeatureVecEnv(SB3VecEnv(1, ...)):
