@@ -26,6 +26,7 @@ from baselines.controllers.smc import TUNED_10MS_GAINS, SlidingModeController
 from baselines.rl.actions import ActionMap
 from baselines.rl.agents import AgentPolicy
 from baselines.rl.features import ERROR_SCALES, FeatureSet, FeatureTracker
+from baselines.rl.hyperparams import HyperParams
 from baselines.rl.wrappers import FeatureWrapper
 from flexjoint_gym import FlexibleJointParams
 from flexjoint_gym.model import error_coordinates
@@ -314,6 +315,11 @@ def test_identified_features_need_the_identification():
     ):
         with pytest.raises(ValueError, match="FeatureSet.identified needs the adaptive-smc-residual action design"):
             build(FeatureSet(identified=True))
+    wrapper = {
+        "baselines.rl.wrappers.FeatureWrapper": {"action": {"design": "smc-residual"}, "features": {"identified": True}}
+    }
+    with pytest.raises(ValueError, match="FeatureSet.identified needs the adaptive-smc-residual action design"):
+        HyperParams.parse({"env_wrapper": [wrapper]})  # a recipe file says so before any run starts
     with pytest.raises(ValueError, match="FeatureSet.identified must be true or false"):
         FeatureSet(identified="yes")
     assert FeatureSet.from_config(FeatureSet(identified=True).to_config()) == FeatureSet(identified=True)

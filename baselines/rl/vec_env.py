@@ -108,10 +108,15 @@ class FeatureVecEnv(VecEnvWrapper):
             after[i] = infos[i]["terminal_observation"]
         rewards, finished, finished_plant = self.tracker.observe(after, rewards, dones, next_obs=obs)
         for i in np.flatnonzero(dones):
-            one = type(finished)(*(field[i : i + 1] for field in finished))
-            plant = None if finished_plant is None else type(finished_plant)(*(f[i : i + 1] for f in finished_plant))
-            infos[i]["terminal_observation"] = self.tracker.features(after[i], one, plant)[0]
+            infos[i]["terminal_observation"] = self.tracker.features(
+                after[i], _row(finished, i), _row(finished_plant, i)
+            )[0]
         return self.tracker.features(obs), rewards, dones, infos
+
+
+def _row(fields: Any, i: int) -> Any:
+    """Copy ``i`` of a per-copy tuple of arrays (a ``Memory`` or a plant estimate), or None."""
+    return None if fields is None else type(fields)(*(field[i : i + 1] for field in fields))
 
 
 def _periods(venv: Any) -> float | np.ndarray:
