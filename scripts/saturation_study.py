@@ -1,0 +1,110 @@
+"""Where the policies lose episodes at a torque limit: the episodes a reference controller saturates on.
+
+    flexjoint compare --policies smc-adaptive lqr ppo-adaptive-robust td3-adaptive-residual \\
+        --conditions torque-40Nm --seeds 1850300:1854300 --out runs/saturation --no-progress
+    python scripts/saturation_study.py runs/saturation/episodes.csv
+
+It reads the ``episodes.csv`` of a ``flexjoint compare`` run that has the ``--reference`` policy
+(default ``smc-adaptive``, the base of the adaptive residual agents) among its policies. The
+episodes of one ``--condition`` (default ``torque-40Nm``) are split by the reference's
+``saturation_fraction`` in that episode, the share of its steps at the torque limit: at
+``--saturated`` (default 0.2) or more, the reference needs more torque than the limit gives for a
+fifth of the episode, and its steady error is set by the limit. The script prints, per policy:
+
+- the failed episodes (diverged or lost track) of all runs, the failure rate with a 95%
+  bootstrap interval that resamples the episode seeds (runs share seeds, so seeds are the unit),
+- how many failures fall on the saturated episodes and how many elsewhere,
+- the median over runs × saturated episodes of the steady RMSE e1 (t ≥ 5 s) divided by the
+  reference's on the same episode (a failed episode counts with its own steady error, a
+  diverged one as infinite).
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import csv
+from pathlib import Path
+
+import numpy as np
+
+
+def _steady(row: dict[str, str]) -> float:
+    """The steady RMSE e1 of an episode; inf where it diverged and the file leaves it empty."""
+    return float(row["e1_rmse_after"] or "inf")
+
+
+def _failed(row: dict[str, str]) -> bool:
+    return row["diverged"] == "True" or row["lost_track"] == "True"
+
+
+def study(rows: list[dict[str, str]], condition: str, reference: str, saturated: float, resamples: int = 2000):
+    """Per policy: (episodes, failed, rate CI, failed on saturated, failed elsewhere, steady ratio),
+    and the number of seeds and of saturated seeds."""
+    rows = [r for r in rows if r["condition"] == condition]
+    ref = {r["seed"]: r for r in rows if r["policy"] == reference}
+    if not ref:
+        raise SystemExit(f"no episodes of the reference policy {reference!r} under {condition!r} in the file")
+    seeds = sorted(ref, key=int)
+    hot = {s for s in seeds if float(ref[s]["saturation_fraction"]) >= saturated}
+    index = {s: i for i, s in enumerate(seeds)}
+    rng = np.random.default_rng(0)
+    draws = rng.integers(0, len(seeds), size=(resamples, len(seeds)))
+    by_policy: dict[str, list[dict[str, str]]] = collections.defaultdict(list)
+    for r in rows:
+        by_policy[r["policy"]].append(r)
+    out = {}
+    for policy, prs in by_policy.items():
+        fails_per_seed = np.zeros(len(seeds))
+        runs_per_seed = np.zeros(len(seeds))
+        ratios = []
+        for r in prs:
+            if r["seed"] not in index:
+                continue
+            i = index[r["seed"]]
+            runs_per_seed[i] += 1
+            fails_per_seed[i] += _failed(r)
+            if r["seed"] in hot:
+                ratios.append(_steady(r) / _steady(ref[r["seed"]]))
+        n, failed = int(runs_per_seed.sum()), int(fails_per_seed.sum())
+        boot = fails_per_seed[draws].sum(axis=1) / runs_per_seed[draws].sum(axis=1)
+        on_hot = int(sum(fails_per_seed[index[s]] for s in hot))
+        out[policy] = (
+            n,
+            failed,
+            (float(np.percentile(boot, 2.5)), float(np.percentile(boot, 97.5))),
+            on_hot,
+            failed - on_hot,
+            float(np.median(ratios)) if ratios else float("nan"),
+        )
+    return out, len(seeds), len(hot)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("episodes", type=Path, help="episodes.csv of a flexjoint compare run")
+    parser.add_argument("--condition", default="torque-40Nm")
+    parser.add_argument("--reference", default="smc-adaptive", help="the policy whose saturation splits the episodes")
+    parser.add_argument("--saturated", type=float, default=0.2, help="share of steps at the limit, in (0, 1]")
+    args = parser.parse_args()
+    if not 0.0 < args.saturated <= 1.0:
+        parser.error(f"--saturated must be in (0, 1], got {args.saturated}")
+    with args.episodes.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    table, n_seeds, n_hot = study(rows, args.condition, args.reference, args.saturated)
+    print(
+        f"{args.condition}: {n_seeds} seeds, of which {n_hot} ({100 * n_hot / n_seeds:.1f}%) have "
+        f"{args.reference} at the torque limit for ≥ {args.saturated:g} of the episode (saturated)\n"
+    )
+    print("| policy | failed | rate [95% CI] | failed, saturated | failed, elsewhere | steady / reference, saturated |")
+    print("|---|---:|---|---:|---:|---:|")
+    ranked = sorted(table.items(), key=lambda kv: kv[1][1] / kv[1][0])
+    for policy, (n, failed, (lo, hi), on_hot, elsewhere, ratio) in ranked:
+        print(
+            f"| {policy} | {failed} / {n} | {100 * failed / n:.2f}% [{100 * lo:.2f}, {100 * hi:.2f}] | "
+            f"{on_hot} | {elsewhere} | {ratio:.2f} |"
+        )
+
+
+if __name__ == "__main__":
+    main()
