@@ -1,0 +1,90 @@
+"""Tests of scripts/saturation_study.py on a hand-made episodes table with known answers."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+_spec = importlib.util.spec_from_file_location("saturation_study", ROOT / "scripts" / "saturation_study.py")
+saturation_study = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(saturation_study)
+
+
+def _row(policy, seed, sat, steady, *, run="0", lost=False, diverged=False, condition="torque-40Nm"):
+    return {
+        "policy": policy,
+        "run": run,
+        "condition": condition,
+        "seed": str(seed),
+        "saturation_fraction": str(sat),
+        "e1_rmse_after": "" if diverged else str(steady),
+        "lost_track": str(lost),
+        "diverged": str(diverged),
+    }
+
+
+def _table():
+    rows = [
+        # the reference: saturated on seeds 2 and 3, and it loses seed 3
+        _row("ref", 0, 0.0, 1e-4),
+        _row("ref", 1, 0.1, 2e-4),
+        _row("ref", 2, 0.3, 0.05),
+        _row("ref", 3, 0.5, 0.12, lost=True),
+    ]
+    for run in ("0", "1"):  # an agent with two runs: 1.5x the reference where it saturates
+        rows += [
+            _row("agent", 0, 0.0, 1e-4, run=run),
+            _row("agent", 1, 0.1, 2e-4, run=run, lost=run == "1"),  # a failure where ref is unsaturated
+            _row("agent", 2, 0.3, 0.075, run=run),
+            _row("agent", 3, 0.5, 0.18, run=run, lost=True),
+        ]
+    rows.append(_row("agent", 0, 0.0, 9.0, condition="tracking"))  # another condition: ignored
+    return rows
+
+
+def test_failures_split_by_the_references_saturation_and_steady_ratio():
+    table, n_seeds, n_hot = saturation_study.study(_table(), "torque-40Nm", "ref", 0.2, resamples=200)
+    assert (n_seeds, n_hot) == (4, 2)
+    n, failed, (lo, hi), on_hot, elsewhere, ratio = table["agent"]
+    assert (n, failed, on_hot, elsewhere) == (8, 3, 2, 1)
+    assert lo <= failed / n <= hi
+    assert ratio == pytest.approx(1.5)
+    assert table["ref"][:2] == (4, 1) and table["ref"][3:5] == (1, 0) and table["ref"][5] == 1.0
+
+
+def test_a_diverged_episode_counts_as_an_infinite_steady_error():
+    rows = [_row("ref", 0, 0.5, 0.1), _row("agent", 0, 0.5, 0.0, diverged=True)]
+    table, _, _ = saturation_study.study(rows, "torque-40Nm", "ref", 0.2, resamples=10)
+    assert table["agent"][1] == 1 and math.isinf(table["agent"][5])
+
+
+def test_a_missing_reference_is_named():
+    with pytest.raises(SystemExit, match="'smc-adaptive'"):
+        saturation_study.study(_table(), "torque-40Nm", "smc-adaptive", 0.2)
+
+
+def test_the_saturated_share_out_of_range_is_named(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr("sys.argv", ["saturation_study.py", str(tmp_path / "episodes.csv"), "--saturated", "0"])
+    with pytest.raises(SystemExit):
+        saturation_study.main()
+    assert "--saturated must be in (0, 1], got 0.0" in capsys.readouterr().err
+
+
+def test_main_prints_the_table(tmp_path, monkeypatch, capsys):
+    import csv
+
+    path = tmp_path / "episodes.csv"
+    rows = _table()
+    with path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    monkeypatch.setattr("sys.argv", ["saturation_study.py", str(path), "--reference", "ref"])
+    saturation_study.main()
+    out = capsys.readouterr().out
+    assert "4 seeds, of which 2 (50.0%)" in out
+    assert "| agent | 3 / 8 | 37.50% [" in out and "| 2 | 1 | 1.50 |" in out
