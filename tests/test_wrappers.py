@@ -15,7 +15,7 @@ import pytest
 
 import flexjoint_gym  # noqa: F401 - registers FlexibleJoint-v0
 from baselines.rl.actions import ActionMap
-from baselines.rl.features import N_FEATURES, FeatureSet
+from baselines.rl.features import N_FEATURES, FeatureSet, TorqueLimits
 from baselines.rl.wrappers import FeatureWrapper
 from flexjoint_gym.scenarios import get_scenario
 
@@ -39,19 +39,45 @@ DESIGNS = [
 def test_wrapper_equals_feature_vec_env_step_for_step(action_map, feature_set):
     """The same actions into FeatureWrapper(gym.make(...)) and FeatureVecEnv(SB3VecEnv(1, ...)):
     the same features bit for bit (terminal ones included), the same rewards and episode ends."""
+    limits = _step_both(action_map, feature_set)
+    assert set(limits) == {SCENARIO.max_torque}
+
+
+@pytest.mark.parametrize("design", ["direct", "adaptive-smc-residual"])
+def test_wrapper_equals_feature_vec_env_under_torque_limits(design):
+    """With TorqueLimits both wrappers draw the same limit for each episode from the same seed,
+    and clip the torque there: the same features, rewards and episode ends, bit for bit."""
+    action_map = ActionMap(design, residual_torque=30.0) if design != "direct" else ActionMap()
+    feature_set = FeatureSet(identified=design != "direct")
+    limits = _step_both(action_map, feature_set, TorqueLimits(share=0.7, low=10.0, high=30.0))
+    reduced = [v for v in limits if v < SCENARIO.max_torque]
+    assert reduced and len(reduced) < len(limits) and all(10.0 <= v <= 30.0 for v in reduced)
+
+
+def _step_both(action_map, feature_set, torque_limits=None) -> list[float]:
+    """Step both wrappers with the same random actions; the limit of each episode played."""
     pytest.importorskip("stable_baselines3")
     from baselines.rl.vec_env import FeatureVecEnv
     from flexjoint_gym.sb3 import SB3VecEnv
 
-    env = FeatureWrapper(gym.make("FlexibleJoint-v0", scenario=SCENARIO), action=action_map, features=feature_set)
-    venv = FeatureVecEnv(SB3VecEnv(1, scenario=SCENARIO), action_map=action_map, feature_set=feature_set)
+    env = FeatureWrapper(
+        gym.make("FlexibleJoint-v0", scenario=SCENARIO),
+        action=action_map,
+        features=feature_set,
+        torque_limits=torque_limits,
+    )
+    venv = FeatureVecEnv(
+        SB3VecEnv(1, scenario=SCENARIO), action_map=action_map, feature_set=feature_set, torque_limits=torque_limits
+    )
     rng = np.random.default_rng(7)
     venv.seed(5)
     f_vec = venv.reset()
     f_one, _ = env.reset(seed=5)
+    limits = [float(env.tracker.limit[0])]
     episodes = 0
-    for _ in range(150):
+    for _ in range(300 if torque_limits else 150):
         np.testing.assert_array_equal(f_one, f_vec[0])
+        assert env.tracker.limit[0] == venv.tracker.limit[0]
         action = rng.uniform(-1.2, 1.2, (1, 1)).astype(np.float32)
         f_vec, r_vec, dones, infos = venv.step(action)
         f_one, r_one, terminated, truncated, _ = env.step(action[0])
@@ -61,8 +87,10 @@ def test_wrapper_equals_feature_vec_env_step_for_step(action_map, feature_set):
             np.testing.assert_array_equal(f_one, infos[0]["terminal_observation"])
             episodes += 1
             f_one, _ = env.reset()  # the next episode continues the seeded stream, as the vector env's autoreset
+            limits.append(float(env.tracker.limit[0]))
     assert episodes >= 2
     assert env.observation_space.shape == (N_FEATURES,) and env.observation_space.contains(f_one)
+    return limits
 
 
 def test_wrapper_passes_gymnasium_env_checker():

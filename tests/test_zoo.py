@@ -5,6 +5,7 @@ run per file)."""
 from __future__ import annotations
 
 import dataclasses
+import json
 import re
 import subprocess
 import sys
@@ -12,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from baselines.rl.hyperparams import HYPERPARAMS_DIR, HyperParams, load_hyperparams
+from baselines.rl.hyperparams import FEATURE_WRAPPER, HYPERPARAMS_DIR, HyperParams, load_hyperparams
 
 FILES = sorted(HYPERPARAMS_DIR.glob("*.yml"))
 ALGOS = ("ppo", "sac", "td3")
@@ -149,3 +150,22 @@ def test_select_best_runs_in_the_zoo(tmp_path):
     (saved,) = (tmp_path / "logs" / "ppo").glob("FlexibleJoint-v0_1/FlexibleJoint-v0.zip")
     # rollouts of 128 steps x 2 copies: the first to start at or after 1000 starts at 1024
     assert PPO.load(saved, device="cpu").num_timesteps == 1024 + 2
+
+
+def test_the_limits_recipe_is_the_adaptive_robust_one_under_a_randomized_torque_limit():
+    """ppo_adaptive_smc_residual_robust_limits.yml adds torque_limits to its FeatureWrapper, and
+    nothing else; the parser carries them to the run, and refuses bad ones by name."""
+    from baselines.rl.features import TorqueLimits
+
+    limits = HyperParams.parse(load_hyperparams("ppo", HYPERPARAMS_DIR / "ppo_adaptive_smc_residual_robust_limits.yml"))
+    robust = HyperParams.parse(load_hyperparams("ppo", HYPERPARAMS_DIR / "ppo_adaptive_smc_residual_robust.yml"))
+    assert limits.torque_limits == TorqueLimits(share=0.5, low=30.0, high=60.0) and robust.torque_limits is None
+    wrapper = limits.raw["env_wrapper"][0][FEATURE_WRAPPER]
+    assert {k: v for k, v in wrapper.items() if k != "torque_limits"} == robust.raw["env_wrapper"][0][FEATURE_WRAPPER]
+    assert {k: v for k, v in limits.raw.items() if k != "env_wrapper"} == {
+        k: v for k, v in robust.raw.items() if k != "env_wrapper"
+    }
+    bad = json.loads(json.dumps(limits.raw))
+    bad["env_wrapper"][0][FEATURE_WRAPPER]["torque_limits"]["share"] = 2.0
+    with pytest.raises(ValueError, match="TorqueLimits.share"):
+        HyperParams.parse(bad)

@@ -317,10 +317,13 @@ class ActionMap:
         prev: np.ndarray | None = None,
         dt: float | np.ndarray | None = None,
         coeffs: tuple | None = None,
+        limit: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """The env's normalized ``(N, 1)`` float32 action for actions in raw observations, and the
-        applied action (:meth:`applied`, for the memory) once the env's limit ``env_max_torque`` clips u."""
-        u = np.clip(self.torque(action, obs, params, max_torque, prev, dt, coeffs), -env_max_torque, env_max_torque)
+        applied action (:meth:`applied`, for the memory) once the env's limit ``env_max_torque`` clips u
+        (or a lower actuator limit per row, ``limit`` [N·m], as :class:`~baselines.rl.features.TorqueLimits` draws)."""
+        bound = env_max_torque if limit is None else np.minimum(limit, env_max_torque)
+        u = np.clip(self.torque(action, obs, params, max_torque, prev, dt, coeffs), -bound, bound)
         return (u / env_max_torque).astype(np.float32).reshape(-1, 1), self.applied(u, obs, params, max_torque, coeffs)
 
     def applied(

@@ -54,6 +54,7 @@ from baselines.rl.actions import ActionMap
 from flexjoint_gym import observation as obs_layout
 from flexjoint_gym.model import error_coordinates
 from flexjoint_gym.params import FlexibleJointParams
+from flexjoint_gym.validation import check_real
 
 N_FEATURES = 12
 CLIP = 20.0
@@ -61,6 +62,7 @@ ERROR_SCALES = np.array([0.02, 0.2, 2.0, 20.0])
 FINE_SCALE = 0.002
 REFERENCE_SCALES = (2.0 * math.pi) ** np.arange(5)
 INTEGRAL_SCALE = 0.01
+_LIMIT_STREAM = 0x70F9  # the torque-limit draws' own stream, apart from any other use of a copy's seed
 
 
 class Memory(NamedTuple):
@@ -133,6 +135,54 @@ class FeatureSet:
         return estimator.coefficients(plant) if self.identified else nominal
 
 
+@dataclass(frozen=True)
+class TorqueLimits:
+    """Per-episode randomization of the actuator's torque limit in training (``torque_limits`` in a
+    hyperparameter file's ``FeatureWrapper`` block).
+
+    Args:
+        share: the probability that an episode runs at a reduced limit, in [0, 1]; the other
+            episodes run at the env's ``max_torque``. 0 (the default) is the env's limit always,
+            bit for bit the training without this option.
+        low, high: the reduced limit [N·m] is drawn uniformly in [low, high] (capped at the env's
+            ``max_torque``), 0 < low <= high.
+
+    The torque the action map commands is clipped at the episode's limit before the env sees
+    it, as an actuator with that limit would clip it (the benchmark's ``torque-40Nm`` is one
+    such episode at 40 N·m). The agent is not told the limit: it sees only the applied action
+    among its features (feature 11). Each copy draws from its own generator, seeded with the
+    copy's env seed, so that the batched and the single-env wrappers draw the same limits.
+    """
+
+    share: float = 0.0
+    low: float = 40.0
+    high: float = 40.0
+
+    def __post_init__(self):
+        owner = type(self).__name__
+        object.__setattr__(self, "share", check_real(owner, "share", self.share, low=0.0, high=1.0, high_strict=False))
+        object.__setattr__(self, "low", check_real(owner, "low", self.low, low=0.0, strict=True))
+        object.__setattr__(self, "high", check_real(owner, "high", self.high, low=self.low))
+
+    @classmethod
+    def from_config(cls, raw: dict[str, Any] | TorqueLimits | None) -> TorqueLimits | None:
+        """From the ``torque_limits`` keywords of a hyperparameter file (absent: None, the env's limit)."""
+        if raw is None or isinstance(raw, TorqueLimits):
+            return raw
+        if not isinstance(raw, dict):
+            raise ValueError(f"TorqueLimits: the torque_limits settings must be a mapping, got {raw!r}")
+        unknown = sorted(set(raw) - {f.name for f in dataclasses.fields(cls)})
+        if unknown:
+            raise ValueError(f"TorqueLimits takes the keywords share, low and high, got {unknown}")
+        return cls(**raw)
+
+    def draw(self, rng: np.random.Generator, max_torque: float) -> float:
+        """One episode's limit [N·m]: a reduced one with probability ``share``, else ``max_torque``.
+        Two numbers are drawn either way, so that a copy's later draws do not depend on this one's."""
+        reduced, value = rng.random() < self.share, rng.uniform(self.low, self.high)
+        return min(value, max_torque) if reduced else max_torque
+
+
 def space() -> spaces.Box:
     """The feature observation space."""
     return spaces.Box(-CLIP, CLIP, (N_FEATURES,), np.float32)
@@ -188,6 +238,8 @@ class FeatureTracker:
         max_torque: the env's torque limit [N·m], which is also the agent's torque scale.
         action_map: how actions become torque (direct if omitted).
         feature_set: the optional features (all of them if omitted).
+        torque_limits: a per-episode actuator limit (:class:`TorqueLimits`; the env's own if omitted).
+            :meth:`seed` seeds its draws; :attr:`limit` holds each copy's current limit [N·m].
 
     Under the ``adaptive-smc-residual`` design the tracker also identifies each copy's plant
     (:attr:`plant`, a :class:`~baselines.controllers.identification.CoefficientEstimate`): the
@@ -204,6 +256,7 @@ class FeatureTracker:
         max_torque: float,
         action_map: ActionMap | None = None,
         feature_set: FeatureSet | None = None,
+        torque_limits: TorqueLimits | None = None,
     ):
         self.params = params
         self.coeffs = params.coefficients()
@@ -216,6 +269,26 @@ class FeatureTracker:
         self._applied = np.zeros(n)
         self._obs = np.zeros((n, obs_layout.SIZE))
         self.plant = None if self.estimator is None else self.estimator.initial(n)
+        self.torque_limits = TorqueLimits.from_config(torque_limits)
+        self.limit = np.full(n, self.max_torque)
+        self.seed(range(n))
+
+    def seed(self, seeds) -> None:
+        """Seed each copy's draws of :class:`TorqueLimits` with its env seed (one per copy)."""
+        self._limit_rngs = [np.random.default_rng([_LIMIT_STREAM, int(s)]) for s in seeds]
+        self._drawn = np.zeros(len(self._limit_rngs), dtype=bool)  # the next episode's limit is drawn already
+        if len(self._limit_rngs) != len(self.limit):
+            raise ValueError(
+                f"FeatureTracker.seed needs one seed per copy ({len(self.limit)}), got {len(self._limit_rngs)}"
+            )
+
+    def _draw_limits(self, copies: np.ndarray) -> None:
+        """Draw the next episode's limit of ``copies``: at an episode's end (:meth:`observe`, so that
+        an autoreset starts at it), and at :meth:`reset` for the copies not drawn then."""
+        if self.torque_limits is not None:
+            for i in copies:
+                self.limit[i] = self.torque_limits.draw(self._limit_rngs[i], self.max_torque)
+        self._drawn[copies] = True
 
     @property
     def estimator(self):
@@ -234,11 +307,16 @@ class FeatureTracker:
         self.memory = Memory.zeros(self._obs.shape[0])
         if self.estimator is not None:
             self.plant = self.estimator.initial(self._obs.shape[0])
+        self._draw_limits(np.flatnonzero(~self._drawn))
+        self._drawn[:] = False
         return self.features(self._obs)
 
     def act(self, actions: np.ndarray) -> np.ndarray:
         """The env's actions for the agent's ``(N, 1)`` actions in the current observations."""
         if self.action_map.passes_through:
+            if self.torque_limits is not None:  # the direct design: the action is the torque / max_torque
+                bound = (self.limit / self.max_torque).reshape(-1, 1)
+                actions = np.clip(np.asarray(actions), -bound, bound).astype(np.float32)
             self._applied = np.asarray(actions)  # advance() clips it
             return actions
         estimator = self.estimator
@@ -252,6 +330,7 @@ class FeatureTracker:
             prev=self.memory.prev_action,
             dt=self.dt,
             coeffs=coeffs,
+            limit=None if self.torque_limits is None else self.limit,
         )
         if estimator is not None:  # the torque the env applies until the next observation
             self.plant = estimator.told_action(self.plant, self._obs[:, obs_layout.STATE], env_actions, self.max_torque)
@@ -277,5 +356,6 @@ class FeatureTracker:
             after_state = np.asarray(after, dtype=np.float64).reshape(-1, obs_layout.SIZE)[:, obs_layout.STATE]
             finished_plant = estimator.update(self.plant, after_state)
             self.plant = estimator.reset_where(finished_plant, dones)
+        self._draw_limits(np.flatnonzero(np.asarray(dones, dtype=bool).reshape(-1)))
         self._obs = np.asarray(after if next_obs is None else next_obs).reshape(-1, obs_layout.SIZE)
         return rewards, finished, finished_plant

@@ -12,7 +12,9 @@ key                 meaning (as the zoo reads it)
 ==================  ==========================================================================
 ``env_wrapper``     ``baselines.rl.wrappers.FeatureWrapper`` with its keywords ``action`` (the
                     :class:`~baselines.rl.actions.ActionMap`) and ``features`` (the
-                    :class:`~baselines.rl.features.FeatureSet`): what the agent sees and commands
+                    :class:`~baselines.rl.features.FeatureSet`): what the agent sees and commands;
+                    optionally ``torque_limits`` (:class:`~baselines.rl.features.TorqueLimits`):
+                    a per-episode actuator limit in training
                     ``baselines.rl.wrappers.ControlPeriods`` with ``periods`` (a list of
                     control periods [s]) may come first: each episode runs at one of them
 ``callback``        ``baselines.rl.callbacks.SelectBest`` with ``every``, ``episodes``, ``metric``,
@@ -45,7 +47,7 @@ from pathlib import Path
 from typing import Any
 
 from baselines.rl.actions import ActionMap
-from baselines.rl.features import FeatureSet
+from baselines.rl.features import FeatureSet, TorqueLimits
 
 __all__ = [
     "CONTROL_PERIODS",
@@ -247,6 +249,7 @@ class HyperParams:
     model: dict[str, Any]
     control_periods: tuple[float, ...] | None = None  # ControlPeriods' periods [s], if the block has it
     stop_at: int | None = None  # StopAt's timesteps, if the block has it: the run ends there
+    torque_limits: TorqueLimits | None = None  # FeatureWrapper's torque_limits, if the block has them
 
     @classmethod
     def parse(cls, raw: dict[str, Any]) -> HyperParams:
@@ -257,7 +260,7 @@ class HyperParams:
         bad = [k for k in UNSUPPORTED if k in rest]
         if bad:
             raise RunError(f"flexjoint train does not support {bad}; train such blocks with rl_zoo3")
-        action_map, feature_set, periods = _wrapper(rest.pop("env_wrapper", None))
+        action_map, feature_set, periods, torque_limits = _wrapper(rest.pop("env_wrapper", None))
         selection, stop_at, callbacks = _callbacks(rest.pop("callback", None))
         n_timesteps = int(float(rest.pop("n_timesteps", 100_000)))
         if stop_at is not None and stop_at >= n_timesteps:
@@ -282,10 +285,11 @@ class HyperParams:
             model=rest,
             control_periods=periods,
             stop_at=stop_at,
+            torque_limits=torque_limits,
         )
 
 
-def _wrapper(value: Any) -> tuple[ActionMap, FeatureSet, tuple[float, ...] | None]:
+def _wrapper(value: Any) -> tuple[ActionMap, FeatureSet, tuple[float, ...] | None, TorqueLimits | None]:
     if value is None:
         raise RunError(f"flexjoint train trains on the features: the block needs env_wrapper: {FEATURE_WRAPPER}")
     entries = _entries("env_wrapper", value)
@@ -301,13 +305,13 @@ def _wrapper(value: Any) -> tuple[ActionMap, FeatureSet, tuple[float, ...] | Non
             raise RunError(f"ControlPeriods takes the keyword periods, got {unknown}")
         periods = check_periods(entries[0][1].get("periods"))
     kwargs = entries[-1][1]
-    unknown = sorted(set(kwargs) - {"action", "features"})
+    unknown = sorted(set(kwargs) - {"action", "features", "torque_limits"})
     if unknown:
-        raise RunError(f"FeatureWrapper takes the keywords action and features in a file, got {unknown}")
+        raise RunError(f"FeatureWrapper takes the keywords action, features and torque_limits in a file, got {unknown}")
     action_map = ActionMap.from_config(kwargs.get("action"))
     feature_set = FeatureSet.from_config(kwargs.get("features"))
     feature_set.check(action_map)
-    return action_map, feature_set, periods
+    return action_map, feature_set, periods, TorqueLimits.from_config(kwargs.get("torque_limits"))
 
 
 def check_periods(periods: Any) -> tuple[float, ...]:

@@ -30,7 +30,7 @@ except ImportError as err:  # pragma: no cover
 
 from baselines.benchmark.seeds import MAX_TRAINING_COPIES, training_seed
 from baselines.rl.actions import ActionMap
-from baselines.rl.features import FeatureSet, FeatureTracker, space
+from baselines.rl.features import FeatureSet, FeatureTracker, TorqueLimits, space
 from baselines.rl.hyperparams import HyperParams
 from flexjoint_gym.params import FlexibleJointParams
 
@@ -68,6 +68,9 @@ class FeatureVecEnv(VecEnvWrapper):
         dt: the control period [s], or one per copy (each copy's ``dt`` attribute if omitted).
         action_map: how the agent's actions become the env's torque (direct if omitted).
         feature_set: the optional features (all of them if omitted).
+        torque_limits: a per-episode actuator limit (:class:`~baselines.rl.features.TorqueLimits`;
+            the env's own if omitted). ``seed(s)`` seeds copy i's draws with the seed the env
+            below gives copy i, as :class:`~baselines.rl.wrappers.FeatureWrapper` does per env.
 
     A finished episode's ``terminal_observation`` is its features under the memory it ended with.
     """
@@ -79,6 +82,7 @@ class FeatureVecEnv(VecEnvWrapper):
         dt: float | None = None,
         action_map: ActionMap | None = None,
         feature_set: FeatureSet | None = None,
+        torque_limits: TorqueLimits | None = None,
     ):
         super().__init__(venv, observation_space=space())
         self.tracker = FeatureTracker(
@@ -88,7 +92,14 @@ class FeatureVecEnv(VecEnvWrapper):
             venv.get_attr("max_torque")[0],
             action_map=action_map,
             feature_set=feature_set,
+            torque_limits=torque_limits,
         )
+
+    def seed(self, seed: int | None = None):
+        seeds = self.venv.seed(seed)
+        if seed is not None and seeds is not None and all(s is not None for s in seeds):
+            self.tracker.seed(seeds)
+        return seeds
 
     @property
     def memory(self):
@@ -223,7 +234,9 @@ def make_training_env(hp: HyperParams, scenario: Any, seed: int) -> Any:
         raw = ConcatVecEnv([SB3VecEnv(n, scenario=scenario, dt=p, **hp.env_kwargs) for n, p in parts])
     venv = TrainingSeeds(raw)
     venv.seed(seed)
-    venv = VecMonitor(FeatureVecEnv(venv, action_map=hp.action_map, feature_set=hp.feature_set))
+    venv = FeatureVecEnv(venv, action_map=hp.action_map, feature_set=hp.feature_set, torque_limits=hp.torque_limits)
+    venv.seed(seed)  # the torque limits' draws too (the copies were seeded above)
+    venv = VecMonitor(venv)
     if hp.normalize is not None:
         venv = VecNormalize(venv, **hp.normalize)
     return venv

@@ -35,7 +35,7 @@ import gymnasium as gym
 import numpy as np
 
 from baselines.rl.actions import ActionMap
-from baselines.rl.features import FeatureSet, FeatureTracker, space
+from baselines.rl.features import FeatureSet, FeatureTracker, TorqueLimits, space
 from baselines.rl.hyperparams import RunError, check_periods
 from flexjoint_gym.params import FlexibleJointParams
 
@@ -90,6 +90,8 @@ class FeatureWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         features: the :class:`FeatureSet`, or its keywords (all features if omitted).
         params: the nominal model the features and the feedforward use (the env's own
             nominal parameters if omitted, as the controllers use them).
+        torque_limits: a per-episode actuator limit in training (:class:`TorqueLimits`, or its
+            keywords; the env's own limit if omitted), its draws seeded by ``reset(seed=...)``.
 
     The reward is the env's less the action map's penalties (:meth:`ActionMap.penalized`). ``tracker`` holds the memory
     and the settings (``params``, ``dt``, ``max_torque``, ``action_map``, ``feature_set``),
@@ -102,8 +104,11 @@ class FeatureWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         action: dict[str, Any] | ActionMap | None = None,
         features: dict[str, Any] | FeatureSet | None = None,
         params: FlexibleJointParams | None = None,
+        torque_limits: dict[str, Any] | TorqueLimits | None = None,
     ):
-        gym.utils.RecordConstructorArgs.__init__(self, action=action, features=features, params=params)
+        gym.utils.RecordConstructorArgs.__init__(
+            self, action=action, features=features, params=params, torque_limits=torque_limits
+        )
         gym.Wrapper.__init__(self, env)
         inner = env.unwrapped
         self.tracker = FeatureTracker(
@@ -113,11 +118,14 @@ class FeatureWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
             inner.max_torque,
             action_map=ActionMap.from_config(action),
             feature_set=FeatureSet.from_config(features),
+            torque_limits=TorqueLimits.from_config(torque_limits),
         )
         self.observation_space = space()
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         obs, info = self.env.reset(seed=seed, options=options)
+        if seed is not None:
+            self.tracker.seed([seed])
         self.tracker.dt = float(self.env.unwrapped.dt)  # the episode's period (ControlPeriods may change it)
         return self.tracker.reset(obs)[0], info
 
