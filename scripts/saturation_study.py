@@ -3,6 +3,7 @@
     flexjoint compare --policies smc-adaptive lqr ppo-adaptive-robust td3-adaptive-residual \\
         --conditions torque-40Nm --seeds 1850300:1854300 --out runs/saturation --no-progress
     python scripts/saturation_study.py runs/saturation/episodes.csv
+    python scripts/saturation_study.py runs/saturation/episodes.csv --saturated-seeds   # a,b,c for --seeds
 
 It reads the ``episodes.csv`` of a ``flexjoint compare`` run that has the ``--reference`` policy
 (default ``smc-adaptive``, the base of the adaptive residual agents) among its policies. The
@@ -80,17 +81,32 @@ def study(rows: list[dict[str, str]], condition: str, reference: str, saturated:
     return out, len(seeds), len(hot)
 
 
+def saturated_seeds(rows: list[dict[str, str]], condition: str, reference: str, saturated: float) -> list[int]:
+    """The seeds on which the reference is at the limit for ``saturated`` of the episode or more."""
+    return sorted(
+        int(r["seed"])
+        for r in rows
+        if r["condition"] == condition and r["policy"] == reference and float(r["saturation_fraction"]) >= saturated
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("episodes", type=Path, help="episodes.csv of a flexjoint compare run")
     parser.add_argument("--condition", default="torque-40Nm")
     parser.add_argument("--reference", default="smc-adaptive", help="the policy whose saturation splits the episodes")
     parser.add_argument("--saturated", type=float, default=0.2, help="share of steps at the limit, in (0, 1]")
+    parser.add_argument(
+        "--saturated-seeds", action="store_true", help="print the saturated episodes' seeds (for --seeds) and stop"
+    )
     args = parser.parse_args()
     if not 0.0 < args.saturated <= 1.0:
         parser.error(f"--saturated must be in (0, 1], got {args.saturated}")
     with args.episodes.open(newline="") as f:
         rows = list(csv.DictReader(f))
+    if args.saturated_seeds:
+        print(",".join(str(s) for s in saturated_seeds(rows, args.condition, args.reference, args.saturated)))
+        return
     table, n_seeds, n_hot = study(rows, args.condition, args.reference, args.saturated)
     print(
         f"{args.condition}: {n_seeds} seeds, of which {n_hot} ({100 * n_hot / n_seeds:.1f}%) have "

@@ -88,3 +88,8 @@ def test_main_prints_the_table(tmp_path, monkeypatch, capsys):
     out = capsys.readouterr().out
     assert "4 seeds, of which 2 (50.0%)" in out
     assert "| agent | 3 / 8 | 37.50% [" in out and "| 2 | 1 | 1.50 |" in out
+
+
+def test_the_saturated_seeds_are_the_references_at_the_limit(tmp_path, monkeypatch, capsys):
+    assert saturation_study.saturated_seeds(_table(), "torque-40Nm", "ref", 0.2) == [2, 3]
+    assert saturation_study.saturated_seeds(_table(), "torque-40Nm", "ref", 0.05) == [1, 2, 3]

@@ -300,7 +300,10 @@ FEATURES = "baselines.rl.wrappers.FeatureWrapper"
             {"env_wrapper": [{"baselines.rl.wrappers.ControlPeriods": {"period": [0.01, 0.02]}}, FEATURES]},
             r"ControlPeriods takes the keyword periods, got \['period'\]",
         ),
-        ({"env_wrapper": [{"baselines.rl.wrappers.FeatureWrapper": {"params": 1}}]}, "keywords action, features and torque_limits"),
+        (
+            {"env_wrapper": [{"baselines.rl.wrappers.FeatureWrapper": {"params": 1}}]},
+            "keywords action, features and torque_limits",
+        ),
         ({"frame_stack": 4}, r"does not support \['frame_stack'\]"),
         ({"learning_rate": "3e-4"}, "learning_rate must be a number or 'lin_<positive number>'"),
         ({"normalize": 3}, "normalize must be true, false"),

@@ -5,7 +5,11 @@
 # episodes run with the torque clipped at a limit drawn uniformly in 30-60 N·m (TorqueLimits,
 # baselines/rl/features.py), and nothing else changed (tests/test_zoo.py checks it). The
 # question it asks: does a correction that has met saturation in training lose fewer of the
-# torque-40Nm episodes where the limit binds? Not shipped; docs/rl_on_this_plant.md has what it did.
+# torque-40Nm episodes where the limit binds? It does not. Two runs (seeds 0, 1) lost 104 of 258
+# of the 129 validation episodes where smc-adaptive saturates, against 80 for the shipped robust
+# runs 0-1 (steady error 1.48 and 1.24 times smc-adaptive's), and held 1.10-1.21 times their
+# steady error under tracking, mismatch-40% and noise. Not shipped; docs/rl_on_this_plant.md
+# has the commands.
 # Use: flexjoint train --algo ppo --hyperparams baselines/hyperparams/ppo_adaptive_smc_residual_robust_limits.yml --out runs/ppo-adaptive-robust-limits
 FlexibleJoint-v0:
   n_envs: 16
