@@ -275,12 +275,11 @@ class FeatureTracker:
 
     def seed(self, seeds) -> None:
         """Seed each copy's draws of :class:`TorqueLimits` with its env seed (one per copy)."""
-        self._limit_rngs = [np.random.default_rng([_LIMIT_STREAM, int(s)]) for s in seeds]
-        self._drawn = np.zeros(len(self._limit_rngs), dtype=bool)  # the next episode's limit is drawn already
-        if len(self._limit_rngs) != len(self.limit):
-            raise ValueError(
-                f"FeatureTracker.seed needs one seed per copy ({len(self.limit)}), got {len(self._limit_rngs)}"
-            )
+        seeds = [int(s) for s in seeds]
+        if len(seeds) != len(self.limit):
+            raise ValueError(f"FeatureTracker.seed needs one seed per copy ({len(self.limit)}), got {len(seeds)}")
+        self._limit_rngs = [np.random.default_rng([_LIMIT_STREAM, s]) for s in seeds]
+        self._drawn = np.zeros(len(seeds), dtype=bool)  # the next episode's limit is drawn already
 
     def _draw_limits(self, copies: np.ndarray) -> None:
         """Draw the next episode's limit of ``copies``: at an episode's end (:meth:`observe`, so that

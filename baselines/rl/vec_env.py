@@ -232,10 +232,10 @@ def make_training_env(hp: HyperParams, scenario: Any, seed: int) -> Any:
         counts = split_copies(hp.n_envs, hp.control_periods)
         parts = zip(counts, hp.control_periods, strict=True)
         raw = ConcatVecEnv([SB3VecEnv(n, scenario=scenario, dt=p, **hp.env_kwargs) for n, p in parts])
-    venv = TrainingSeeds(raw)
-    venv.seed(seed)
-    venv = FeatureVecEnv(venv, action_map=hp.action_map, feature_set=hp.feature_set, torque_limits=hp.torque_limits)
-    venv.seed(seed)  # the torque limits' draws too (the copies were seeded above)
+    venv = FeatureVecEnv(
+        TrainingSeeds(raw), action_map=hp.action_map, feature_set=hp.feature_set, torque_limits=hp.torque_limits
+    )
+    venv.seed(seed)  # the copies, and the torque limits' draws with the copies' seeds
     venv = VecMonitor(venv)
     if hp.normalize is not None:
         venv = VecNormalize(venv, **hp.normalize)
