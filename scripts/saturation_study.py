@@ -47,7 +47,7 @@ def study(rows: list[dict[str, str]], condition: str, reference: str, saturated:
     if not ref:
         raise SystemExit(f"no episodes of the reference policy {reference!r} under {condition!r} in the file")
     seeds = sorted(ref, key=int)
-    hot = {s for s in seeds if float(ref[s]["saturation_fraction"]) >= saturated}
+    hot = {str(s) for s in saturated_seeds(rows, condition, reference, saturated)}
     index = {s: i for i, s in enumerate(seeds)}
     rng = np.random.default_rng(0)
     draws = rng.integers(0, len(seeds), size=(resamples, len(seeds)))

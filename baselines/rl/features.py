@@ -284,9 +284,10 @@ class FeatureTracker:
     def _draw_limits(self, copies: np.ndarray) -> None:
         """Draw the next episode's limit of ``copies``: at an episode's end (:meth:`observe`, so that
         an autoreset starts at it), and at :meth:`reset` for the copies not drawn then."""
-        if self.torque_limits is not None:
-            for i in copies:
-                self.limit[i] = self.torque_limits.draw(self._limit_rngs[i], self.max_torque)
+        if self.torque_limits is None:
+            return
+        for i in copies:
+            self.limit[i] = self.torque_limits.draw(self._limit_rngs[i], self.max_torque)
         self._drawn[copies] = True
 
     @property
@@ -355,6 +356,7 @@ class FeatureTracker:
             after_state = np.asarray(after, dtype=np.float64).reshape(-1, obs_layout.SIZE)[:, obs_layout.STATE]
             finished_plant = estimator.update(self.plant, after_state)
             self.plant = estimator.reset_where(finished_plant, dones)
-        self._draw_limits(np.flatnonzero(np.asarray(dones, dtype=bool).reshape(-1)))
+        if self.torque_limits is not None:
+            self._draw_limits(np.flatnonzero(np.asarray(dones, dtype=bool).reshape(-1)))
         self._obs = np.asarray(after if next_obs is None else next_obs).reshape(-1, obs_layout.SIZE)
         return rewards, finished, finished_plant
