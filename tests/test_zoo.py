@@ -64,19 +64,29 @@ def test_every_algorithm_has_a_recipe_on_every_design():
 ADAPTIVE_TWINS = [(algo, f"{algo}_adaptive_smc_residual", f"{algo}_smc_residual") for algo in ALGOS] + [
     ("ppo", "ppo_adaptive_smc_residual_robust", "ppo_smc_residual_robust")
 ]
+# The settings an adaptive recipe sets apart from its twin: the off-policy ones take one gradient
+# step per env-step call, which halves their cost (their files give the validation figures).
+ADAPTIVE_OWN_SETTINGS = {
+    "sac_adaptive_smc_residual": {"gradient_steps": 1},
+    "td3_adaptive_smc_residual": {"gradient_steps": 1},
+}
 
 
 @pytest.mark.parametrize(("algo", "file", "twin_file"), ADAPTIVE_TWINS, ids=[t[1] for t in ADAPTIVE_TWINS])
 def test_each_adaptive_residual_recipe_is_its_smc_residual_twin_on_the_identified_model(algo, file, twin_file):
-    """Each ..._adaptive_smc_residual...yml differs from its smc_residual twin in the model only: the
-    design, adaptive-smc-residual, features on the identified model, and no setting of its own."""
+    """Each ..._adaptive_smc_residual...yml differs from its smc_residual twin in the model: the
+    design, adaptive-smc-residual, features on the identified model, and in no setting but the
+    ones ADAPTIVE_OWN_SETTINGS names."""
     adaptive = HyperParams.parse(load_hyperparams(algo, HYPERPARAMS_DIR / f"{file}.yml"))
     twin = HyperParams.parse(load_hyperparams(algo, HYPERPARAMS_DIR / f"{twin_file}.yml"))
     assert adaptive.action_map.design.value == "adaptive-smc-residual"
     assert twin.action_map.design.value == "smc-residual"
     assert adaptive.action_map.to_config() == {**twin.action_map.to_config(), "design": "adaptive-smc-residual"}
+    own = ADAPTIVE_OWN_SETTINGS.get(file, {})
+    assert all(twin.raw[key] != value for key, value in own.items())
     assert {k: v for k, v in adaptive.raw.items() if k != "env_wrapper"} == {
-        k: v for k, v in twin.raw.items() if k != "env_wrapper"
+        **{k: v for k, v in twin.raw.items() if k != "env_wrapper"},
+        **own,
     }
     assert adaptive.feature_set == dataclasses.replace(twin.feature_set, identified=True)
 

@@ -6,9 +6,15 @@
 # TUNED_10MS_GAINS on the model θ̂ = (a, k/I, k/J, 1/J) that
 # baselines.controllers.identification.CoefficientEstimator identifies online; a zero action is
 # the benchmark's smc-adaptive, bit for bit, tests/test_adaptive_smc.py).
-# It is td3_smc_residual.yml with two things changed and nothing else (tests/test_zoo.py
-# checks it): the base, and the features' e3 and e4, computed on the same identified model
-# (features: identified: true). That file's comments say how its settings were chosen, on
+# It is td3_smc_residual.yml with three things changed and nothing else (tests/test_zoo.py
+# checks it): the base; the features' e3 and e4, computed on the same identified model
+# (features: identified: true); and one gradient step per env-step call (gradient_steps: 1,
+# where the twin takes 2), which halves the training cost. With 2 steps a run took 8.2-10.8
+# min; with 1 it takes about 5.5. Chosen on validation episodes (seeds 1,870,000-199, runs 0-1
+# of each, `flexjoint compare`, IQM): 2 steps against 1 gave a steady RMSE of 1.09e-4 and
+# 9.4e-5 rad on tracking, 1.2e-4 and 1.0e-4 under mismatch-40%, 8.1e-4 and 7.9e-4 under noise,
+# and 11 and 9 of 400 episodes lost under torque-40Nm.
+# That file's comments say how its settings were chosen, on
 # validation episodes. Training runs on the nominal plant; the identification is what carries
 # the residual to mismatched plants. On the nominal model's features it did not: under
 # mismatch-40% the correction lost 33-55 of 1,000 validation episodes that smc-adaptive holds
@@ -24,7 +30,7 @@ FlexibleJoint-v0:
   learning_starts: 5000
   gamma: 0.995
   train_freq: 1
-  gradient_steps: 2
+  gradient_steps: 1
   noise_type: normal
   noise_std: 0.3
   policy_kwargs:
