@@ -10,13 +10,13 @@
 # checks it): the base; the features' e3 and e4, computed on the same identified model
 # (features: identified: true); and one gradient step per env-step call (gradient_steps: 1,
 # where the twin takes 2), which halves the training cost. With 2 steps a run took 9.2-11.7
-# min, the gradient steps most of it; with 1 it takes about 6. Chosen on validation episodes
+# min, the gradient steps most of it; with 1, 4.9-6.4 min. Chosen on validation episodes
 # (seeds 1,870,000-199, runs 0-1 of each, `flexjoint compare`, IQM): 2 steps against 1 gave a
 # steady RMSE of 7.2e-5 and 9.0e-5 rad on tracking, 4.0e-4 and 1.0e-4 under mismatch-40%,
 # 8.6e-4 and 8.5e-4 under noise, and 8 of 400 episodes lost under torque-40Nm each.
-# That file's comments say how its settings were chosen, on
-# validation episodes. Training runs on the nominal plant; the identification is what carries
-# the residual to mismatched plants. On the nominal model's features it did not: under
+# That file's comments say how its other settings were chosen, on validation episodes.
+# Training runs on the nominal plant; the identification is what carries the residual to
+# mismatched plants. On the nominal model's features it did not: under
 # mismatch-40% the correction lost 33-55 of 1,000 validation episodes that smc-adaptive holds
 # (docs/rl_on_this_plant.md).
 # Use: flexjoint train --algo sac --hyperparams baselines/hyperparams/sac_adaptive_smc_residual.yml --out runs/sac-adaptive-residual

@@ -10,13 +10,13 @@
 # checks it): the base; the features' e3 and e4, computed on the same identified model
 # (features: identified: true); and one gradient step per env-step call (gradient_steps: 1,
 # where the twin takes 2), which halves the training cost. With 2 steps a run took 8.2-10.8
-# min; with 1 it takes about 5.5. Chosen on validation episodes (seeds 1,870,000-199, runs 0-1
+# min; with 1, 4.7-6.0 min. Chosen on validation episodes (seeds 1,870,000-199, runs 0-1
 # of each, `flexjoint compare`, IQM): 2 steps against 1 gave a steady RMSE of 1.09e-4 and
 # 9.4e-5 rad on tracking, 1.2e-4 and 1.0e-4 under mismatch-40%, 8.1e-4 and 7.9e-4 under noise,
 # and 11 and 9 of 400 episodes lost under torque-40Nm.
-# That file's comments say how its settings were chosen, on
-# validation episodes. Training runs on the nominal plant; the identification is what carries
-# the residual to mismatched plants. On the nominal model's features it did not: under
+# That file's comments say how its other settings were chosen, on validation episodes.
+# Training runs on the nominal plant; the identification is what carries the residual to
+# mismatched plants. On the nominal model's features it did not: under
 # mismatch-40% the correction lost 33-55 of 1,000 validation episodes that smc-adaptive holds
 # (docs/rl_on_this_plant.md).
 # Use: flexjoint train --algo td3 --hyperparams baselines/hyperparams/td3_adaptive_smc_residual.yml --out runs/td3-adaptive-residual
