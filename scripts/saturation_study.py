@@ -17,7 +17,13 @@ fifth of the episode, and its steady error is set by the limit. The script print
 - how many failures fall on the saturated episodes and how many elsewhere,
 - the median over runs × saturated episodes of the steady RMSE e1 (t ≥ 5 s) divided by the
   reference's on the same episode (a failed episode counts with its own steady error, a
-  diverged one as infinite).
+  diverged one as infinite);
+- how often a fresh benchmark range of ``--range`` seeds (default 100, the size of
+  ``flexjoint compare``'s default) would find the policy within the benchmark's failure bar
+  (at most ``MAX_FAILURE_RATE``, 1 %, of its runs × episodes lost): the share of bootstrap draws
+  of that many seeds, with replacement, within it. Under a torque limit the failures fall on a
+  few percent of the references, so on 100 seeds the bar holds by chance for some policies and
+  not others; this column says how likely it is.
 """
 
 from __future__ import annotations
@@ -29,6 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
+from baselines.benchmark.statistics import MAX_FAILURE_RATE
+
 
 def _steady(row: dict[str, str]) -> float:
     """The steady RMSE e1 of an episode; inf where it diverged and the file leaves it empty."""
@@ -39,9 +47,17 @@ def _failed(row: dict[str, str]) -> bool:
     return row["diverged"] == "True" or row["lost_track"] == "True"
 
 
-def study(rows: list[dict[str, str]], condition: str, reference: str, saturated: float, resamples: int = 2000):
-    """Per policy: (episodes, failed, rate CI, failed on saturated, failed elsewhere, steady ratio),
-    and the number of seeds and of saturated seeds."""
+def study(
+    rows: list[dict[str, str]],
+    condition: str,
+    reference: str,
+    saturated: float,
+    resamples: int = 2000,
+    range_size: int = 100,
+):
+    """Per policy: (episodes, failed, rate CI, failed on saturated, failed elsewhere, steady ratio,
+    share of ``range_size``-seed draws within the failure bar), and the number of seeds and of
+    saturated seeds."""
     rows = [r for r in rows if r["condition"] == condition]
     ref = {r["seed"]: r for r in rows if r["policy"] == reference}
     if not ref:
@@ -51,6 +67,7 @@ def study(rows: list[dict[str, str]], condition: str, reference: str, saturated:
     index = {s: i for i, s in enumerate(seeds)}
     rng = np.random.default_rng(0)
     draws = rng.integers(0, len(seeds), size=(resamples, len(seeds)))
+    ranges = rng.integers(0, len(seeds), size=(resamples, range_size))
     by_policy: dict[str, list[dict[str, str]]] = collections.defaultdict(list)
     for r in rows:
         by_policy[r["policy"]].append(r)
@@ -70,6 +87,7 @@ def study(rows: list[dict[str, str]], condition: str, reference: str, saturated:
         n, failed = int(runs_per_seed.sum()), int(fails_per_seed.sum())
         boot = fails_per_seed[draws].sum(axis=1) / runs_per_seed[draws].sum(axis=1)
         on_hot = int(sum(fails_per_seed[index[s]] for s in hot))
+        within = fails_per_seed[ranges].sum(axis=1) <= MAX_FAILURE_RATE * runs_per_seed[ranges].sum(axis=1)
         out[policy] = (
             n,
             failed,
@@ -77,6 +95,7 @@ def study(rows: list[dict[str, str]], condition: str, reference: str, saturated:
             on_hot,
             failed - on_hot,
             float(np.median(ratios)) if ratios else float("nan"),
+            float(within.mean()),
         )
     return out, len(seeds), len(hot)
 
@@ -96,29 +115,34 @@ def main() -> None:
     parser.add_argument("--condition", default="torque-40Nm")
     parser.add_argument("--reference", default="smc-adaptive", help="the policy whose saturation splits the episodes")
     parser.add_argument("--saturated", type=float, default=0.2, help="share of steps at the limit, in (0, 1]")
+    parser.add_argument("--range", type=int, default=100, help="seeds of a fresh benchmark range, ≥ 1")
     parser.add_argument(
         "--saturated-seeds", action="store_true", help="print the saturated episodes' seeds (for --seeds) and stop"
     )
     args = parser.parse_args()
     if not 0.0 < args.saturated <= 1.0:
         parser.error(f"--saturated must be in (0, 1], got {args.saturated}")
+    if args.range < 1:
+        parser.error(f"--range must be a whole number ≥ 1, got {args.range}")
     with args.episodes.open(newline="") as f:
         rows = list(csv.DictReader(f))
     if args.saturated_seeds:
         print(",".join(str(s) for s in saturated_seeds(rows, args.condition, args.reference, args.saturated)))
         return
-    table, n_seeds, n_hot = study(rows, args.condition, args.reference, args.saturated)
+    table, n_seeds, n_hot = study(rows, args.condition, args.reference, args.saturated, range_size=args.range)
     print(
         f"{args.condition}: {n_seeds} seeds, of which {n_hot} ({100 * n_hot / n_seeds:.1f}%) have "
         f"{args.reference} at the torque limit for ≥ {args.saturated:g} of the episode (saturated)\n"
     )
-    print("| policy | failed | rate [95% CI] | failed, saturated | failed, elsewhere | steady / reference, saturated |")
-    print("|---|---:|---|---:|---:|---:|")
+    bar = f"≤ {MAX_FAILURE_RATE:.0%} lost on {args.range} seeds"
+    columns = "failed | rate [95% CI] | failed, saturated | failed, elsewhere | steady / reference, saturated"
+    print(f"| policy | {columns} | {bar} |")
+    print("|---|---:|---|---:|---:|---:|---:|")
     ranked = sorted(table.items(), key=lambda kv: kv[1][1] / kv[1][0])
-    for policy, (n, failed, (lo, hi), on_hot, elsewhere, ratio) in ranked:
+    for policy, (n, failed, (lo, hi), on_hot, elsewhere, ratio, within) in ranked:
         print(
             f"| {policy} | {failed} / {n} | {100 * failed / n:.2f}% [{100 * lo:.2f}, {100 * hi:.2f}] | "
-            f"{on_hot} | {elsewhere} | {ratio:.2f} |"
+            f"{on_hot} | {elsewhere} | {ratio:.2f} | {100 * within:.0f}% |"
         )
 
 

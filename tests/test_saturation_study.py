@@ -49,11 +49,36 @@ def _table():
 def test_failures_split_by_the_references_saturation_and_steady_ratio():
     table, n_seeds, n_hot = saturation_study.study(_table(), "torque-40Nm", "ref", 0.2, resamples=200)
     assert (n_seeds, n_hot) == (4, 2)
-    n, failed, (lo, hi), on_hot, elsewhere, ratio = table["agent"]
+    n, failed, (lo, hi), on_hot, elsewhere, ratio, _ = table["agent"]
     assert (n, failed, on_hot, elsewhere) == (8, 3, 2, 1)
     assert lo <= failed / n <= hi
     assert ratio == pytest.approx(1.5)
     assert table["ref"][:2] == (4, 1) and table["ref"][3:5] == (1, 0) and table["ref"][5] == 1.0
+
+
+def _one_failing_seed(n_seeds, runs):
+    """A reference that never fails, and an agent whose ``runs`` runs all lose seed 0 only."""
+    rows = [_row("ref", s, 0.0, 1e-4) for s in range(n_seeds)]
+    rows += [_row("agent", s, 0.0, 1e-4, run=str(r), lost=s == 0) for r in range(runs) for s in range(n_seeds)]
+    return rows
+
+
+@pytest.mark.parametrize("runs", [1, 5])
+def test_the_share_of_fresh_ranges_within_the_bar_is_the_binomial_law(runs):
+    # A range of 100 seeds drawn with replacement from 50 holds seed 0 K ~ Binomial(100, 1/50)
+    # times, and loses K·runs of 100·runs episodes: within 1 % exactly when K ≤ 1.
+    resamples = 20000
+    table, _, _ = saturation_study.study(_one_failing_seed(50, runs), "torque-40Nm", "ref", 0.2, resamples, 100)
+    p = 1 / 50
+    exact = (1 - p) ** 100 + 100 * p * (1 - p) ** 99
+    assert table["agent"][6] == pytest.approx(exact, abs=4 * math.sqrt(exact * (1 - exact) / resamples))
+    assert table["ref"][6] == 1.0
+
+
+def test_a_policy_that_loses_every_episode_is_never_within_the_bar():
+    rows = [_row("ref", s, 0.0, 1e-4, lost=True) for s in range(10)]
+    table, _, _ = saturation_study.study(rows, "torque-40Nm", "ref", 0.2, resamples=50, range_size=7)
+    assert table["ref"][6] == 0.0
 
 
 def test_a_diverged_episode_counts_as_an_infinite_steady_error():
@@ -87,7 +112,15 @@ def test_main_prints_the_table(tmp_path, monkeypatch, capsys):
     saturation_study.main()
     out = capsys.readouterr().out
     assert "4 seeds, of which 2 (50.0%)" in out
-    assert "| agent | 3 / 8 | 37.50% [" in out and "| 2 | 1 | 1.50 |" in out
+    assert "| agent | 3 / 8 | 37.50% [" in out and "| 2 | 1 | 1.50 | 0% |" in out
+    assert "| ≤ 1% lost on 100 seeds |" in out
+
+
+def test_the_range_out_of_range_is_named(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr("sys.argv", ["saturation_study.py", str(tmp_path / "episodes.csv"), "--range", "0"])
+    with pytest.raises(SystemExit):
+        saturation_study.main()
+    assert "--range must be a whole number ≥ 1, got 0" in capsys.readouterr().err
 
 
 def test_the_saturated_seeds_are_the_references_at_the_limit(tmp_path, monkeypatch, capsys):
