@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import csv
 import dataclasses
 import math
+from pathlib import Path
 
 from baselines.benchmark.conditions import Condition
 from baselines.benchmark.evaluation import Episode, Episodes
@@ -41,3 +43,12 @@ def hand_results() -> dict[str, dict[str, list[Episodes]]]:
         "c1": {"a": [episodes("c1", *a)], "b": [episodes("c1", *b1)], "c": [episodes("c1", *c1)]},
         "c2": {"b": [episodes("c2", *b2)], "c": [episodes("c2", *c2)]},
     }
+
+
+def write_csv(path: Path, rows: list[dict[str, str]]) -> Path:
+    """Hand-made rows as an ``episodes.csv`` of ``flexjoint compare``, for the scripts that read one."""
+    with path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    return path

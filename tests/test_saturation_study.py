@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 
 import pytest
+from _episodes import write_csv
 
 ROOT = Path(__file__).resolve().parent.parent
 _spec = importlib.util.spec_from_file_location("saturation_study", ROOT / "scripts" / "saturation_study.py")
@@ -100,14 +101,7 @@ def test_the_saturated_share_out_of_range_is_named(tmp_path, monkeypatch, capsys
 
 
 def test_main_prints_the_table(tmp_path, monkeypatch, capsys):
-    import csv
-
-    path = tmp_path / "episodes.csv"
-    rows = _table()
-    with path.open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    path = write_csv(tmp_path / "episodes.csv", _table())
     monkeypatch.setattr("sys.argv", ["saturation_study.py", str(path), "--reference", "ref"])
     saturation_study.main()
     out = capsys.readouterr().out

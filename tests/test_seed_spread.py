@@ -10,6 +10,7 @@ import statistics
 from pathlib import Path
 
 import pytest
+from _episodes import write_csv
 
 ROOT = Path(__file__).resolve().parent.parent
 _spec = importlib.util.spec_from_file_location("seed_spread", ROOT / "scripts" / "seed_spread.py")
@@ -101,12 +102,7 @@ def test_bad_options_are_named(tmp_path, monkeypatch, capsys, flag, value, messa
 
 
 def test_main_prints_the_table(tmp_path, monkeypatch, capsys):
-    path = tmp_path / "episodes.csv"
-    rows = _constant_runs([1.0, 2.0, 5.0])
-    with path.open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    path = write_csv(tmp_path / "episodes.csv", _constant_runs([1.0, 2.0, 5.0]))
     monkeypatch.setattr("sys.argv", ["seed_spread.py", str(path), "--range", "10"])
     seed_spread.main()
     out = capsys.readouterr().out
