@@ -35,16 +35,13 @@ from pathlib import Path
 
 import numpy as np
 
+from baselines.benchmark.evaluation import row_failed
 from baselines.benchmark.statistics import MAX_FAILURE_RATE
 
 
 def _steady(row: dict[str, str]) -> float:
     """The steady RMSE e1 of an episode; inf where it diverged and the file leaves it empty."""
     return float(row["e1_rmse_after"] or "inf")
-
-
-def _failed(row: dict[str, str]) -> bool:
-    return row["diverged"] == "True" or row["lost_track"] == "True"
 
 
 def study(
@@ -81,7 +78,7 @@ def study(
                 continue
             i = index[r["seed"]]
             runs_per_seed[i] += 1
-            fails_per_seed[i] += _failed(r)
+            fails_per_seed[i] += row_failed(r)
             if r["seed"] in hot:
                 ratios.append(_steady(r) / _steady(ref[r["seed"]]))
         n, failed = int(runs_per_seed.sum()), int(fails_per_seed.sum())

@@ -30,17 +30,13 @@ from pathlib import Path
 
 import numpy as np
 
+from baselines.benchmark.evaluation import row_failed
+from baselines.benchmark.statistics import seed_spread
+
 
 def _steady(row: dict[str, str]) -> float:
     """The steady RMSE of an episode the policy did not fail; NaN for a failed one (not counted)."""
-    if row["diverged"] == "True" or row["lost_track"] == "True" or not row["e1_rmse_after"]:
-        return float("nan")
-    return float(row["e1_rmse_after"])
-
-
-def spread(medians: np.ndarray) -> np.ndarray:
-    """The worst run's median over the median of the runs' medians, along the last axis."""
-    return np.max(medians, axis=-1) / np.median(medians, axis=-1)
+    return float("nan") if row_failed(row) else float(row["e1_rmse_after"])
 
 
 def study(rows: list[dict[str, str]], condition: str, range_size: int = 100, bar: float = 2.0, resamples: int = 2000):
@@ -67,9 +63,9 @@ def study(rows: list[dict[str, str]], condition: str, range_size: int = 100, bar
         with warnings.catch_warnings():  # a run that failed a whole range has no median there (NaN):
             warnings.simplefilter("ignore", RuntimeWarning)  # that range then misses the bar
             medians = np.nanmedian(table[:, draws], axis=-1).T  # resamples × runs
-        fresh = spread(medians)
+        fresh = seed_spread(medians)
         whole = np.nanmedian(table, axis=1)
-        out[policy] = (whole, float(spread(whole)), float(np.nanmedian(fresh)), float(np.mean(fresh <= bar)))
+        out[policy] = (whole, float(seed_spread(whole)), float(np.nanmedian(fresh)), float(np.mean(fresh <= bar)))
         n_seeds = max(n_seeds, len(seeds))
     return out, n_seeds
 

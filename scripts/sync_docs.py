@@ -33,6 +33,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from baselines.benchmark.statistics import seed_spread
+
 ROOT = Path(__file__).resolve().parent.parent
 
 #: The command that writes each results file (for the docs and for the error of a missing file).
@@ -323,7 +325,7 @@ def scorecard(summary: dict[str, Any]) -> str:
         row = summary["tracking"][pol]
         worst = max((summary[c][pol]["failed"] / summary[c][pol]["episodes"], c) for c in summary if pol in summary[c])
         runs = row["e1_rmse_after"]["per_run_median"]
-        spread = num(max(runs) / statistics.median(runs), 2) if len(runs) > 1 else "—"
+        spread = num(float(seed_spread(runs)), 2) if len(runs) > 1 else "—"
         rows.append(
             [
                 pol,

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import math
 from pathlib import Path
 
+from baselines.benchmark.compare import _episodes_csv
 from baselines.benchmark.conditions import Condition
 from baselines.benchmark.evaluation import Episode, Episodes
 from baselines.benchmark.metrics import EpisodeMetrics
@@ -47,8 +47,5 @@ def hand_results() -> dict[str, dict[str, list[Episodes]]]:
 
 def write_csv(path: Path, rows: list[dict[str, str]]) -> Path:
     """Hand-made rows as an ``episodes.csv`` of ``flexjoint compare``, for the scripts that read one."""
-    with path.open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    path.write_text(_episodes_csv(rows))
     return path

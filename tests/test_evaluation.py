@@ -16,7 +16,7 @@ from _episodes import episode, episodes
 
 import flexjoint_gym  # noqa: F401 - registers FlexibleJoint-v0
 from baselines.benchmark.conditions import CONDITIONS, get_condition
-from baselines.benchmark.evaluation import GEOMEAN, LOST_TRACK_RMSE, STEADY_FROM, evaluate, score
+from baselines.benchmark.evaluation import GEOMEAN, LOST_TRACK_RMSE, STEADY_FROM, evaluate, row_failed, score
 from baselines.benchmark.metrics import episode_metrics, rollout
 from baselines.controllers.lqr import LQRController
 from baselines.controllers.smc import TUNED_10MS_GAINS, SlidingModeController
@@ -37,6 +37,18 @@ def test_the_one_window_and_the_one_failure_rule():
     assert never.value("settling_time") == 10.0 and never.value("episode_return") == -1.0
     row = lost.to_row()
     assert (row["seed"], row["diverged"], row["lost_track"], row["episode_return"]) == (2, False, True, -1.0)
+
+
+def test_a_row_fails_as_its_episode_does_written_or_read_back_from_csv():
+    import csv
+    import io
+
+    from baselines.benchmark.compare import _episodes_csv
+
+    eps = [episode(0, 0.1), episode(1, 0.1, diverged=True), episode(2, 0.1, lost=True)]
+    rows = [e.to_row() for e in eps]
+    read_back = list(csv.DictReader(io.StringIO(_episodes_csv(rows))))
+    assert [row_failed(r) for r in rows] == [row_failed(r) for r in read_back] == [e.failed for e in eps]
 
 
 def test_statistics_leave_the_failed_episodes_out():

@@ -22,6 +22,7 @@ from baselines.benchmark.statistics import (
     paired_ratios,
     ratio_entry,
     runs_summary,
+    seed_spread,
     stratified_ci,
     summarize,
 )
@@ -143,3 +144,9 @@ def test_the_winner_has_at_most_one_percent_failures_and_is_clear_only_when_pair
 def test_deterministic_conditions_get_no_interval():
     summary = summarize({"p": {"x": [episodes("p", episode(0, 0.3))]}}, KEYS, deterministic=["p"])
     assert summary["p"]["x"]["e1_rmse"] == {"iqm": 0.3, "ci95": None, "n": 1, "per_run_median": [0.3]}
+
+
+def test_the_seed_spread_is_the_worst_runs_median_over_the_median_run():
+    assert seed_spread([1.0, 4.0, 2.0]) == 2.0
+    assert seed_spread([3.0, 1.0, 2.0, 6.0]) == 6.0 / 2.5  # an even count: the middle two's mean
+    np.testing.assert_array_equal(seed_spread([[1.0, 1.0, 3.0], [2.0, 2.0, 2.0]]), [3.0, 1.0])

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import inspect
 import math
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -41,7 +41,7 @@ from baselines.benchmark.metrics import (
     sliding_surface,
 )
 
-__all__ = ["GEOMEAN", "LOST_TRACK_RMSE", "STEADY_FROM", "Episode", "Episodes", "evaluate", "score"]
+__all__ = ["GEOMEAN", "LOST_TRACK_RMSE", "STEADY_FROM", "Episode", "Episodes", "evaluate", "row_failed", "score"]
 
 #: An episode whose steady RMSE of e1 exceeds this [rad] has lost track: it fails.
 LOST_TRACK_RMSE = 0.1
@@ -106,6 +106,12 @@ class Episode:
             "diverged": self.diverged,
             "lost_track": self.lost_track,
         }
+
+
+def row_failed(row: Mapping[str, Any]) -> bool:
+    """:attr:`Episode.failed` of a row of :meth:`Episode.to_row`, as written or as read back from
+    ``episodes.csv`` (whose flags are the strings ``"True"`` and ``"False"``)."""
+    return any(row[flag] in (True, "True") for flag in ("diverged", "lost_track"))
 
 
 class Episodes(Sequence):

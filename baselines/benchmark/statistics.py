@@ -43,6 +43,7 @@ __all__ = [
     "paired_ratios",
     "ratio_entry",
     "runs_summary",
+    "seed_spread",
     "stratified_ci",
     "summarize",
     "winner",
@@ -132,6 +133,13 @@ def _metric(groups: Sequence[np.ndarray], with_ci: bool) -> dict[str, Any]:
     ci = stratified_ci(groups) if with_ci and pooled.size > 1 else None
     medians = [float(np.median(g)) if np.size(g) else None for g in groups]
     return {"iqm": iqm(pooled), "ci95": ci, "n": int(pooled.size), "per_run_median": medians}
+
+
+def seed_spread(medians: np.ndarray | Sequence[float]) -> np.ndarray:
+    """A recipe's training-seed spread: its worst run's median over the median of its runs'
+    medians (``per_run_median``), along the last axis."""
+    medians = np.asarray(medians, dtype=float)
+    return np.max(medians, axis=-1) / np.median(medians, axis=-1)
 
 
 def runs_summary(runs: Sequence[Episodes], keys: Sequence[str], *, with_ci: bool = True) -> dict[str, Any]:
