@@ -23,7 +23,8 @@ fifth of the episode, and its steady error is set by the limit. The script print
   (at most ``MAX_FAILURE_RATE``, 1 %, of its runs × episodes lost): the share of bootstrap draws
   of that many seeds, with replacement, within it. Under a torque limit the failures fall on a
   few percent of the references, so on 100 seeds the bar holds by chance for some policies and
-  not others; this column says how likely it is.
+  not others; this column says how likely it is;
+- of the episodes on the seeds the reference fails, how many the policy holds.
 """
 
 from __future__ import annotations
@@ -53,8 +54,8 @@ def study(
     range_size: int = 100,
 ):
     """Per policy: (episodes, failed, rate CI, failed on saturated, failed elsewhere, steady ratio,
-    share of ``range_size``-seed draws within the failure bar), and the number of seeds and of
-    saturated seeds."""
+    share of ``range_size``-seed draws within the failure bar, (held, of) the episodes on the
+    seeds the reference fails), and the number of seeds and of saturated seeds."""
     rows = [r for r in rows if r["condition"] == condition]
     ref = {r["seed"]: r for r in rows if r["policy"] == reference}
     if not ref:
@@ -62,6 +63,7 @@ def study(
     seeds = sorted(ref, key=int)
     hot = {str(s) for s in saturated_seeds(rows, condition, reference, saturated)}
     index = {s: i for i, s in enumerate(seeds)}
+    ref_lost = np.array([row_failed(ref[s]) for s in seeds])
     rng = np.random.default_rng(0)
     draws = rng.integers(0, len(seeds), size=(resamples, len(seeds)))
     ranges = rng.integers(0, len(seeds), size=(resamples, range_size))
@@ -85,6 +87,7 @@ def study(
         boot = fails_per_seed[draws].sum(axis=1) / runs_per_seed[draws].sum(axis=1)
         on_hot = int(sum(fails_per_seed[index[s]] for s in hot))
         within = fails_per_seed[ranges].sum(axis=1) <= MAX_FAILURE_RATE * runs_per_seed[ranges].sum(axis=1)
+        on_ref_lost = int(runs_per_seed[ref_lost].sum())
         out[policy] = (
             n,
             failed,
@@ -93,6 +96,7 @@ def study(
             failed - on_hot,
             float(np.median(ratios)) if ratios else float("nan"),
             float(within.mean()),
+            (on_ref_lost - int(fails_per_seed[ref_lost].sum()), on_ref_lost),
         )
     return out, len(seeds), len(hot)
 
@@ -133,13 +137,13 @@ def main() -> None:
     )
     bar = f"≤ {MAX_FAILURE_RATE:.0%} lost on {args.range} seeds"
     columns = "failed | rate [95% CI] | failed, saturated | failed, elsewhere | steady / reference, saturated"
-    print(f"| policy | {columns} | {bar} |")
-    print("|---|---:|---|---:|---:|---:|---:|")
+    print(f"| policy | {columns} | {bar} | held, where {args.reference} fails |")
+    print("|---|---:|---|---:|---:|---:|---:|---:|")
     ranked = sorted(table.items(), key=lambda kv: kv[1][1] / kv[1][0])
-    for policy, (n, failed, (lo, hi), on_hot, elsewhere, ratio, within) in ranked:
+    for policy, (n, failed, (lo, hi), on_hot, elsewhere, ratio, within, (held, of)) in ranked:
         print(
             f"| {policy} | {failed} / {n} | {100 * failed / n:.2f}% [{100 * lo:.2f}, {100 * hi:.2f}] | "
-            f"{on_hot} | {elsewhere} | {ratio:.2f} | {100 * within:.0f}% |"
+            f"{on_hot} | {elsewhere} | {ratio:.2f} | {100 * within:.0f}% | {held} / {of} |"
         )
 
 

@@ -50,10 +50,11 @@ def _table():
 def test_failures_split_by_the_references_saturation_and_steady_ratio():
     table, n_seeds, n_hot = saturation_study.study(_table(), "torque-40Nm", "ref", 0.2, resamples=200)
     assert (n_seeds, n_hot) == (4, 2)
-    n, failed, (lo, hi), on_hot, elsewhere, ratio, _ = table["agent"]
+    n, failed, (lo, hi), on_hot, elsewhere, ratio, _, held = table["agent"]
     assert (n, failed, on_hot, elsewhere) == (8, 3, 2, 1)
     assert lo <= failed / n <= hi
     assert ratio == pytest.approx(1.5)
+    assert held == (0, 2)  # both runs lose seed 3, the one the reference loses
     assert table["ref"][:2] == (4, 1) and table["ref"][3:5] == (1, 0) and table["ref"][5] == 1.0
 
 
@@ -74,12 +75,21 @@ def test_the_share_of_fresh_ranges_within_the_bar_is_the_binomial_law(runs):
     exact = (1 - p) ** 100 + 100 * p * (1 - p) ** 99
     assert table["agent"][6] == pytest.approx(exact, abs=4 * math.sqrt(exact * (1 - exact) / resamples))
     assert table["ref"][6] == 1.0
+    assert table["agent"][7] == (0, 0)  # the reference loses nothing: nothing to hold
 
 
 def test_a_policy_that_loses_every_episode_is_never_within_the_bar():
     rows = [_row("ref", s, 0.0, 1e-4, lost=True) for s in range(10)]
     table, _, _ = saturation_study.study(rows, "torque-40Nm", "ref", 0.2, resamples=50, range_size=7)
     assert table["ref"][6] == 0.0
+
+
+def test_the_episodes_held_where_the_reference_fails_are_counted():
+    rows = [_row("ref", 0, 0.5, 0.2, lost=True), _row("ref", 1, 0.5, 0.2, lost=True), _row("ref", 2, 0.0, 1e-4)]
+    rows += [_row("agent", 0, 0.5, 0.05, run="0"), _row("agent", 0, 0.5, 0.2, run="1", lost=True)]
+    rows += [_row("agent", s, 0.0, 1e-4, run=r) for r in "01" for s in (1, 2)]
+    table, _, _ = saturation_study.study(rows, "torque-40Nm", "ref", 0.2, resamples=10)
+    assert table["agent"][7] == (3, 4) and table["ref"][7] == (0, 2)
 
 
 def test_a_diverged_episode_counts_as_an_infinite_steady_error():
@@ -106,8 +116,8 @@ def test_main_prints_the_table(tmp_path, monkeypatch, capsys):
     saturation_study.main()
     out = capsys.readouterr().out
     assert "4 seeds, of which 2 (50.0%)" in out
-    assert "| agent | 3 / 8 | 37.50% [" in out and "| 2 | 1 | 1.50 | 0% |" in out
-    assert "| ≤ 1% lost on 100 seeds |" in out
+    assert "| agent | 3 / 8 | 37.50% [" in out and "| 2 | 1 | 1.50 | 0% | 0 / 2 |" in out
+    assert "| ≤ 1% lost on 100 seeds | held, where ref fails |" in out
 
 
 def test_the_range_out_of_range_is_named(tmp_path, monkeypatch, capsys):
