@@ -129,6 +129,7 @@ def _call_train(train, args: argparse.Namespace, argv: Sequence[str]) -> dict:
         progress_bar=not args.no_progress,
         evaluate_seeds=args.eval_seeds,
         hyperparams=args.hyperparams,
+        backend=args.backend,
         command=command_line(argv),
     )
 
@@ -210,6 +211,7 @@ def _add_train(sub) -> None:
     """``train``: one training run of a recipe."""
     from baselines.inference.agents import Algo
     from flexjoint_gym.scenarios import ScenarioName
+    from flexjoint_gym.vector_env import Backend
 
     t = sub.add_parser(
         "train",
@@ -247,6 +249,12 @@ def _add_train(sub) -> None:
     )
     t.add_argument(
         "--eval-seeds", type=int, default=None, help="validation episodes evaluated after training (default 5, 0: none)"
+    )
+    t.add_argument(
+        "--backend",
+        choices=[b.value for b in Backend],
+        default=None,
+        help="the training env's backend: numpy (default) or torch (the compiled kernel, docs/speed.md)",
     )
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     t.set_defaults(func=_train)

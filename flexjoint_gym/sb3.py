@@ -54,10 +54,14 @@ def _vector_env(source: Any, env_kwargs: dict[str, Any]) -> FlexibleJointVectorE
                 f"SB3VecEnv: a vector env carries its own settings; give it alone, got it with {sorted(env_kwargs)}. "
                 f"Use {USAGE}"
             )
-        if source.autoreset_mode is same_step:
+        if source.autoreset_mode is same_step and not getattr(source, "tensors", False):
             return source
         return FlexibleJointVectorEnv(
-            source.num_envs, source.scenario, render_mode=source.render_mode, autoreset_mode=same_step
+            source.num_envs,
+            source.scenario,
+            render_mode=source.render_mode,
+            autoreset_mode=same_step,
+            **source.backend_kwargs(),
         )
     if not isinstance(source, numbers.Number):
         shown = repr(source)
@@ -87,7 +91,8 @@ class SB3VecEnv(VecEnv):
             (as ``gym.make_vec(..., vectorization_mode="vector_entry_point")`` returns): one in
             ``SAME_STEP`` autoreset mode is stepped as it is; one in ``NEXT_STEP`` mode (the
             default) is rebuilt from its scenario and copies in ``SAME_STEP`` mode, and the one
-            given is left alone.
+            given is left alone (so is one of the torch backend's tensor interface: the copy built
+            has its backend, device and dtype, with numpy arrays out).
         **env_kwargs: keyword arguments of :class:`~flexjoint_gym.vector_env.FlexibleJointVectorEnv`
             (``scenario``, ``dt``, ``param_randomization``, ...), with a number of copies only.
 

@@ -51,7 +51,7 @@ from flexjoint_gym.enums import ChoiceEnum
 from flexjoint_gym.params import PlantCoefficients
 from flexjoint_gym.reward import reward
 from flexjoint_gym.validation import check_choice
-from flexjoint_gym.vector_env import _BYTES_PER_COPY, _REASONS, MAX_BATCH_BYTES, FlexibleJointVectorEnv, _read_only
+from flexjoint_gym.vector_env import _BYTES_PER_COPY, _REASONS, MAX_BATCH_BYTES, FlexibleJointVectorEnv, _masked, _read_only
 
 __all__ = [
     "CompileFallbackWarning",
@@ -234,8 +234,12 @@ def step_kernel(
 
     The disturbance at the stages, :func:`dynamics.integrate`, the reference, :func:`reward.reward`,
     :func:`core.within_limits`, the observation (noise, clip of terminal observations) and, for the
-    copies in ``restart`` (NEXT_STEP autoreset), the first observation of their next episode, read
-    from ``pending``: their reward is 0, they neither terminate nor truncate, their action is ignored.
+    copies that restart, the first observation of their next episode, read from ``pending``. Under
+    ``NEXT_STEP`` autoreset these are the copies in ``restart`` (their episode ended on the previous
+    step): their reward is 0, they neither terminate nor truncate, their action is ignored. Under
+    ``SAME_STEP`` (the plan's last entry) they are the copies whose episode ends on this step:
+    they keep their reward and end masks, and their final observation, state, reference,
+    disturbance and time are returned beside the next episode's.
 
     Args:
         x: the states, ``(4, N)`` (a row per component); ``k``: the steps done, ``(N,)`` int64.
@@ -254,10 +258,12 @@ def step_kernel(
         ``(x, k, a_prev, d_now, ref, obs, r, terminated, truncated, torque, time)``: the next step's
         inputs (``a_prev`` the action applied, 0 where a copy restarted), the reference rows ``(5, N)``,
         the float32 observations' rows ``(9, N)``, the rewards, the two end masks, the torque applied (0
-        where a copy restarted) and the copies' times.
+        where a copy restarted under ``NEXT_STEP``) and the copies' times; under ``SAME_STEP`` followed
+        by the step's own ``(obs, x, ref, d, time)`` before the restarts (the final ones of the copies
+        that ended).
     """
     dt, substeps, h2, n_steps, max_torque, angle_limit, velocity_limit, weights, lower, damped = plan[:10]
-    kinds, rk, rn, nt, nr, high = plan[10:]
+    kinds, rk, rn, nt, nr, high, same_step = plan[10:]
     stride = 2 * substeps
     a = torch.clamp(a, -1.0, 1.0)
     u = max_torque * a
@@ -284,25 +290,35 @@ def step_kernel(
     x0, ref0 = pending[:4].unbind(0), pending[4:9].unbind(0)
     noise0 = tuple(row.to(torch.float32) for row in pending[10:14].unbind(0)) if noise is not None else None
     obs0 = _observation_rows(x0, ref0, noise0, high)
-    stepped = ~restart
-    k_next = torch.where(restart, torch.zeros_like(k1), k1)
     zero = torch.zeros_like(a)
+    if same_step:
+        restart = terminated | truncated
+    k_next = torch.where(restart, torch.zeros_like(k1), k1)
 
     def restarted(new, old):
         return torch.stack([torch.where(restart, n, o) for n, o in zip(new, old, strict=True)])
 
+    x_next = restarted(x0, (x1, x2, x3, x4))
+    a_next = torch.where(restart, zero, a)
+    d_next = torch.where(restart, pending[9], d_new[-1])
+    ref_next, obs_next = restarted(ref0, ref), restarted(obs0, obs)
+    time_next = (stride * k_next).to(x.dtype) * h2
+    if same_step:
+        final = (torch.stack(obs), torch.stack((x1, x2, x3, x4)), torch.stack(ref), d_new[-1], (stride * k1).to(x.dtype) * h2)
+        return (x_next, k_next, a_next, d_next, ref_next, obs_next, r, terminated, truncated, u, time_next, *final)
+    stepped = ~restart
     return (
-        restarted(x0, (x1, x2, x3, x4)),
+        x_next,
         k_next,
-        torch.where(restart, zero, a),
-        torch.where(restart, pending[9], d_new[-1]),
-        restarted(ref0, ref),
-        restarted(obs0, obs),
+        a_next,
+        d_next,
+        ref_next,
+        obs_next,
         torch.where(restart, zero, r),
         terminated & stepped,
         truncated & stepped,
         torch.where(restart, zero, u),
-        (stride * k_next).to(x.dtype) * h2,
+        time_next,
     )
 
 
@@ -497,12 +513,10 @@ class FlexibleJointTorchVectorEnv(FlexibleJointVectorEnv):
     ):
         owner = "FlexibleJointTorchVectorEnv"
         check_choice(owner, "backend", backend, ("torch",))
-        mode = autoreset_mode.value if isinstance(autoreset_mode, AutoresetMode) else autoreset_mode
-        check_choice(owner, "autoreset_mode", mode, (AutoresetMode.NEXT_STEP.value,))
         check_choice(owner, "render_mode", render_mode, (None,))
         check_choice(owner, "tensors", tensors, (False, True))
         check_choice(owner, "compile", compile, (False, True))
-        super().__init__(num_envs, scenario, autoreset_mode=mode, **kwargs)
+        super().__init__(num_envs, scenario, autoreset_mode=autoreset_mode, **kwargs)
         self.device = torch.device("cpu" if device is None else device)
         if self.device.type == "cuda" and not torch.cuda.is_available():
             raise ValueError(f"{owner}.device is {str(self.device)!r}, but torch finds no CUDA device")
@@ -561,8 +575,17 @@ class FlexibleJointTorchVectorEnv(FlexibleJointVectorEnv):
             self._n_components,
             self._n_theta,
             self._n_ref,
-            tuple(float(h) for h in self.single_observation_space.high),
+            self._observation_high,
+            self.autoreset_mode is AutoresetMode.SAME_STEP,
         )
+
+    @property
+    def _observation_high(self) -> tuple:
+        return tuple(float(h) for h in self.single_observation_space.high)
+
+    def backend_kwargs(self) -> dict[str, Any]:
+        """The keywords that rebuild this backend (``backend``, ``device``, ``dtype``, ``compile``), numpy arrays out."""
+        return {"backend": "torch", "device": self.device, "dtype": self.dtype, "compile": self._compile}
 
     def _constant_coeffs(self) -> tuple | None:
         return None if self._randomized else tuple(float(c) for c in self.scenario.params.coefficients())
@@ -661,7 +684,7 @@ class FlexibleJointTorchVectorEnv(FlexibleJointVectorEnv):
         self._ended = np.zeros(n, dtype=bool)
         ref = st[4:9]
         noise0 = tuple(row.to(torch.float32) for row in st[10:14].unbind(0)) if noisy else None
-        obs = torch.stack(_observation_rows(tuple(self._x.unbind(0)), tuple(ref.unbind(0)), noise0, self._plan()[-1])).T
+        obs = torch.stack(_observation_rows(tuple(self._x.unbind(0)), tuple(ref.unbind(0)), noise0, self._observation_high)).T
         time_ = torch.zeros(n, dtype=dt, device=dev)
         if self.tensors:
             return obs, self._tensor_info(time_, ref, self._d_now, self._x, None)
@@ -692,10 +715,13 @@ class FlexibleJointTorchVectorEnv(FlexibleJointVectorEnv):
             self._pending,
             self._noise if self._noise is not None else self._no_noise,
         )
-        x, k, a_prev, d_now, ref, obs, r, terminated, truncated, torque, time_ = self._call_kernel(args)
+        out = self._call_kernel(args)
+        x, k, a_prev, d_now, ref, obs, r, terminated, truncated, torque, time_ = out[:11]
         obs = obs.T  # (N, 9), the transpose of the rows the kernel filled, as the numpy env returns it
         self._x, self._k, self._a_prev, self._d_now = x, k, a_prev, d_now
         self._clock += 1
+        if self.autoreset_mode is AutoresetMode.SAME_STEP:
+            return self._same_step_result(obs, r, terminated, truncated, torque, time_, ref, out[11:])
         idx = np.flatnonzero(restart_np) if restart_np.any() else None
         if idx is not None:
             self._start_pending(idx)
@@ -717,6 +743,42 @@ class FlexibleJointTorchVectorEnv(FlexibleJointVectorEnv):
             truncated_np,
             info,
         )
+
+    def _same_step_result(self, obs, r, terminated, truncated, torque, time_, ref, final) -> tuple:
+        """``step``'s result under ``SAME_STEP``: the copies that ended were restarted in the kernel; their
+        final observation and info go to ``info["final_obs"]`` and ``info["final_info"]``, as the numpy
+        env puts them, and their next episodes are drawn at once (a copy may end again on the next step)."""
+        obs_f, x_f, ref_f, d_f, time_f = final
+        terminated_np, truncated_np = self._host(terminated), self._host(truncated)
+        ended = terminated_np | truncated_np
+        idx = np.flatnonzero(ended)
+        if idx.size:
+            self._start_pending(idx)
+            self._refill()
+        if self.tensors:
+            info = self._tensor_info(time_, ref, self._d_now, self._x, torque)
+            if idx.size:
+                info["final_obs"], info["_final_obs"] = obs_f.T, terminated | truncated
+                info["final_info"] = self._tensor_info(time_f, ref_f, d_f, x_f, torque)
+            return obs, r, terminated, truncated, info
+        r_np = self._host(r)
+        r_np = r_np if r_np.dtype == np.float64 else r_np.astype(np.float64)
+        obs_np = self._host(obs)
+        if not idx.size:
+            info = self._numpy_info(time_, ref, self._d_now, self._x, torque, np.ones(self.num_envs, dtype=bool))
+            return obs_np, r_np, terminated_np, truncated_np, info
+        stepped = ~ended
+        running = torch.where(terminated | truncated, torch.zeros_like(torque), torque)
+        info = self._numpy_info(time_, ref, self._d_now, self._x, running, stepped)
+        info.update(self._params_info(idx, ended))
+        final_obs = np.full(self.num_envs, None, dtype=object)
+        rows = self._host(obs_f).T
+        for i in idx:
+            final_obs[i] = rows[i].copy()
+        full = self._numpy_info(time_f, ref_f, d_f, x_f, torque, np.ones(self.num_envs, dtype=bool), terminated_np)
+        info["final_obs"], info["_final_obs"] = final_obs, ended.copy()
+        info["final_info"], info["_final_info"] = _masked(full, ended), ended.copy()
+        return obs_np, r_np, terminated_np, truncated_np, info
 
     def render(self):
         return None

@@ -501,6 +501,10 @@ class FlexibleJointVectorEnv(VectorEnv):
             info["termination"], info["_termination"] = reasons, terminated.copy()
         return info
 
+    def backend_kwargs(self) -> dict[str, Any]:
+        """The keywords that rebuild this backend with the same scenario (none: numpy is the default)."""
+        return {}
+
     def _params_info(self, idx: np.ndarray, mask: np.ndarray) -> dict[str, Any]:
         """``params`` of the copies that were reset (``idx``, ``mask``): empty when nothing is randomized."""
         if not idx.size:

@@ -113,6 +113,7 @@ def test_resume_refuses_contradicting_flags_and_saves_the_honoured_ones(unfinish
         (["--scenario", "tracking"], "has scenario 'paper-regulation'; --scenario tracking contradicts it"),
         (["--hyperparams", str(tiny_yaml(tmp_path, "ppo", n_steps=32))], "has hyperparams"),
         (["--timesteps", str(ROLLOUT)], f"--timesteps {ROLLOUT} is fewer than the {2 * ROLLOUT} steps"),
+        (["--backend", "torch"], "trains on the numpy backend; --backend torch contradicts it"),
     ]:
         assert cli.main(["train", "--resume", str(unfinished), "--no-progress", *extra]) == 2
         assert message in capsys.readouterr().err, extra

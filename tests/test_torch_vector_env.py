@@ -244,6 +244,102 @@ def test_tensor_interface_keeps_everything_on_the_device():
         np.testing.assert_allclose(info["torque"].numpy(), i_r.get("torque", np.zeros(n)), atol=TOL)
 
 
+def _assert_info_close(got, want, where):
+    assert sorted(got) == sorted(want), f"{where}: info keys"
+    for key, w in want.items():
+        g = got[key]
+        if isinstance(w, dict):
+            _assert_info_close(g, w, f"{where}: {key}")
+        elif w.dtype == object or w.dtype == bool:
+            assert list(g) == list(w), f"{where}: {key}"
+        else:
+            finite = np.isfinite(w)  # a runaway's final state may overflow
+            np.testing.assert_allclose(g[finite], w[finite], rtol=0, atol=TOL, err_msg=f"{where}: {key}")
+
+
+@pytest.mark.parametrize("name", ["runaway", "randomized-noisy"])
+def test_same_step_autoreset_equals_the_numpy_one(name):
+    """SAME_STEP (what SB3VecEnv and skrl step): a copy that ends is restarted within the step, in the
+    kernel; observations, rewards, ends, info, final_obs and final_info as the numpy env gives them."""
+    kwargs = dict(CONFIGS[name], autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
+    n = 6
+    ref = FlexibleJointVectorEnv(n, **kwargs)
+    env = FlexibleJointVectorEnv(n, backend="torch", compile=False, **kwargs)
+    ref.reset(seed=3), env.reset(seed=3)
+    ends = 0
+    for k, a in enumerate(_actions(n, 200, seed=4)):
+        o_r, r_r, te_r, tr_r, i_r = ref.step(a)
+        o_t, r_t, te_t, tr_t, i_t = env.step(a)
+        np.testing.assert_array_equal(te_t, te_r, err_msg=f"step {k}: terminated")
+        np.testing.assert_array_equal(tr_t, tr_r, err_msg=f"step {k}: truncated")
+        np.testing.assert_allclose(r_t, r_r, rtol=0, atol=TOL, err_msg=f"step {k}: reward")
+        np.testing.assert_allclose(o_t, o_r, atol=1e-5, err_msg=f"step {k}: obs")
+        _assert_info_close({k_: v for k_, v in i_t.items() if k_ != "final_obs"},
+                           {k_: v for k_, v in i_r.items() if k_ != "final_obs"}, f"step {k}")  # fmt: skip
+        if "final_obs" in i_r:
+            for i in np.flatnonzero(i_r["_final_obs"]):
+                np.testing.assert_allclose(i_t["final_obs"][i], i_r["final_obs"][i], atol=1e-5)
+            ends += int(i_r["_final_obs"].sum())
+    assert ends >= 10
+
+
+def test_same_step_tensor_interface_gives_the_final_observations():
+    n = 4
+    kwargs = dict(episode_seconds=0.05, autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
+    env = FlexibleJointVectorEnv(n, backend="torch", tensors=True, compile=False, **kwargs)
+    ref = FlexibleJointVectorEnv(n, **kwargs)
+    env.reset(seed=1), ref.reset(seed=1)
+    for k in range(12):
+        a = _actions(n, 1, seed=k)[0]
+        obs, r, te, tr, info = env.step(torch.as_tensor(a))
+        o_r, r_r, te_r, tr_r, i_r = ref.step(a)
+        np.testing.assert_allclose(obs.numpy(), o_r, atol=1e-5)
+        assert ("final_obs" in info) == ("final_obs" in i_r)
+        if "final_obs" in i_r:
+            assert isinstance(info["final_obs"], torch.Tensor) and info["final_obs"].shape == (n, 9)
+            np.testing.assert_array_equal(info["_final_obs"].numpy(), i_r["_final_obs"])
+            np.testing.assert_allclose(info["final_obs"].numpy(), np.stack(i_r["final_obs"]), atol=1e-5)
+            np.testing.assert_allclose(info["final_info"]["state"].numpy(), i_r["final_info"]["state"], atol=TOL)
+
+
+def test_sb3_vec_env_and_the_training_env_take_the_torch_backend():
+    """SB3VecEnv(..., backend="torch") steps as the numpy one (terminal observations included), and a
+    recipe's ``backend`` key (``flexjoint train --backend torch``) builds its training env on it."""
+    sb3 = pytest.importorskip("flexjoint_gym.sb3")
+    n, kwargs = 5, dict(CONFIGS["runaway"])
+    ref = sb3.SB3VecEnv(n, **kwargs)
+    env = sb3.SB3VecEnv(n, backend="torch", compile=False, **kwargs)
+    assert isinstance(env.venv, tve.FlexibleJointTorchVectorEnv)
+    ref.seed(7), env.seed(7)
+    np.testing.assert_allclose(env.reset(), ref.reset(), atol=1e-6)
+    dones = 0
+    for a in _actions(n, 150, seed=2):
+        ref.step_async(a), env.step_async(a)
+        (o_r, r_r, d_r, i_r), (o_t, r_t, d_t, i_t) = ref.step_wait(), env.step_wait()
+        np.testing.assert_array_equal(d_t, d_r)
+        np.testing.assert_allclose(r_t, r_r, rtol=1e-6, atol=1e-6)  # float32, as SB3 takes them
+        np.testing.assert_allclose(o_t, o_r, atol=1e-5)
+        for i in np.flatnonzero(d_r):
+            np.testing.assert_allclose(i_t[i]["terminal_observation"], i_r[i]["terminal_observation"], atol=1e-5)
+            assert i_t[i]["TimeLimit.truncated"] == i_r[i]["TimeLimit.truncated"]
+        dones += int(d_r.sum())
+    assert dones >= 5
+    # a NEXT_STEP torch env, or one of the tensor interface, is rebuilt in SAME_STEP on its backend
+    given = FlexibleJointVectorEnv(3, backend="torch", tensors=True, compile=False, dtype="float32")
+    rebuilt = sb3.SB3VecEnv(given).venv
+    assert isinstance(rebuilt, tve.FlexibleJointTorchVectorEnv) and rebuilt.dtype == torch.float32
+    assert not rebuilt.tensors and rebuilt.autoreset_mode is gym.vector.AutoresetMode.SAME_STEP
+
+    from baselines.training.hyperparams import HyperParams
+    from baselines.training.vec_env import make_training_env
+
+    block = {"n_envs": 2, "env_wrapper": [{"baselines.training.wrappers.FeatureWrapper": {"action": {"design": "direct"}}}]}
+    venv = make_training_env(HyperParams.parse({**block, "backend": "torch"}), "tracking", 0)
+    assert isinstance(venv.unwrapped.venv, tve.FlexibleJointTorchVectorEnv)
+    with pytest.raises(Exception, match=r"backend must be a Backend or one of 'numpy', 'torch', got 'gpu'"):
+        HyperParams.parse({**block, "backend": "gpu"})
+
+
 def test_a_batch_whose_two_noise_tables_would_not_fit_is_refused():
     """The torch backend holds two episodes of noise per copy: it refuses a batch the numpy env still takes."""
     noisy = dict(observation_noise=[0.01, 0.05, 0.01, 0.05])

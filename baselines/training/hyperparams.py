@@ -30,6 +30,12 @@ key                 meaning (as the zoo reads it)
 ``flexjoint train`` keeps its own fast path: with this package's ``FeatureWrapper`` it builds
 the batched pipeline of :func:`baselines.training.vec_env.make_training_env` instead of the zoo's
 ``DummyVecEnv`` of wrapped single envs; both run the same feature and action functions.
+
+Two keys are ``flexjoint train``'s own, which the zoo does not read (a block with either is not
+for ``rl_zoo3.train``): ``trainer`` (``sb3``, the default, or ``skrl``, :class:`Trainer`) and
+``backend`` (``numpy``, the default, or ``torch``: the batched training env's
+:class:`~flexjoint_gym.vector_env.Backend`; ``flexjoint train --backend torch`` adds it to the run's
+block).
 This module needs no torch: it only reads and checks the blocks.
 """
 
@@ -47,6 +53,7 @@ from baselines.inference.actions import ActionMap
 from baselines.inference.features import FeatureSet
 from flexjoint_gym import ENV_ID
 from flexjoint_gym.enums import ChoiceEnum
+from flexjoint_gym.vector_env import Backend
 
 __all__ = [
     "FEATURE_WRAPPER",
@@ -266,6 +273,7 @@ class HyperParams:
     model: dict[str, Any]
     stop_at: int | None = None  # StopAt's timesteps, if the block has it: the run ends there
     trainer: Trainer = Trainer.SB3  # the block's trainer key (absent: stable-baselines3)
+    backend: Backend = Backend.NUMPY  # the block's backend key: the training env's (absent: numpy)
 
     @classmethod
     def parse(cls, raw: dict[str, Any]) -> HyperParams:
@@ -275,6 +283,7 @@ class HyperParams:
         rest = json.loads(json.dumps(raw))
         try:
             trainer = Trainer.coerce(rest.pop("trainer", Trainer.SB3.value), "HyperParams", "trainer")
+            backend = Backend.coerce(rest.pop("backend", Backend.NUMPY.value), "HyperParams", "backend")
         except ValueError as err:
             raise RunError(str(err)) from None
         bad = [k for k in UNSUPPORTED if k in rest]
@@ -305,6 +314,7 @@ class HyperParams:
             model=rest,
             stop_at=stop_at,
             trainer=trainer,
+            backend=backend,
         )
 
 

@@ -108,7 +108,9 @@ class SkrlVecEnv(Wrapper):
     def __init__(self, hp: HyperParams, scenario: Any, seed: int):
         if hp.n_envs > MAX_TRAINING_COPIES or hp.n_envs < 2:
             raise RunError(f"the skrl trainer needs 2 to {MAX_TRAINING_COPIES} copies (n_envs), got {hp.n_envs}")
-        venv = FlexibleJointVectorEnv(hp.n_envs, scenario, autoreset_mode=AutoresetMode.SAME_STEP, **hp.env_kwargs)
+        venv = FlexibleJointVectorEnv(
+            hp.n_envs, scenario, autoreset_mode=AutoresetMode.SAME_STEP, backend=hp.backend, **hp.env_kwargs
+        )
         super().__init__(venv)
         self.venv = venv
         self.tracker = FeatureTracker(

@@ -58,6 +58,7 @@ from baselines.training.model import import_name, model_class
 from baselines.training.run_folder import RunConfig, RunFolder
 from flexjoint_gym import ENV_ID
 from flexjoint_gym.scenarios import get_scenario
+from flexjoint_gym.vector_env import Backend
 
 __all__ = ["RunError", "TrainingInterrupted", "evaluation_record", "learn", "say", "train"]
 
@@ -121,12 +122,18 @@ class Request:
     checkpoint_every: int | None
     eval_seeds: int | None
     hyperparams: Path | None
+    backend: str | None = None  # the training env's backend (default: the block's, else numpy)
 
     def check(self) -> None:
         if self.algo:
             Algo.parse(self.algo)
         if self.scenario is not None:
             get_scenario(self.scenario)
+        if self.backend is not None:
+            try:
+                Backend.coerce(self.backend, "flexjoint train", "--backend")
+            except ValueError as err:
+                raise RunError(str(err)) from None
         flags = {"timesteps": 1, "checkpoint_every": 1, "eval_seeds": 0}
         for name, low in flags.items():
             value = getattr(self, name)
@@ -155,6 +162,8 @@ def _new_plan(folder: RunFolder, req: Request, command: str | None, force: bool)
         raise RunError("--algo is required for a new run")
     a = Algo.parse(req.algo)
     raw = load_hyperparams(a, req.hyperparams)
+    if req.backend is not None:
+        raw = {**raw, "backend": req.backend}
     hp = HyperParams.parse(raw)
     if hp.trainer is Trainer.SKRL:
         from baselines.training.skrl_trainer import check_block
@@ -169,7 +178,7 @@ def _new_plan(folder: RunFolder, req: Request, command: str | None, force: bool)
     steps = int(req.timesteps if req.timesteps is not None else hp.n_timesteps)
     default = (
         f"flexjoint train --algo {a.value} --scenario {get['scenario']} --seed {get['seed']} --timesteps {steps} "
-        f"--out {shlex.quote(repo_path(folder.path))}"
+        f"--out {shlex.quote(repo_path(folder.path))}" + (f" --backend {req.backend}" if req.backend else "")
     )
     cfg = RunConfig(a.value, get["scenario"], int(get["seed"]), steps, int(get["checkpoint_every"]),
                     int(get["eval_seeds"]), raw, command or default)  # fmt: skip
@@ -190,6 +199,12 @@ def _resume_plan(folder: RunFolder, req: Request) -> Plan:
                 f"--resume: the run in {folder.path} has {key} {getattr(cfg, key)!r}; --{key} {shown} "
                 "contradicts it (start a new run in another --out)"
             )
+    trained_on = cfg.hyperparams.get("backend", "numpy")
+    if req.backend is not None and req.backend != trained_on:
+        raise RunError(
+            f"--resume: the run in {folder.path} trains on the {trained_on} backend; --backend {req.backend} "
+            "contradicts it (start a new run in another --out)"
+        )
     if req.timesteps is not None and req.timesteps < done:
         raise RunError(f"--resume: --timesteps {req.timesteps} is fewer than the {done} steps the checkpoint holds")
     changes = {k: getattr(req, k) for k in ("timesteps", "checkpoint_every", "eval_seeds")}
@@ -382,6 +397,7 @@ def train(
     force: bool = False,
     checkpoint_every: int | None = None,
     hyperparams: Path | None = None,
+    backend: str | None = None,
     progress_bar: bool = True,
     evaluate_seeds: int | None = None,
     command: str | None = None,
@@ -393,6 +409,8 @@ def train(
     Args:
         algo, scenario, seed, timesteps, checkpoint_every, evaluate_seeds, hyperparams: as the
             command's flags (``None``: the default for a new run, the run's own for a resumed one).
+        backend: the training env's backend, ``"numpy"`` or ``"torch"`` (``None``: the block's
+            ``backend`` key, else numpy); it is written into the run's block.
         force: replace a run of this project in ``out`` (never a folder without the run marker).
         on_checkpoint: called with (steps done, checkpoint folder) after each checkpoint is written
             (e.g. to report to Ray Tune; after a worker restart, ``resume=True`` continues from it).
@@ -408,7 +426,7 @@ def train(
     import torch
 
     torch.set_num_threads(1)
-    req = Request(algo or None, scenario, seed, timesteps, checkpoint_every, evaluate_seeds, hyperparams)
+    req = Request(algo or None, scenario, seed, timesteps, checkpoint_every, evaluate_seeds, hyperparams, backend)
     req.check()
     folder = RunFolder(out)
     if resume:

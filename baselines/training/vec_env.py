@@ -117,12 +117,13 @@ def make_training_env(hp: HyperParams, scenario: Any, seed: int) -> Any:
     """The training VecEnv of a hyperparameter block: N batched plants → features → monitor → normalization.
 
     Args:
-        hp: the parsed block (its ``n_envs``, ``env_kwargs``, action map, feature set and ``normalize``).
+        hp: the parsed block (its ``n_envs``, ``env_kwargs``, ``backend``, action map, feature set and
+            ``normalize``).
         scenario: the scenario (a name or a :class:`~flexjoint_gym.scenarios.Scenario`).
         seed: the run's seed: copy i's first episode is seeded with ``training_seed(seed, i)``
             (and so again when SB3 seeds the env with the model's seed).
     """
-    raw = SB3VecEnv(hp.n_envs, scenario=scenario, **hp.env_kwargs)
+    raw = SB3VecEnv(hp.n_envs, scenario=scenario, backend=hp.backend, **hp.env_kwargs)
     venv = FeatureVecEnv(TrainingSeeds(raw), action_map=hp.action_map, feature_set=hp.feature_set)
     venv.seed(seed)
     venv = VecMonitor(venv)
