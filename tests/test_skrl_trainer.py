@@ -105,22 +105,26 @@ def test_bad_skrl_requests_raise_before_writing_anything(tmp_path, kwargs, messa
     assert not (tmp_path / "run").exists()
 
 
-def test_the_env_is_the_sb3_pipelines_features_and_actions():
+@pytest.mark.parametrize("backend", ["numpy", "torch"])
+def test_the_env_is_the_sb3_pipelines_features_and_actions(backend):
     """Same seeds, same actions: the skrl env's features and penalized rewards are those of the SB3
-    training env (the native vector env and one FeatureTracker each), episode ends included."""
-    hp = block()
+    training env (the native vector env and one FeatureTracker each), episode ends included; on the
+    torch backend (``backend: torch``) to the float32 rounding of the observations."""
+    torch_env = {"backend": "torch", "env_kwargs": {**TINY["env_kwargs"], "compile": False}}
+    hp = block(**(torch_env if backend == "torch" else {}))
+    tol = 0.0 if backend == "numpy" else 1e-5
     skrl_env = SkrlVecEnv(hp, "paper-regulation", seed=3)
     sb3_env = make_training_env(HyperParams.parse({**TINY, "trainer": "sb3"}), "paper-regulation", 3)
     try:
         f, _ = skrl_env.reset()
         g = sb3_env.reset()
-        np.testing.assert_array_equal(f.numpy(), g)
+        np.testing.assert_allclose(f.numpy(), g, rtol=0, atol=tol)
         actions = np.random.default_rng(0).uniform(-0.3, 0.3, (40, N_ENVS, 1)).astype(np.float32)
         ended = 0
         for a in actions:
             f, r, terminated, truncated, _ = skrl_env.step(torch.from_numpy(a))
             g, rg, dones, _ = sb3_env.step(a)
-            np.testing.assert_array_equal(f.numpy(), g)
+            np.testing.assert_allclose(f.numpy(), g, rtol=0, atol=tol)
             np.testing.assert_array_equal(terminated.numpy()[:, 0], dones)
             np.testing.assert_allclose(r.numpy()[:, 0], rg, rtol=1e-6)
             ended += int(dones.sum())

@@ -6,15 +6,15 @@ that ``flexjoint train`` can checkpoint, select on validation episodes and stop 
 iterations. Nothing of PPO is written here: only the env, the two models and the files.
 
 The agent sees what the stable-baselines3 recipes see. :class:`SkrlVecEnv` is an skrl env wrapper
-over the native vector env (numpy, ``SAME_STEP`` autoreset) and one
-:class:`~baselines.training.tracker.FeatureTracker`, the bookkeeping of both SB3 wrappers: the same
-features, memory, action map and reward penalties (:class:`~baselines.inference.step.AgentStep`),
-with torch tensors at skrl's side of the boundary. Why the numpy env and not the torch backend's
-tensor interface: the agent's step (the features and the tuned SMC under ``smc-residual``) is numpy,
-so tensors would cross to numpy at every step either way; the torch backend autoresets on the *next*
-step only, which in skrl's loop (which wants ``SAME_STEP``) records one transition per episode whose
-action the env ignores; and at the few dozen copies a residual recipe trains on it steps no faster
-than numpy (docs/speed.md), while the env is a few percent of a training step either way.
+over the native vector env (``SAME_STEP`` autoreset, on the block's ``backend``: numpy, or the
+torch backend's compiled kernel with ``backend: torch`` or ``flexjoint train --backend torch``) and
+one :class:`~baselines.training.tracker.FeatureTracker`, the bookkeeping of both SB3 wrappers: the
+same features, memory, action map and reward penalties (:class:`~baselines.inference.step.AgentStep`),
+with torch tensors at skrl's side of the boundary. Why the env's numpy interface and not the torch
+backend's tensor interface: the agent's step (the features and the tuned SMC under
+``smc-residual``) is numpy, so tensors would cross to numpy at every step either way; and at the
+few dozen copies a residual recipe trains on, the env is a few percent of a training step
+(docs/speed.md).
 
 A time limit is bootstrapped as SB3 does it: the reward of a truncated step gains γ·V(terminal
 features) (:attr:`SkrlVecEnv.bootstrap`) and the step is reported to skrl as terminated, so that its
