@@ -14,8 +14,10 @@ load it instead of building it.
 The random numbers are those of the numpy env: each copy has the same generators, seeded as the
 numpy env seeds them, and its episodes are drawn in numpy (:func:`core.draw_episodes`) in the same
 order, one episode ahead: the next episode's start waits on the device, so that the kernel itself
-restarts a copy whose episode ended (NEXT_STEP autoreset), and the host then writes that episode's
-parameters and draws the following ones, for many copies in one call. Copy i of a seed is
+restarts a copy whose episode ended (on the next step under Gymnasium's ``NEXT_STEP`` autoreset, the
+default; within the step that ends it under ``SAME_STEP``, what SB3 and skrl step), and the host then
+writes that episode's parameters and draws the following ones (under ``NEXT_STEP`` for many copies in
+one call). Copy i of a seed is
 therefore the same episode in both backends; in
 float64 they agree to rounding (``torch.sin`` and ``numpy.sin`` may differ in the last bit), which
 ``tests/test_torch_vector_env.py`` bounds at 1e-9 over whole episodes.
@@ -494,7 +496,11 @@ class FlexibleJointTorchVectorEnv(FlexibleJointVectorEnv):
 
     Rewards, Episode End, Arguments:
         As :class:`~flexjoint_gym.env.FlexibleJointEnv`. Autoreset is Gymnasium's ``NEXT_STEP``
-        mode (``SAME_STEP`` raises ValueError); rendering is not supported.
+        mode (the default) or ``SAME_STEP`` (``autoreset_mode``), as the numpy env's: under
+        ``SAME_STEP`` the copies that end are restarted within the step, their last observation and
+        info in ``info["final_obs"]`` and ``info["final_info"]`` (with ``tensors=True``: the ``(N, 9)``
+        observations before the restarts, every copy's, with the mask ``info["_final_obs"]``, and the
+        tensors of their info). Rendering is not supported.
     """
 
     def __init__(
@@ -556,6 +562,22 @@ class FlexibleJointTorchVectorEnv(FlexibleJointVectorEnv):
 
     def _host(self, t: torch.Tensor) -> np.ndarray:
         return t.numpy() if t.device.type == "cpu" else t.cpu().numpy()
+
+    def _write(self, target: torch.Tensor, idx: np.ndarray, values: np.ndarray, dim: int) -> None:
+        """``target``'s entries ``idx`` along ``dim`` (0 or 1) set to ``values`` (numpy, cast to target's dtype).
+
+        On the CPU through a numpy view of the tensor's memory (a fancy-index assignment, a few µs);
+        on another device by one ``index_copy_``.
+        """
+        if target.device.type == "cpu":
+            view = target.numpy()
+            if dim == 0:
+                view[idx] = values
+            else:
+                view[:, idx] = values
+            return
+        at = torch.as_tensor(idx, device=target.device)
+        target.index_copy_(dim, at, torch.as_tensor(np.ascontiguousarray(values), dtype=target.dtype, device=target.device))
 
     def _plan(self) -> tuple:
         sc = self.scenario
@@ -845,17 +867,16 @@ class FlexibleJointTorchVectorEnv(FlexibleJointVectorEnv):
         if self._initial_state is not None:
             starts = starts.copy()
             starts[:, :4] = self._initial_state[idx]
-        at = torch.as_tensor(idx, device=self.device)
-        self._pending[:, at] = self._tensor(starts.T)
+        self._write(self._pending, idx, starts.T, 1)
         if noise is not None:
-            self._pending_noise[at] = torch.as_tensor(noise, device=self.device)
+            self._write(self._pending_noise, idx, noise, 0)
         self._empty[idx] = False
 
     def _start_pending(self, idx: np.ndarray) -> None:
         """The copies ``idx`` restarted at this step (the kernel started them): their episodes' columns and noise."""
-        at = torch.as_tensor(idx, device=self.device)
-        self._table.index_copy_(1, at, self._tensor(self._rotated(self._pending_host[idx]).T))
+        self._write(self._table, idx, self._rotated(self._pending_host[idx]).T, 1)
         if self._noise is not None:
+            at = torch.as_tensor(idx, device=self.device)
             self._noise[at] = self._pending_noise[at]
         for i in idx:
             self._drawn[i] = self._pending_drawn[i]
@@ -955,11 +976,11 @@ class FlexibleJointTorchVectorEnv(FlexibleJointVectorEnv):
             "state": _read_only(state),
         }
         masks = np.ones((4, n), dtype=bool)  # four separate rows, made in one allocation
-        info.update({"_" + key: mask for key, mask in zip(list(info), masks, strict=True)})
+        info["_time"], info["_reference"], info["_disturbance"], info["_state"] = masks
         if stepped is not None and stepped.any():
             info["torque"], info["_torque"] = self._host(torque), stepped.copy()
         if terminated is not None and terminated.any():
-            reasons = np.full(n, None, dtype=object)
+            reasons = np.empty(n, dtype=object)  # None everywhere
             ended = np.flatnonzero(terminated)
             finite = np.isfinite(state[ended]).all(axis=1)
             reasons[ended] = _REASONS[(~finite).astype(np.intp)]
