@@ -196,19 +196,23 @@ def speed_backends(data: dict[str, Any]) -> str:
     rows = []
     c = data["cpu"]
     isa = "AVX-512" if c["avx512f"] else ("AVX2" if c["avx2"] else "neither AVX2 nor AVX-512")
-    for r in data["backends"]:
-        n = str(r["num_envs"])
-        kernels = r.get("isa", c["torch_cpu_capability"])  # the vector extension the compiled kernels use
-        rows.append([n, "numpy", f"{r['numpy'] / 1e6:.2f} M", "1", "—", "—"])
-        for key, label in variants:
-            rate, vs_numpy, vs_bare = r[key], r[f"{key}_vs_numpy"], r[f"{key}_vs_bare"]
-            rows.append([n, label, f"{rate / 1e6:.2f} M", f"{vs_numpy:.2f}", f"{vs_bare:.2f}", kernels])
-        for dtype in ("float64", "float32"):
-            rows.append([n, f"bare compiled RK4, {dtype}", f"{r[f'bare_{dtype}'] / 1e6:.2f} M", "—", "1", kernels])
+    gpu = data.get("gpu", {})
+    for where, table in (("", data["backends"]), (f" on {gpu.get('device')}", gpu.get("backends", []))):
+        for r in table:
+            n = str(r["num_envs"])
+            kernels = r.get("isa", c["torch_cpu_capability"])  # the vector extension the compiled kernels use
+            rows.append([n, "numpy", f"{r['numpy'] / 1e6:.2f} M", "1", "—", "—"])
+            for key, label in variants:
+                rate, vs_numpy, vs_bare = r[key], r[f"{key}_vs_numpy"], r[f"{key}_vs_bare"]
+                rows.append([n, label + where, f"{rate / 1e6:.2f} M", f"{vs_numpy:.2f}", f"{vs_bare:.2f}", kernels])
+            for dtype in ("float64", "float32"):
+                bare = f"{r[f'bare_{dtype}'] / 1e6:.2f} M"
+                rows.append([n, f"bare compiled RK4, {dtype}{where}", bare, "—", "1", kernels])
     header = ["num_envs", "backend", "env-steps per second", "× numpy", "× bare RK4 of its dtype", "vector extension"]
     note = (
         f"CPU: {data['machine']}; vector extensions: {isa} (torch's kernels: {c['torch_cpu_capability']}); "
-        f"one torch thread; torch {data['torch_version']}."
+        f"one torch thread; torch {data['torch_version']}; "
+        + (f"GPU: {gpu['device']}." if gpu else "no GPU (the rows of one appear here when the script finds one).")
     )
     return _table(header, rows, "|---:|---|---:|---:|---:|---|") + "\n\n" + note
 

@@ -53,7 +53,14 @@ from flexjoint_gym.enums import ChoiceEnum
 from flexjoint_gym.params import PlantCoefficients
 from flexjoint_gym.reward import reward
 from flexjoint_gym.validation import check_choice
-from flexjoint_gym.vector_env import _BYTES_PER_COPY, _REASONS, MAX_BATCH_BYTES, FlexibleJointVectorEnv, _masked, _read_only
+from flexjoint_gym.vector_env import (
+    _BYTES_PER_COPY,
+    _REASONS,
+    MAX_BATCH_BYTES,
+    FlexibleJointVectorEnv,
+    _masked,
+    _read_only,
+)
 
 __all__ = [
     "CompileFallbackWarning",
@@ -306,7 +313,13 @@ def step_kernel(
     ref_next, obs_next = restarted(ref0, ref), restarted(obs0, obs)
     time_next = (stride * k_next).to(x.dtype) * h2
     if same_step:
-        final = (torch.stack(obs), torch.stack((x1, x2, x3, x4)), torch.stack(ref), d_new[-1], (stride * k1).to(x.dtype) * h2)
+        final = (
+            torch.stack(obs),
+            torch.stack((x1, x2, x3, x4)),
+            torch.stack(ref),
+            d_new[-1],
+            (stride * k1).to(x.dtype) * h2,
+        )
         return (x_next, k_next, a_next, d_next, ref_next, obs_next, r, terminated, truncated, u, time_next, *final)
     stepped = ~restart
     return (
@@ -577,7 +590,9 @@ class FlexibleJointTorchVectorEnv(FlexibleJointVectorEnv):
                 view[:, idx] = values
             return
         at = torch.as_tensor(idx, device=target.device)
-        target.index_copy_(dim, at, torch.as_tensor(np.ascontiguousarray(values), dtype=target.dtype, device=target.device))
+        target.index_copy_(
+            dim, at, torch.as_tensor(np.ascontiguousarray(values), dtype=target.dtype, device=target.device)
+        )
 
     def _plan(self) -> tuple:
         sc = self.scenario
@@ -606,7 +621,7 @@ class FlexibleJointTorchVectorEnv(FlexibleJointVectorEnv):
         return tuple(float(h) for h in self.single_observation_space.high)
 
     def backend_kwargs(self) -> dict[str, Any]:
-        """The keywords that rebuild this backend (``backend``, ``device``, ``dtype``, ``compile``), numpy arrays out."""
+        """The keywords that rebuild this backend: ``backend``, ``device``, ``dtype`` and ``compile``."""
         return {"backend": "torch", "device": self.device, "dtype": self.dtype, "compile": self._compile}
 
     def _constant_coeffs(self) -> tuple | None:
@@ -706,7 +721,9 @@ class FlexibleJointTorchVectorEnv(FlexibleJointVectorEnv):
         self._ended = np.zeros(n, dtype=bool)
         ref = st[4:9]
         noise0 = tuple(row.to(torch.float32) for row in st[10:14].unbind(0)) if noisy else None
-        obs = torch.stack(_observation_rows(tuple(self._x.unbind(0)), tuple(ref.unbind(0)), noise0, self._observation_high)).T
+        obs = torch.stack(
+            _observation_rows(tuple(self._x.unbind(0)), tuple(ref.unbind(0)), noise0, self._observation_high)
+        ).T
         time_ = torch.zeros(n, dtype=dt, device=dev)
         if self.tensors:
             return obs, self._tensor_info(time_, ref, self._d_now, self._x, None)

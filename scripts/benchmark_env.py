@@ -194,28 +194,40 @@ def cpu_features() -> dict:
     }
 
 
-def _episode_rate(env, actions, steps: int) -> float:
+def _synchronize(device: str) -> None:
+    """Wait for a GPU's queued kernels (a CPU runs them at once)."""
+    if device != "cpu":
+        import torch
+
+        torch.cuda.synchronize()
+
+
+def _episode_rate(env, actions, steps: int, device: str = "cpu") -> float:
     """Env-steps per second over ``steps`` steps (whole episodes: the copies that end reset, counted)."""
     env.reset(seed=1)
     env.step(actions)  # the first step builds or loads the compiled kernel
     for _ in range(10):
         env.step(actions)
+    _synchronize(device)
     t0 = time.perf_counter()
     for _ in range(steps):
         env.step(actions)
+    _synchronize(device)
     return env.num_envs * steps / (time.perf_counter() - t0)
 
 
-def _bare_rate(n: int, dtype, steps: int) -> float:
+def _bare_rate(n: int, dtype, steps: int, device: str = "cpu") -> float:
     from flexjoint_gym.torch_vector_env import bare_kernel
 
-    runner, (x1, x2, x3, x4, u) = bare_kernel(n, dtype)
+    runner, (x1, x2, x3, x4, u) = bare_kernel(n, dtype, device)
     x = (x1, x2, x3, x4)
     for _ in range(3):
         x = runner(*x, u)
+    _synchronize(device)
     t0 = time.perf_counter()
     for _ in range(steps):
         x = runner(*x, u)
+    _synchronize(device)
     return n * steps / (time.perf_counter() - t0)
 
 
@@ -228,11 +240,12 @@ TORCH_VARIANTS = [
 ]
 
 
-def backends(sizes: list[int], passes: int = 3) -> list[dict]:
+def backends(sizes: list[int], passes: int = 3, device: str = "cpu") -> list[dict]:
     """numpy against torch (float64 and float32, numpy arrays out and the tensor interface) and the bare
     compiled RK4, in one run: env-steps per second over one whole 10 s `tracking` episode per pass (1001
     steps, a fixed random action in ±0.2 per copy, copies running away and resetting out of step), the
-    median over ``passes`` fresh envs (one pass above N = 4096)."""
+    median over ``passes`` fresh envs (one pass above N = 4096). ``device``: where the torch envs and
+    the bare kernel run (``"cuda"`` on a GPU; numpy always on the CPU)."""
     import torch
 
     torch.set_num_threads(1)
@@ -240,19 +253,20 @@ def backends(sizes: list[int], passes: int = 3) -> list[dict]:
     for n in sizes:
         reps = passes if n <= 4096 else 1
         a = _random_actions(n)
-        a_t = torch.from_numpy(a)
-        row: dict = {"num_envs": n, "passes": reps, "isa": torch.backends.cpu.get_cpu_capability()}
+        a_t = torch.from_numpy(a).to(device)
+        isa = torch.backends.cpu.get_cpu_capability() if device == "cpu" else torch.cuda.get_device_name(0)
+        row: dict = {"num_envs": n, "passes": reps, "isa": isa}
         steps = FlexibleJointVectorEnv(n).scenario.n_steps + 1
         row["numpy"] = statistics.median(_episode_rate(FlexibleJointVectorEnv(n), a, steps) for _ in range(reps))
         for key, dtype, tensors in TORCH_VARIANTS:
             rates = []
             for _ in range(reps):
-                env = FlexibleJointVectorEnv(n, backend="torch", dtype=dtype, tensors=tensors)
-                rates.append(_episode_rate(env, a_t if tensors else a, steps))
+                env = FlexibleJointVectorEnv(n, backend="torch", dtype=dtype, tensors=tensors, device=device)
+                rates.append(_episode_rate(env, a_t if tensors else a, steps, device))
             row[key] = statistics.median(rates)
         for dtype in ("float64", "float32"):
             tdtype = getattr(torch, dtype)
-            row[f"bare_{dtype}"] = statistics.median(_bare_rate(n, tdtype, steps) for _ in range(reps))
+            row[f"bare_{dtype}"] = statistics.median(_bare_rate(n, tdtype, steps, device) for _ in range(reps))
         for key, dtype, _ in TORCH_VARIANTS:
             row[f"{key}_vs_numpy"] = row[key] / row["numpy"]
             row[f"{key}_vs_bare"] = row[key] / row[f"bare_{dtype}"]
@@ -363,8 +377,8 @@ def torch_figures(args) -> dict:
     out["backends"] = backends(args.backend_sizes)
     out["equality"] = equality()
     out["compile"] = compile_times(args.cold_compile)
-    if torch.cuda.is_available():
-        out["gpu"] = {"device": torch.cuda.get_device_name(0)}
+    if torch.cuda.is_available():  # the same table on the GPU (numpy stays on the CPU)
+        out["gpu"] = {"device": torch.cuda.get_device_name(0), "backends": backends(args.backend_sizes, device="cuda")}
     return out
 
 
@@ -378,13 +392,15 @@ def print_torch(results: dict) -> None:
         "\n| N | numpy | torch f64 | f64 tensors | torch f32 | f32 tensors | bare RK4 f64 | bare RK4 f32 |"
         "\n|---:|---:|---:|---:|---:|---:|---:|---:|"
     )
-    for row in results["backends"]:
+    gpu = results.get("gpu", {})
+    table = [*results["backends"], *gpu.get("backends", [])]  # the CPU's rows, then the GPU's (its name in N's line)
+    for row in table:
         cells = [f"{row[k] / 1e6:.2f} M" for k in ("numpy", *(v[0] for v in TORCH_VARIANTS))]
         print(
             f"| {row['num_envs']} | " + " | ".join(cells) + f" | {row['bare_float64'] / 1e6:.2f} M "
             f"| {row['bare_float32'] / 1e6:.2f} M |"
         )
-    for row in results["backends"]:
+    for row in table:
         print(
             f"N = {row['num_envs']} ({row['isa']} kernels): "
             + ", ".join(

@@ -333,7 +333,10 @@ def test_sb3_vec_env_and_the_training_env_take_the_torch_backend():
     from baselines.training.hyperparams import HyperParams
     from baselines.training.vec_env import make_training_env
 
-    block = {"n_envs": 2, "env_wrapper": [{"baselines.training.wrappers.FeatureWrapper": {"action": {"design": "direct"}}}]}
+    block = {
+        "n_envs": 2,
+        "env_wrapper": [{"baselines.training.wrappers.FeatureWrapper": {"action": {"design": "direct"}}}],
+    }
     venv = make_training_env(HyperParams.parse({**block, "backend": "torch"}), "tracking", 0)
     assert isinstance(venv.unwrapped.venv, tve.FlexibleJointTorchVectorEnv)
     with pytest.raises(Exception, match=r"backend must be a Backend or one of 'numpy', 'torch', got 'gpu'"):
