@@ -452,10 +452,16 @@ def test_compiled_kernel_equals_the_eager_one_for_two_batch_sizes():
 
 
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="no CUDA device")
-def test_cuda_episode_equals_the_cpu_one():
-    kwargs = CONFIGS["randomized-noisy"]
+@pytest.mark.parametrize("mode", [gym.vector.AutoresetMode.NEXT_STEP, gym.vector.AutoresetMode.SAME_STEP])
+def test_cuda_episode_equals_the_cpu_one(mode):
+    kwargs = dict(CONFIGS["randomized-noisy"], autoreset_mode=mode)
     cpu = FlexibleJointVectorEnv(4, backend="torch", compile=False, **kwargs)
     gpu = FlexibleJointVectorEnv(4, backend="torch", device="cuda", **kwargs)
-    cpu.reset(seed=0), gpu.reset(seed=0)
+    tensors = FlexibleJointVectorEnv(4, backend="torch", device="cuda", tensors=True, **kwargs)
+    cpu.reset(seed=0), gpu.reset(seed=0), tensors.reset(seed=0)
     for a in _actions(4, 40):
-        np.testing.assert_allclose(gpu.step(a)[4]["state"], cpu.step(a)[4]["state"], atol=TOL)
+        want = cpu.step(a)
+        np.testing.assert_allclose(gpu.step(a)[4]["state"], want[4]["state"], atol=TOL)
+        obs, r, *_ = tensors.step(torch.as_tensor(a, device="cuda"))
+        assert obs.device.type == "cuda"
+        np.testing.assert_allclose(r.cpu().numpy(), want[1], atol=TOL)
