@@ -201,20 +201,33 @@ def speed_backends(data: dict[str, Any]) -> str:
         for r in table:
             n = str(r["num_envs"])
             kernels = r.get("isa", c["torch_cpu_capability"])  # the vector extension the compiled kernels use
-            rows.append([n, "numpy", f"{r['numpy'] / 1e6:.2f} M", "1", "—", "—"])
+            rows.append([n, "numpy", f"{r['numpy'] / 1e6:.2f} M", "1", "—", "—", "—", "—"])
             for key, label in variants:
                 rate, vs_numpy, vs_bare = r[key], r[f"{key}_vs_numpy"], r[f"{key}_vs_bare"]
-                rows.append([n, label + where, f"{rate / 1e6:.2f} M", f"{vs_numpy:.2f}", f"{vs_bare:.2f}", kernels])
+                kernel = r.get(f"{key}_kernel_vs_bare")
+                alone = "—" if kernel is None else f"{kernel:.2f}"
+                share = "—" if kernel is None else f"{r[f'{key}_kernel_share']:.0%}"
+                rate = f"{rate / 1e6:.2f} M"
+                rows.append([n, label + where, rate, f"{vs_numpy:.2f}", f"{vs_bare:.2f}", alone, share, kernels])
             for dtype in ("float64", "float32"):
                 bare = f"{r[f'bare_{dtype}'] / 1e6:.2f} M"
-                rows.append([n, f"bare compiled RK4, {dtype}{where}", bare, "—", "1", kernels])
-    header = ["num_envs", "backend", "env-steps per second", "× numpy", "× bare RK4 of its dtype", "vector extension"]
+                rows.append([n, f"bare compiled RK4, {dtype}{where}", bare, "—", "1", "1", "100%", kernels])
+    header = [
+        "num_envs",
+        "backend",
+        "env-steps per second",
+        "× numpy",
+        "× bare RK4 of its dtype",
+        "its kernel alone, × bare RK4",
+        "the kernel's share of a step",
+        "vector extension",
+    ]
     note = (
         f"CPU: {data['machine']}; vector extensions: {isa} (torch's kernels: {c['torch_cpu_capability']}); "
         f"one torch thread; torch {data['torch_version']}; "
         + (f"GPU: {gpu['device']}." if gpu else "no GPU (the rows of one appear here when the script finds one).")
     )
-    return _table(header, rows, "|---:|---|---:|---:|---:|---|") + "\n\n" + note
+    return _table(header, rows, "|---:|---|---:|---:|---:|---:|---:|---|") + "\n\n" + note
 
 
 def speed_torch_checks(data: dict[str, Any]) -> str:

@@ -202,18 +202,37 @@ def _synchronize(device: str) -> None:
         torch.cuda.synchronize()
 
 
-def _episode_rate(env, actions, steps: int, device: str = "cpu") -> float:
-    """Env-steps per second over ``steps`` steps (whole episodes: the copies that end reset, counted)."""
+def _episode_rate(env, actions, steps: int, device: str = "cpu", kernel: list | None = None) -> float:
+    """Env-steps per second over ``steps`` steps (whole episodes: the copies that end reset, counted).
+
+    With a list ``kernel``, the torch env's kernel calls are timed too, and the rate they alone would
+    give is appended to it (the rest of a step is the host's bookkeeping).
+    """
     env.reset(seed=1)
     env.step(actions)  # the first step builds or loads the compiled kernel
     for _ in range(10):
         env.step(actions)
+    spent = [0.0]
+    if kernel is not None:
+        call = env._call_kernel
+
+        def timed(args):
+            t = time.perf_counter()
+            out = call(args)
+            _synchronize(device)
+            spent[0] += time.perf_counter() - t
+            return out
+
+        env._call_kernel = timed
     _synchronize(device)
     t0 = time.perf_counter()
     for _ in range(steps):
         env.step(actions)
     _synchronize(device)
-    return env.num_envs * steps / (time.perf_counter() - t0)
+    elapsed = time.perf_counter() - t0
+    if kernel is not None:
+        kernel.append(env.num_envs * steps / spent[0])
+    return env.num_envs * steps / elapsed
 
 
 def _bare_rate(n: int, dtype, steps: int, device: str = "cpu") -> float:
@@ -259,17 +278,20 @@ def backends(sizes: list[int], passes: int = 3, device: str = "cpu") -> list[dic
         steps = FlexibleJointVectorEnv(n).scenario.n_steps + 1
         row["numpy"] = statistics.median(_episode_rate(FlexibleJointVectorEnv(n), a, steps) for _ in range(reps))
         for key, dtype, tensors in TORCH_VARIANTS:
-            rates = []
+            rates, kernel = [], []
             for _ in range(reps):
                 env = FlexibleJointVectorEnv(n, backend="torch", dtype=dtype, tensors=tensors, device=device)
-                rates.append(_episode_rate(env, a_t if tensors else a, steps, device))
+                rates.append(_episode_rate(env, a_t if tensors else a, steps, device, kernel))
             row[key] = statistics.median(rates)
+            row[f"{key}_kernel"] = statistics.median(kernel)  # the kernel calls alone, in the same passes
         for dtype in ("float64", "float32"):
             tdtype = getattr(torch, dtype)
             row[f"bare_{dtype}"] = statistics.median(_bare_rate(n, tdtype, steps, device) for _ in range(reps))
         for key, dtype, _ in TORCH_VARIANTS:
             row[f"{key}_vs_numpy"] = row[key] / row["numpy"]
             row[f"{key}_vs_bare"] = row[key] / row[f"bare_{dtype}"]
+            row[f"{key}_kernel_vs_bare"] = row[f"{key}_kernel"] / row[f"bare_{dtype}"]
+            row[f"{key}_kernel_share"] = row[key] / row[f"{key}_kernel"]  # of a step's time
         rows.append(row)
         print(
             f"  N = {n}: "
