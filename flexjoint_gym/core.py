@@ -35,13 +35,16 @@ class Generators(NamedTuple):
     disturbance: np.random.Generator
     params: np.random.Generator
     noise: np.random.Generator
+    effects: np.random.Generator  #: the last child: the streams before it are those of fewer children
 
 
 def spawn_generators(np_random: np.random.Generator) -> Generators:
     """Child generators for each component, spawned from the environment's ``np_random``.
 
     Called when the environment is seeded; later resets continue the children's streams,
-    which is Gymnasium's semantics for ``reset()`` without a seed.
+    which is Gymnasium's semantics for ``reset()`` without a seed. Child i of a
+    ``SeedSequence`` does not depend on how many are spawned, so a component added at the end
+    leaves every other stream as it was.
     """
     seed = np.random.SeedSequence(int(np_random.integers(0, 2**63 - 1)))
     return Generators(*(np.random.default_rng(child) for child in seed.spawn(len(Generators._fields))))
@@ -56,6 +59,7 @@ class EpisodeDraw(NamedTuple):
     params: FlexibleJointParams  # the plant of this episode
     drawn_params: dict[str, float]  # the randomized fields and their values
     noise: np.ndarray | None  # (n_steps + 1, 4) observation noise, float32, or None
+    drawn_effects: dict[str, float | int]  # the randomized effects and their values
 
 
 class EpisodeDraws(NamedTuple):
@@ -67,6 +71,7 @@ class EpisodeDraws(NamedTuple):
     params: tuple[FlexibleJointParams, ...]  # the plant of each episode
     drawn_params: tuple[dict[str, float], ...]  # the randomized fields and their values
     noise: np.ndarray | None  # (M, n_steps + 1, 4) observation noise, float32, or None
+    drawn_effects: tuple[dict[str, float | int], ...]  # the randomized effects and their values
 
 
 def draw_episodes(scenario: Scenario, gens: Sequence[Generators]) -> EpisodeDraws:
@@ -94,6 +99,7 @@ def draw_episodes(scenario: Scenario, gens: Sequence[Generators]) -> EpisodeDraw
         params=params,
         drawn_params=drawn,
         noise=noise,
+        drawn_effects=tuple(scenario.effect_randomization.sample(g.effects) for g in gens),
     )
 
 
@@ -107,7 +113,24 @@ def draw_episode(scenario: Scenario, gens: Generators) -> EpisodeDraw:
         params=batch.params[0],
         drawn_params=batch.drawn_params[0],
         noise=None if batch.noise is None else batch.noise[0],
+        drawn_effects=batch.drawn_effects[0],
     )
+
+
+class Effects(NamedTuple):
+    """The non-idealities of one episode that :class:`~flexjoint_gym.scenarios.EffectRandomization`
+    may draw: the scenario's values, with the drawn ones in their place."""
+
+    link_coulomb_friction: float  # [N·m]
+    motor_coulomb_friction: float  # [N·m]
+    input_delay: int  # [control periods]
+    torque_lag: float  # [s]
+    encoder_counts: int  # [counts/rev], 0: exact angles
+
+
+def episode_effects(scenario: Scenario, drawn: dict[str, float | int]) -> Effects:
+    """The effects of an episode of ``scenario`` whose randomized effects were drawn as ``drawn``."""
+    return Effects(*(drawn.get(name, getattr(scenario, name)) for name in Effects._fields))
 
 
 def half_stage_step(dt: float, substeps: int) -> float:
@@ -164,7 +187,8 @@ def observation_space(scenario: Scenario) -> spaces.Box:
 def sensor_margin(scenario: Scenario) -> np.ndarray:
     """How far the sensors may read beyond the state's bounds, ``(4,)``: an encoder count on the angles;
     a count and the angles' noise (10 std) per period on a velocity estimate."""
-    q = 2.0 * np.pi / scenario.encoder_counts if scenario.encoder_counts else 0.0
+    counts = min((c for c in scenario.encoder_choices if c), default=0)  # the coarsest encoder
+    q = 2.0 * np.pi / counts if counts else 0.0
     margin = np.array([q, 0.0, q, 0.0])
     if scenario.velocity_measurement is VelocityMeasurement.BACKWARD_DIFFERENCE:
         sigma = np.asarray(scenario.observation_noise)

@@ -13,7 +13,7 @@ from gymnasium import spaces
 
 from flexjoint_gym import core
 from flexjoint_gym.dynamics import Friction, integrate, integrate_floats
-from flexjoint_gym.nonidealities import VelocityMeasurement, actuator_torque, measure
+from flexjoint_gym.nonidealities import VelocityMeasurement, actuator_torque, actuator_torque_per_lag, measure
 from flexjoint_gym.params import FlexibleJointParams
 from flexjoint_gym.reward import reward
 from flexjoint_gym.scenarios import KEYWORD_OWNER, Scenario, ScenarioName, resolve_scenario
@@ -102,6 +102,9 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
     counts per revolution, reading ``q floor(x / q)``, q = 2π / counts, with the velocities
     observed as ``"exact"`` or as the ``"backward-difference"`` of the read angles
     (``velocity_measurement``). ``scenario="hardware-like"`` sets them to a Quanser testbed's.
+    ``effect_randomization`` draws the frictions, the delay, the lag and the encoders' resolution
+    anew at each reset, e.g. ``{"motor_coulomb_friction": [0.0, 7.5], "input_delay": [0, 2],
+    "encoder_counts": [1024, 4096]}`` (:class:`~flexjoint_gym.scenarios.EffectRandomization`).
 
     ## Action Space
 
@@ -168,7 +171,8 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
     [N·m] applied over the step just taken (after clipping): the command, when the actuator has
     a delay, a lag or a slew limit, and then ``applied_torque``, the actuator's torque at the end
     of the step. ``reset`` adds ``params``,
-    the randomized parameters drawn for the episode.
+    the randomized parameters drawn for the episode, and with ``effect_randomization``
+    ``effects``, the effects drawn for it.
 
     ## Arguments
 
@@ -185,7 +189,7 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
       ``observation_noise``, ``reward_weights``, and the non-idealities
       ``link_coulomb_friction``, ``motor_coulomb_friction``, ``friction_velocity_scale``,
       ``input_delay``, ``torque_lag``, ``torque_slew_rate``, ``encoder_counts``,
-      ``velocity_measurement``: override that field of the scenario.
+      ``velocity_measurement``, ``effect_randomization``: override that field of the scenario.
     * ``render_mode``: ``None``, ``"rgb_array"`` or ``"human"``.
 
     Any other keyword raises :class:`~flexjoint_gym.validation.UnknownKeywordError` (a
@@ -232,6 +236,7 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
         torque_slew_rate: float | None = None,
         encoder_counts: int | None = None,
         velocity_measurement: str | VelocityMeasurement | None = None,
+        effect_randomization: Any = None,
         render_mode: str | None = None,
         **unknown: Any,
     ):
@@ -258,8 +263,10 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
         self._closed = False
         self._x: tuple | None = None
         # the non-idealities (docs/model.md): a step with any of them goes through _integrate_with_effects
-        self._effects = sc.has_friction or sc.has_actuator_dynamics or sc.input_delay > 0
-        self._actuated = sc.has_actuator_dynamics or sc.input_delay > 0
+        self._effects = sc.has_friction or sc.has_actuator_dynamics or sc.max_input_delay > 0
+        self._actuated = sc.has_actuator_dynamics or sc.max_input_delay > 0
+        self._lag_drawn = "torque_lag" in sc.effect_randomization  # the lag is then one per episode
+        self._fx = core.episode_effects(sc, {})  # this episode's effects
         self._stage_offsets = [j * self._h2 for j in range(self._stride + 1)]
 
     # -- state ------------------------------------------------------------------------------
@@ -318,15 +325,18 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
         self._k = 0
         self._a_prev = 0.0
         self._u = 0.0
+        self._fx = fx = core.episode_effects(sc, ep.drawn_effects)
         self._torque = 0.0  # the actuator's torque [N·m], and the commands on their way to it
-        self._commands = collections.deque([0.0] * sc.input_delay)
+        self._commands = collections.deque([0.0] * fx.input_delay)
         self._read = None  # the encoders' previous reading
         self._friction = None
         if sc.has_friction:
-            f = (sc.link_coulomb_friction, sc.motor_coulomb_friction, sc.friction_velocity_scale)
+            f = (fx.link_coulomb_friction, fx.motor_coulomb_friction, sc.friction_velocity_scale)
             self._friction = Friction.of(ep.params, *f)
         obs, info = self._observe_with_info()
         info["params"] = dict(ep.drawn_params)
+        if sc.effect_randomization:
+            info["effects"] = dict(ep.drawn_effects)
         if self.render_mode == "human":
             self.render()
         return obs, info
@@ -420,7 +430,11 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
             self._commands.append(u)
             u = self._commands.popleft()
         stages = None
-        if sc.has_actuator_dynamics:
+        if self._lag_drawn:  # one lag per episode, 0 included: as the vector env computes its copies
+            lag, rate = np.float64(self._fx.torque_lag), sc.torque_slew_rate
+            stages = [actuator_torque_per_lag(np.float64(self._torque), u, s, lag, rate) for s in self._stage_offsets]
+            self._torque = float(stages[-1])
+        elif sc.has_actuator_dynamics:
             lag, rate = sc.torque_lag, sc.torque_slew_rate
             stages = [actuator_torque(np.float64(self._torque), u, s, lag, rate) for s in self._stage_offsets]
             self._torque = float(stages[-1])
@@ -443,7 +457,7 @@ class FlexibleJointEnv(gym.Env[np.ndarray, np.ndarray]):
             x1, x2, x3, x4 = x1 + n1, x2 + n2, x3 + n3, x4 + n4
         backward = sc.velocity_measurement is VelocityMeasurement.BACKWARD_DIFFERENCE
         with np.errstate(invalid="ignore", over="ignore"):
-            state, self._read = measure((x1, x3), (x2, x4), self._read, sc.encoder_counts, self.dt, backward)
+            state, self._read = measure((x1, x3), (x2, x4), self._read, self._fx.encoder_counts, self.dt, backward)
         return state
 
     def _tabulate(self, n_steps: int) -> None:

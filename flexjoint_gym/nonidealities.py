@@ -27,7 +27,7 @@ import numpy as np
 
 from flexjoint_gym.enums import ChoiceEnum
 
-__all__ = ["VelocityMeasurement", "actuator_torque", "measure", "quantize"]
+__all__ = ["VelocityMeasurement", "actuator_torque", "actuator_torque_per_lag", "measure", "quantize"]
 
 TWO_PI = 2.0 * math.pi
 
@@ -63,11 +63,39 @@ def actuator_torque(u0, command, s: float, lag: float, slew_rate: float):
     return command - sign * np.where(s <= ramp_time, ramp, decay)
 
 
-def quantize(angle, counts: int):
+def actuator_torque_per_lag(u0, command, s: float, lag, slew_rate: float):
+    """:func:`actuator_torque` with a lag per copy (``lag`` a numpy array, or a numpy scalar, >= 0).
+
+    Where ``lag`` is 0 and the rate unlimited, the torque is the command at once, at every stage
+    time (``s = 0`` included), as the held torque of an ideal actuator. Both environments call it
+    when the lag is drawn per episode (:class:`~flexjoint_gym.scenarios.EffectRandomization`).
+    """
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        if math.isinf(slew_rate):
+            if s == 0.0:
+                return np.where(lag > 0.0, u0, command)
+            return np.where(lag > 0.0, command - (command - u0) * np.exp(-s / lag), command)
+        if s == 0.0:
+            return u0
+        error = command - u0
+        size, sign = np.abs(error), np.sign(error)
+        band = slew_rate * lag  # below this error the lag's rate is within the limit (0: a ramp to the command)
+        ramp_time = np.maximum(size - band, 0.0) / slew_rate
+        ramp = size - slew_rate * s
+        decay = np.where(lag > 0.0, np.minimum(size, band) * np.exp(-np.maximum(s - ramp_time, 0.0) / lag), 0.0)
+        return command - sign * np.where(s <= ramp_time, ramp, decay)
+
+
+def quantize(angle, counts):
     """What an encoder of ``counts`` counts per revolution, zeroed at 0, reads of ``angle`` [rad].
 
     ``q floor(angle / q)``, q = 2π / counts: the edges passed, from the reading 0 at angle 0.
+    ``counts`` may be an array, one resolution per copy, where 0 reads the angle exactly.
     """
+    if np.ndim(counts):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            q = TWO_PI / counts
+            return np.where(counts > 0, np.floor(angle / q) * q, angle)
     q = TWO_PI / counts
     return np.floor(angle / q) * q
 
@@ -80,14 +108,15 @@ def measure(angles: tuple, velocities: tuple, previous: tuple | None, counts: in
         velocities: ``(x2, x4)`` [rad/s], the true velocities plus their observation noise.
         previous: the read angles of the previous step ``(θ̂1, θ̂3)``, or None at a reset (where an
             entry is NaN, that copy was reset: its velocity estimate is 0).
-        counts: encoder counts per revolution (0: the angles are read exactly).
+        counts: encoder counts per revolution (0: the angles are read exactly), or an array of
+            them, one per copy.
         dt: control period [s].
         backward: whether the velocities are the backward differences of the read angles.
 
     Returns:
         ``((x̂1, x̂2, x̂3, x̂4), (θ̂1, θ̂3))``.
     """
-    read = tuple(quantize(a, counts) for a in angles) if counts else tuple(angles)
+    read = tuple(quantize(a, counts) for a in angles) if np.ndim(counts) or counts else tuple(angles)
     if not backward:
         return (read[0], velocities[0], read[1], velocities[1]), read
     if previous is None:

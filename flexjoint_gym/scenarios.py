@@ -46,6 +46,7 @@ from flexjoint_gym.params import FlexibleJointParams
 from flexjoint_gym.references import Constant, RandomSine, Sine
 from flexjoint_gym.reward import RewardWeights
 from flexjoint_gym.validation import (
+    _is_text,
     _show,
     check_array,
     check_choice,
@@ -141,6 +142,119 @@ class ParamRandomization:
         return {name: float(getattr(nominal, name)) * (1.0 + rng.uniform(-r, r)) for name, r in self.relative}
 
 
+class EffectDraw(ChoiceEnum):
+    """How :class:`EffectRandomization` draws an effect at each reset."""
+
+    UNIFORM = "uniform"  #: a real number uniform in [low, high]
+    INTEGERS = "integers"  #: an integer of low, low + 1, ..., high, each equally likely
+    CHOICE = "choice"  #: one of a list of values, each entry equally likely
+
+
+#: The effects :class:`EffectRandomization` draws, how, their unit, and their largest value.
+EFFECT_DRAWS: dict[str, tuple[EffectDraw, str]] = {
+    "link_coulomb_friction": (EffectDraw.UNIFORM, "N·m"),
+    "motor_coulomb_friction": (EffectDraw.UNIFORM, "N·m"),
+    "input_delay": (EffectDraw.INTEGERS, "control periods"),
+    "torque_lag": (EffectDraw.UNIFORM, "s"),
+    "encoder_counts": (EffectDraw.CHOICE, "counts/rev, 0: exact angles"),
+}
+RANDOMIZED_EFFECTS = tuple(EFFECT_DRAWS)
+
+
+@dataclass(frozen=True)
+class EffectRandomization:
+    """Per-episode draws of a real arm's effects (docs/model.md, "Randomized effects").
+
+    At every reset each named effect is drawn from the copy's own random stream and replaces the
+    scenario's value of that field for the episode::
+
+        EffectRandomization({"motor_coulomb_friction": (0.0, 7.5), "input_delay": (0, 2),
+                             "torque_lag": (0.0, 0.02), "encoder_counts": (1024, 4096, 0)})
+
+    * ``link_coulomb_friction``, ``motor_coulomb_friction`` [N·m] and ``torque_lag`` [s]: a
+      ``(low, high)`` pair, the value uniform in [low, high];
+    * ``input_delay`` [control periods]: a ``(low, high)`` pair of integers, each of
+      low, low + 1, ..., high equally likely;
+    * ``encoder_counts`` [counts per revolution]: a list of choices, each entry equally likely
+      (0: the angles are read exactly; repeating an entry weighs it).
+
+    The effects not named keep the scenario's values. The drawn values are reported in the
+    ``info`` of ``reset`` under ``"effects"``.
+
+    Attributes:
+        ranges: effect name → its ``(low, high)`` range, or its choices (``encoder_counts``).
+    """
+
+    ranges: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        owner = "EffectRandomization"
+        if not isinstance(self.ranges, (Mapping, tuple)):
+            raise TypeError(
+                f"{owner}.ranges must be a dict of effect name -> range (effect_randomization), "
+                f"got {type(self.ranges).__name__}: {_show(self.ranges)}"
+            )
+        checked = []
+        for name, value in dict(self.ranges).items():
+            check_choice(owner, "ranges key", name, RANDOMIZED_EFFECTS)
+            checked.append((name, _check_effect_range(owner, name, value)))
+        object.__setattr__(self, "ranges", tuple(sorted(checked)))
+
+    def __bool__(self) -> bool:
+        return len(self.ranges) > 0
+
+    def __contains__(self, name: str) -> bool:
+        return any(n == name for n, _ in self.ranges)
+
+    def get(self, name: str) -> tuple | None:
+        """The range (or the choices) of ``name``, or None when it is not randomized."""
+        return next((value for n, value in self.ranges if n == name), None)
+
+    def largest(self, name: str, default: float) -> float:
+        """The largest value ``name`` can be drawn at (``default``, the scenario's, when it is not randomized)."""
+        value = self.get(name)
+        return default if value is None else max(value)
+
+    def sample(self, rng: np.random.Generator) -> dict[str, float | int]:
+        """The drawn value of each randomized effect, in the order of their names (empty when none is).
+
+        ``low + (high − low) U`` for a range (``rng.uniform``), ``rng.integers(low, high + 1)`` for
+        the delay, ``choices[rng.integers(len(choices))]`` for the encoders: one draw per effect.
+        """
+        drawn: dict[str, float | int] = {}
+        for name, value in self.ranges:
+            kind = EFFECT_DRAWS[name][0]
+            if kind is EffectDraw.UNIFORM:
+                drawn[name] = float(rng.uniform(value[0], value[1]))
+            elif kind is EffectDraw.INTEGERS:
+                drawn[name] = int(rng.integers(value[0], value[1] + 1))
+            else:
+                drawn[name] = value[int(rng.integers(len(value)))]
+        return drawn
+
+
+def _check_effect_range(owner: str, name: str, value: Any) -> tuple:
+    """``value`` as the range (a pair) or the choices (a tuple) of effect ``name``, or ValueError naming both."""
+    kind, unit = EFFECT_DRAWS[name]
+    where = f"ranges[{name!r}]"
+    if kind is EffectDraw.CHOICE:
+        valid = f"a non-empty list of integers >= 0 and <= {MAX_ENCODER_COUNTS} [{unit}]"
+        if _is_text(value) or isinstance(value, Mapping) or not isinstance(value, (list, tuple, np.ndarray)):
+            raise ValueError(f"{owner}.{where} must be {valid}, got {_show(value)}")
+        if len(value) == 0:
+            raise ValueError(f"{owner}.{where} must be {valid}, got {_show(value)}")
+        return tuple(check_int(owner, f"{where}[{i}]", v, low=0, high=MAX_ENCODER_COUNTS) for i, v in enumerate(value))
+    if _is_text(value) or isinstance(value, Mapping) or not isinstance(value, (list, tuple, np.ndarray)) or len(value) != 2:
+        raise ValueError(f"{owner}.{where} must be a (low, high) pair [{unit}], got {_show(value)}")
+    if kind is EffectDraw.INTEGERS:
+        lo, hi = (check_int(owner, f"{where}[{i}]", v, low=0, high=MAX_INPUT_DELAY) for i, v in enumerate(value))
+    else:
+        lo, hi = (check_real(owner, f"{where}[{i}]", v, low=0.0, high=MAX_BOUND, high_strict=False) for i, v in enumerate(value))
+    if lo > hi:
+        raise ValueError(f"{owner}.{where} must have low <= high [{unit}], got {_show(value)}")
+    return (lo, hi)
+
+
 @dataclass(frozen=True)
 class Scenario:
     """Everything that defines an episode of ``FlexibleJoint-v0``.
@@ -174,6 +288,8 @@ class Scenario:
         torque_slew_rate: the largest |du/dt| of the torque [N·m/s] (``math.inf``: no limit).
         encoder_counts: counts per revolution of the link and motor encoders (0: exact angles).
         velocity_measurement: ``"exact"``, or ``"backward-difference"`` of the read angles.
+        effect_randomization: per-episode draws of the frictions, the delay, the lag and the encoders'
+            resolution (:class:`EffectRandomization`); a drawn effect replaces its field's value.
     """
 
     name: str
@@ -198,6 +314,7 @@ class Scenario:
     torque_slew_rate: float = math.inf
     encoder_counts: int = 0
     velocity_measurement: VelocityMeasurement = VelocityMeasurement.EXACT
+    effect_randomization: EffectRandomization = EffectRandomization()
 
     def __post_init__(self) -> None:
         for attr, needs in (("reference", ("sample", "evaluate", "bounds")), ("disturbance", ("sample", "evaluate"))):
@@ -209,6 +326,7 @@ class Scenario:
             ("params", FlexibleJointParams),
             ("param_randomization", ParamRandomization),
             ("reward_weights", RewardWeights),
+            ("effect_randomization", EffectRandomization),
         ):
             check_instance("Scenario", attr, getattr(self, attr), cls)
         if self.params.batch_size is not None:
@@ -240,32 +358,54 @@ class Scenario:
 
     @property
     def has_friction(self) -> bool:
-        """Whether the link or the motor has Coulomb friction."""
-        return self.link_coulomb_friction > 0.0 or self.motor_coulomb_friction > 0.0
+        """Whether the link or the motor has Coulomb friction (in some episode, when it is randomized)."""
+        return self.max_coulomb_friction != (0.0, 0.0)
+
+    @property
+    def max_coulomb_friction(self) -> tuple[float, float]:
+        """The largest Coulomb friction ``(F_l, F_m)`` [N·m] of any episode (the randomization's high ends)."""
+        fx = self.effect_randomization
+        return (
+            fx.largest("link_coulomb_friction", self.link_coulomb_friction),
+            fx.largest("motor_coulomb_friction", self.motor_coulomb_friction),
+        )
+
+    @property
+    def max_input_delay(self) -> int:
+        """The longest input delay [control periods] of any episode."""
+        return self.effect_randomization.largest("input_delay", self.input_delay)
 
     @property
     def has_actuator_dynamics(self) -> bool:
         """Whether the torque lags its command or its rate is limited (the torque varies within a step)."""
-        return self.torque_lag > 0.0 or not math.isinf(self.torque_slew_rate)
+        lag = self.effect_randomization.largest("torque_lag", self.torque_lag)
+        return lag > 0.0 or not math.isinf(self.torque_slew_rate)
+
+    @property
+    def encoder_choices(self) -> tuple[int, ...]:
+        """The encoder resolutions [counts/rev] an episode may have (0: exact angles)."""
+        return self.effect_randomization.get("encoder_counts") or (self.encoder_counts,)
 
     @property
     def has_sensors(self) -> bool:
         """Whether the observed state is an encoder reading or a velocity estimate, not the state (plus noise)."""
-        return self.encoder_counts > 0 or self.velocity_measurement is VelocityMeasurement.BACKWARD_DIFFERENCE
+        return any(self.encoder_choices) or self.velocity_measurement is VelocityMeasurement.BACKWARD_DIFFERENCE
 
     def nonidealities(self) -> dict[str, Any]:
         """The non-idealities this scenario enables: field name → value (empty when every effect is off)."""
         on = {f: getattr(self, f) for f in NONIDEALITY_FIELDS if getattr(self, f) != _IDEAL[f]}
         if not self.has_friction:
             on.pop("friction_velocity_scale", None)  # a scale of no friction changes nothing
+        if self.effect_randomization:
+            on["effect_randomization"] = dict(self.effect_randomization.ranges)
         return on
 
     def with_overrides(self, **overrides: Any) -> Scenario:
         """A copy with the given fields replaced; ``None`` values are ignored.
 
         Convenient forms are converted: an array-like ``initial_state`` becomes a fixed
-        :class:`InitialState`, a dict ``reward_weights`` or ``param_randomization`` becomes
-        the dataclass, a plain ``disturbance`` (:func:`flexjoint_gym.disturbances.from_spec`,
+        :class:`InitialState`, a dict ``reward_weights``, ``param_randomization`` or
+        ``effect_randomization`` becomes the dataclass, a plain ``disturbance`` (:func:`flexjoint_gym.disturbances.from_spec`,
         e.g. ``{"random": {"bound": 0.8}}``) the disturbance, a scalar ``observation_noise`` applies to all four states.
         """
         changes = {k: v for k, v in overrides.items() if v is not None}
@@ -284,6 +424,8 @@ class Scenario:
             changes["disturbance"] = from_spec(changes["disturbance"])
         if isinstance(changes.get("param_randomization"), Mapping):
             changes["param_randomization"] = ParamRandomization(changes["param_randomization"])
+        if isinstance(changes.get("effect_randomization"), Mapping):
+            changes["effect_randomization"] = EffectRandomization(changes["effect_randomization"])
         if "observation_noise" in changes:
             changes["observation_noise"] = _check_noise(changes["observation_noise"])
         return dataclasses.replace(self, **changes)
@@ -427,7 +569,7 @@ def _check_integrator(sc: Scenario) -> None:
     energy per step; at k = 1e5 and the default dt and substeps (h ω ≈ 2.2) it keeps 2.45e-5 of it
     after 10 s: silently wrong physics. The message names the substeps that would serve.
     """
-    coulomb = (sc.link_coulomb_friction, sc.motor_coulomb_friction)
+    coulomb = sc.max_coulomb_friction  # the largest friction any episode draws
     omega = fastest_mode(sc.params, sc.param_randomization, coulomb, sc.friction_velocity_scale)
     if not math.isfinite(omega):  # finite fields whose products overflow, e.g. m = l = 1e154
         p = sc.params

@@ -21,7 +21,7 @@ from gymnasium.vector.utils import batch_space
 from flexjoint_gym import core
 from flexjoint_gym.dynamics import Friction, integrate
 from flexjoint_gym.enums import ChoiceEnum
-from flexjoint_gym.nonidealities import VelocityMeasurement, actuator_torque, measure
+from flexjoint_gym.nonidealities import VelocityMeasurement, actuator_torque, actuator_torque_per_lag, measure
 from flexjoint_gym.params import FlexibleJointParams, PlantCoefficients
 from flexjoint_gym.reward import reward
 from flexjoint_gym.scenarios import KEYWORD_OWNER, Scenario, ScenarioName, resolve_scenario
@@ -51,7 +51,8 @@ class FlexibleJointVectorEnv(VectorEnv):
     resets that copy, ignores its action and returns its first observation with a
     reward of 0. ``info`` is a dict of arrays with ``_key`` masks, as ``SyncVectorEnv``
     builds it; its ``state``, ``reference`` and ``disturbance`` are read-only. With
-    ``param_randomization`` each copy draws its own plant at each reset.
+    ``param_randomization`` each copy draws its own plant at each reset, and with
+    ``effect_randomization`` its own frictions, delay, lag and encoders (per-copy arrays).
     ``max_episode_steps`` (which ``gym.make_vec`` passes when a spec defines it) sets
     the episode length in steps; by default it is ``episode_seconds / dt``.
 
@@ -102,6 +103,7 @@ class FlexibleJointVectorEnv(VectorEnv):
         torque_slew_rate: float | None = None,
         encoder_counts: int | None = None,
         velocity_measurement: str | VelocityMeasurement | None = None,
+        effect_randomization: Any = None,
         render_mode: str | None = None,
         max_episode_steps: int | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
@@ -148,7 +150,13 @@ class FlexibleJointVectorEnv(VectorEnv):
         self._grid = sc.disturbance.grid(self._h2, self._stride * sc.n_steps + 1)
         self._n_steps = sc.n_steps
         self._randomized = bool(sc.param_randomization)
-        self._actuated = sc.has_actuator_dynamics or sc.input_delay > 0
+        self._actuated = sc.has_actuator_dynamics or sc.max_input_delay > 0
+        drawn = sc.effect_randomization
+        self._drawn_effects = drawn
+        self._lag_drawn = "torque_lag" in drawn
+        self._delay_drawn = "input_delay" in drawn
+        self._counts_drawn = "encoder_counts" in drawn
+        self._friction_drawn = "link_coulomb_friction" in drawn or "motor_coulomb_friction" in drawn
         self._stage_offsets = [j * self._h2 for j in range(self._stride + 1)]
         self._gens: list[core.Generators | None] = [None] * self.num_envs
         self._renderer = None
@@ -351,6 +359,8 @@ class FlexibleJointVectorEnv(VectorEnv):
             self._noise[idx] = ep.noise
         for i, drawn in zip(idx, ep.drawn_params, strict=True):
             self._drawn[i] = drawn
+        if self._drawn_effects:
+            self._set_effects(idx, ep)
         self._k[idx] = 0
         self._a_prev[idx] = 0.0
         self._u[idx] = 0.0
@@ -359,27 +369,56 @@ class FlexibleJointVectorEnv(VectorEnv):
             self._commands[:, idx] = 0.0
         if self._read is not None:
             self._read[:, idx] = np.nan  # a fresh reading: its velocity estimate is 0
-        if self._randomized and self._friction is not None:
+        if (self._randomized or self._friction_drawn) and self._friction is not None:
             for i, params in zip(idx, ep.params, strict=True):
-                fr = Friction.of(params, *self._friction_levels)
+                link, motor = self._friction_at[:, i]
+                fr = Friction.of(params, link, motor, self._friction_levels[2])
                 self._friction.link[i], self._friction.motor[i] = fr.link, fr.motor
         if not self._d_now.flags.writeable:
             self._d_now = self._d_now.copy()
         self._d_now[idx] = self._grid.at(self._dist_theta[idx], np.zeros(len(idx), dtype=np.int64))
 
     def _reset_nonidealities(self, n: int) -> None:
-        """The actuator's torque, the delayed commands, the encoders' readings and the friction, for ``n`` copies."""
+        """The actuator's torque, the delayed commands, the encoders' readings and the friction, for ``n`` copies.
+
+        With ``effect_randomization``, each drawn effect is a per-copy array, set at each copy's reset
+        (:meth:`_set_effects`): the delays ``(N,)`` with a ring of ``max_input_delay + 1`` commands,
+        the lags, the encoders' counts and the Coulomb levels ``(2, N)``.
+        """
         sc = self.scenario
         self._torque = np.zeros(n)
-        self._commands = np.zeros((sc.input_delay, n)) if sc.input_delay else None
+        if self._delay_drawn:
+            self._delays = np.full(n, sc.input_delay, dtype=np.int64)
+            self._commands = np.zeros((sc.max_input_delay + 1, n))
+        else:
+            self._commands = np.zeros((sc.input_delay, n)) if sc.input_delay else None
+        self._lags = np.full(n, sc.torque_lag) if self._lag_drawn else None
+        self._counts = np.full(n, sc.encoder_counts, dtype=np.int64) if self._counts_drawn else None
         self._read = np.full((2, n), np.nan) if sc.has_sensors else None
         self._friction = None
         self._friction_levels = (sc.link_coulomb_friction, sc.motor_coulomb_friction, sc.friction_velocity_scale)
+        self._friction_at = np.tile(np.array(self._friction_levels[:2])[:, None], (1, n))  # (F_l, F_m) per copy
+        self._effects_info = [{} for _ in range(n)]
         if sc.has_friction:
             fr = Friction.of(sc.params, *self._friction_levels)
-            if self._randomized:  # one column per copy, set at each copy's reset
+            if self._randomized or self._friction_drawn:  # one column per copy, set at each copy's reset
                 fr = fr._replace(link=np.full(n, fr.link), motor=np.full(n, fr.motor))
             self._friction = fr
+
+    def _set_effects(self, idx: np.ndarray, ep: core.EpisodeDraws) -> None:
+        """The drawn effects of the copies ``idx`` into their per-copy arrays (the friction's coefficients
+        follow in :meth:`_reset_envs`, with the copies' plants)."""
+        sc = self.scenario
+        for i, drawn in zip(idx, ep.drawn_effects, strict=True):
+            fx = core.episode_effects(sc, drawn)
+            self._effects_info[i] = drawn
+            if self._delay_drawn:
+                self._delays[i] = fx.input_delay
+            if self._lag_drawn:
+                self._lags[i] = fx.torque_lag
+            if self._counts_drawn:
+                self._counts[i] = fx.encoder_counts
+            self._friction_at[:, i] = fx.link_coulomb_friction, fx.motor_coulomb_friction
 
     def _actuator(self, u: np.ndarray) -> tuple:
         """The command that reaches the actuator at this step, and the torque at the stage times (or None: held).
@@ -389,7 +428,11 @@ class FlexibleJointVectorEnv(VectorEnv):
         (:func:`~flexjoint_gym.nonidealities.actuator_torque`).
         """
         sc = self.scenario
-        if self._commands is not None:
+        if self._delay_drawn:  # a ring of max_input_delay + 1 commands: write this one, read d_i steps back
+            every, size = np.arange(self.num_envs), self._commands.shape[0]
+            self._commands[self._k % size, every] = u
+            u = self._commands[(self._k - self._delays) % size, every]
+        elif self._commands is not None:
             slot, every = self._k % sc.input_delay, np.arange(self.num_envs)
             delayed = self._commands[slot, every]
             self._commands[slot, every] = u
@@ -398,7 +441,10 @@ class FlexibleJointVectorEnv(VectorEnv):
             self._torque = u
             return u, None
         lag, rate = sc.torque_lag, sc.torque_slew_rate
-        stages = [actuator_torque(self._torque, u, s, lag, rate) for s in self._stage_offsets]
+        if self._lag_drawn:
+            stages = [actuator_torque_per_lag(self._torque, u, s, self._lags, rate) for s in self._stage_offsets]
+        else:
+            stages = [actuator_torque(self._torque, u, s, lag, rate) for s in self._stage_offsets]
         self._torque = np.array(stages[-1], dtype=float)
         return u, stages
 
@@ -409,8 +455,9 @@ class FlexibleJointVectorEnv(VectorEnv):
             x = x + self._noise[which, np.minimum(k, self._n_steps)].T.astype(np.float64)
         backward = sc.velocity_measurement is VelocityMeasurement.BACKWARD_DIFFERENCE
         previous = (self._read[0, which], self._read[1, which])
+        counts = sc.encoder_counts if self._counts is None else self._counts[which]
         with np.errstate(invalid="ignore", over="ignore"):
-            state, read = measure((x[0], x[2]), (x[1], x[3]), previous, sc.encoder_counts, self.dt, backward)
+            state, read = measure((x[0], x[2]), (x[1], x[3]), previous, counts, self.dt, backward)
         self._read[0, which], self._read[1, which] = read
         return np.stack(np.broadcast_arrays(*state))
 
@@ -510,7 +557,15 @@ class FlexibleJointVectorEnv(VectorEnv):
             column = np.zeros(self.num_envs)
             column[idx] = [self._drawn[i][name] for i in idx]
             values[name], values["_" + name] = column, mask.copy()
-        return {"params": values, "_params": mask.copy()}
+        info = {"params": values, "_params": mask.copy()}
+        if self._drawn_effects:  # as SyncVectorEnv batches them: ints as int64, floats as float64
+            effects: dict[str, np.ndarray] = {}
+            for name, _ in self._drawn_effects.ranges:
+                column = np.zeros(self.num_envs, dtype=type(self._effects_info[idx[0]][name]))
+                column[idx] = [self._effects_info[i][name] for i in idx]
+                effects[name], effects["_" + name] = column, mask.copy()
+            info["effects"], info["_effects"] = effects, mask.copy()
+        return info
 
 
 def _refuse_nonidealities(sc: Scenario, scenario: Any, arguments: dict[str, Any]) -> None:
@@ -534,7 +589,7 @@ def _refuse_nonidealities(sc: Scenario, scenario: Any, arguments: dict[str, Any]
 
 def _check_memory(owner: str, num_envs: int, sc: Scenario) -> None:
     """Refuse a batch whose per-copy arrays (and noise tables) would not fit in MAX_BATCH_BYTES."""
-    per_copy = _BYTES_PER_COPY + (16 * (sc.n_steps + 1) if sc.has_noise else 0) + 8 * sc.input_delay
+    per_copy = _BYTES_PER_COPY + (16 * (sc.n_steps + 1) if sc.has_noise else 0) + 8 * (sc.max_input_delay + ("input_delay" in sc.effect_randomization))
     if num_envs * per_copy <= MAX_BATCH_BYTES:
         return
     raise ValueError(

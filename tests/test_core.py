@@ -19,7 +19,7 @@ def _gens(seed: int) -> core.Generators:
 
 def test_spawned_generators_are_deterministic_and_independent():
     a, b = _gens(0), _gens(0)
-    assert a._fields == ("initial_state", "reference", "disturbance", "params", "noise")
+    assert a._fields == ("initial_state", "reference", "disturbance", "params", "noise", "effects")
     for g, h in zip(a, b, strict=True):
         assert g.random() == h.random()  # same seed, same streams
     draws = [g.random(4) for g in _gens(1)]
@@ -27,6 +27,30 @@ def test_spawned_generators_are_deterministic_and_independent():
         for j in range(i):
             assert not np.array_equal(draws[i], draws[j])  # each component has its own stream
     assert not np.array_equal(_gens(2).initial_state.random(4), _gens(3).initial_state.random(4))
+
+
+def test_the_effects_stream_leaves_the_five_older_streams_as_they_were():
+    """The streams are the SeedSequence's children in order: a sixth child changes none of the first five."""
+    for seed in (0, 7, 123):
+        rng = np.random.default_rng(seed)
+        root = np.random.SeedSequence(int(rng.integers(0, 2**63 - 1)))
+        five = [np.random.default_rng(child) for child in root.spawn(5)]
+        six = _gens(seed)
+        for old, new in zip(five, six[:5], strict=True):
+            assert old.random(8).tobytes() == new.random(8).tobytes()
+
+
+def test_draw_episode_draws_the_effects_from_their_own_stream():
+    ranges = {"motor_coulomb_friction": (1.0, 2.0), "input_delay": (0, 3), "encoder_counts": (0, 1024, 4096)}
+    sc = get_scenario("hardware-like").with_overrides(effect_randomization=ranges, substeps=6)
+    plain = get_scenario("hardware-like").with_overrides(substeps=6)
+    ep, ep0 = core.draw_episode(sc, _gens(5)), core.draw_episode(plain, _gens(5))
+    assert ep.drawn_effects == sc.effect_randomization.sample(_gens(5).effects)
+    assert ep0.drawn_effects == {}
+    for a, b in zip(ep[:4], ep0[:4], strict=True):  # the other draws are those without the randomization
+        assert a == b if isinstance(a, dict) else np.array_equal(a, b)
+    fx = core.episode_effects(sc, ep.drawn_effects)
+    assert fx.torque_lag == sc.torque_lag and fx.motor_coulomb_friction == ep.drawn_effects["motor_coulomb_friction"]
 
 
 def test_draw_episode_uses_each_components_own_stream():
