@@ -25,7 +25,7 @@ SLOW = settings(max_examples=400, deadline=None, suppress_health_check=[HealthCh
 
 #: The message of a refused input starts with its owner (and the parameter).
 NAMED = re.compile(
-    r"^(unknown scenario|Scenario\.|FlexibleJointEnv\.|FlexibleJointParams\.|RewardWeights\.|ParamRandomization\."
+    r"^(unknown scenario|Scenario\.|FlexibleJointEnv\.|FlexibleJointParams\.|RewardWeights\.|ParamRandomization\.|EffectRandomization\."
     r"|InitialState\.|FlexibleJointVectorEnv\.|FlexibleJoint-v0 keywords? \w+=)"
 )
 
@@ -50,6 +50,7 @@ MAKE_KEYWORDS = (
     "torque_slew_rate",
     "encoder_counts",
     "velocity_measurement",
+    "effect_randomization",
     "render_mode",
 )
 PARAM_FIELDS = ("m", "k", "l", "g", "I", "J", "link_damping", "motor_damping")
@@ -137,6 +138,26 @@ nonideality_kwargs = st.fixed_dictionaries(
         "episode_seconds": st.just(0.1),
     },
 )
+#: Ranges of the drawn effects near the valid ones (pairs, choices), and anything, under a few substeps.
+_EFFECTS = ("link_coulomb_friction", "motor_coulomb_friction", "input_delay", "torque_lag", "encoder_counts")
+_effect_value = st.one_of(
+    st.tuples(st.floats(min_value=0.0, max_value=5.0), st.floats(min_value=0.0, max_value=5.0)),
+    st.tuples(st.integers(min_value=-1, max_value=4), st.integers(min_value=-1, max_value=4)),
+    st.tuples(st.floats(min_value=0.0, max_value=0.05), st.floats(min_value=0.0, max_value=0.05)),
+    st.lists(st.integers(min_value=-1, max_value=2**33), max_size=4),
+    st.lists(st.sampled_from([0, 64, 1024, 4096]), min_size=1, max_size=3),
+    anything,
+)
+effect_kwargs = st.fixed_dictionaries(
+    {"effect_randomization": st.one_of(st.dictionaries(st.sampled_from([*_EFFECTS, "x"]), _effect_value, max_size=5), anything)},
+    optional={
+        "scenario": st.sampled_from(["tracking", "hardware-like"]),
+        "substeps": st.sampled_from([2, 4, 7, 12]),
+        "velocity_measurement": st.sampled_from(["exact", "backward-difference"]),
+        "observation_noise": st.sampled_from([0.0, 0.01]),
+        "episode_seconds": st.just(0.1),
+    },
+)
 param_fields = st.dictionaries(
     st.sampled_from(PARAM_FIELDS), st.one_of(anything, st.floats(min_value=0.5, max_value=2.0)), max_size=3
 )
@@ -158,6 +179,13 @@ def test_every_make_keyword_is_accepted_or_refused_by_name(kwargs):
 @FAST
 @given(nonideality_kwargs)
 def test_every_nonideality_is_accepted_or_refused_by_name_and_never_nan(kwargs):
+    _make_or_refuse(lambda: gym.make("FlexibleJoint-v0", **kwargs), steps=12)
+    _make_or_refuse(lambda: FlexibleJointVectorEnv(2, **kwargs), steps=12)
+
+
+@FAST
+@given(effect_kwargs)
+def test_every_effect_randomization_is_accepted_or_refused_by_name_and_never_nan(kwargs):
     _make_or_refuse(lambda: gym.make("FlexibleJoint-v0", **kwargs), steps=12)
     _make_or_refuse(lambda: FlexibleJointVectorEnv(2, **kwargs), steps=12)
 
@@ -215,6 +243,13 @@ def test_every_make_keyword_many_examples(kwargs):
 @given(nonideality_kwargs)
 def test_every_nonideality_many_examples(kwargs):
     test_every_nonideality_is_accepted_or_refused_by_name_and_never_nan.hypothesis.inner_test(kwargs)
+
+
+@pytest.mark.slow
+@SLOW
+@given(effect_kwargs)
+def test_every_effect_randomization_many_examples(kwargs):
+    test_every_effect_randomization_is_accepted_or_refused_by_name_and_never_nan.hypothesis.inner_test(kwargs)
 
 
 @pytest.mark.slow

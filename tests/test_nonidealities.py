@@ -222,7 +222,17 @@ ALL_ON = dict(
 )
 
 
-@pytest.mark.parametrize("kwargs", [ALL_ON, dict(scenario="hardware-like", episode_seconds=0.3, max_torque=3000.0)])
+ALL_DRAWN = {
+    **ALL_ON,
+    "substeps": 8,
+    "effect_randomization": {"motor_coulomb_friction": [0.0, 4.0], "input_delay": [0, 3], "torque_lag": [0.0, 0.02],
+                             "encoder_counts": [512, 0]},
+}
+
+
+@pytest.mark.parametrize(
+    "kwargs", [ALL_ON, ALL_DRAWN, dict(scenario="hardware-like", episode_seconds=0.3, max_torque=3000.0)]
+)
 def test_vector_env_equals_sync_vector_env_with_every_effect_on(kwargs):
     vec = FlexibleJointVectorEnv(4, **kwargs)
     ref = SyncVectorEnv([lambda: FlexibleJointEnv(**kwargs) for _ in range(4)])

@@ -39,6 +39,20 @@ CONFIGS = {
         observation_noise=0.01,
         param_randomization={"I": 0.2, "J": 0.2},
     ),
+    # the effects drawn per copy and per episode (effect_randomization), zeros included
+    "randomized-effects": dict(
+        scenario="hardware-like",
+        episode_seconds=0.3,
+        max_torque=3000.0,
+        substeps=6,
+        effect_randomization={
+            "link_coulomb_friction": [0.0, 1.0],
+            "motor_coulomb_friction": [0.0, 4.0],
+            "input_delay": [0, 3],
+            "torque_lag": [0.0, 0.02],
+            "encoder_counts": [256, 4096, 0],
+        },
+    ),
 }
 
 
