@@ -13,9 +13,18 @@ from gymnasium.envs.registration import register, registry
 
 from flexjoint_gym.params import FlexibleJointParams
 from flexjoint_gym.reward import RewardWeights
-from flexjoint_gym.scenarios import SCENARIOS, InitialState, ParamRandomization, Scenario, ScenarioName, get_scenario
+from flexjoint_gym.scenarios import (
+    SCENARIOS,
+    EffectRandomization,
+    InitialState,
+    ParamRandomization,
+    Scenario,
+    ScenarioName,
+    get_scenario,
+)
 
 __all__ = [
+    "EffectRandomization",
     "FlexibleJointParams",
     "InitialState",
     "ParamRandomization",
