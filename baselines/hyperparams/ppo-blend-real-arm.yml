@@ -25,7 +25,6 @@ FlexibleJoint-v0:
         action: {design: blend-residual, residual_torque: 5.0, expo: 0.5, smoothing: 0.0, change_weight: 3.0, size_weight: 20.0}
         features: {integral: true}
   env_kwargs:
-    # the hardware-like preset's effects (docs/model.md), those it can vary drawn anew each episode around its values
     substeps: 7  # RK4 resolves the largest friction drawn (scenarios._check_integrator)
     torque_slew_rate: 3333333.333333333
     velocity_measurement: backward-difference
