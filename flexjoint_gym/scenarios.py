@@ -244,12 +244,20 @@ def _check_effect_range(owner: str, name: str, value: Any) -> tuple:
         if len(value) == 0:
             raise ValueError(f"{owner}.{where} must be {valid}, got {_show(value)}")
         return tuple(check_int(owner, f"{where}[{i}]", v, low=0, high=MAX_ENCODER_COUNTS) for i, v in enumerate(value))
-    if _is_text(value) or isinstance(value, Mapping) or not isinstance(value, (list, tuple, np.ndarray)) or len(value) != 2:
+    if (
+        _is_text(value)
+        or isinstance(value, Mapping)
+        or not isinstance(value, (list, tuple, np.ndarray))
+        or len(value) != 2
+    ):
         raise ValueError(f"{owner}.{where} must be a (low, high) pair [{unit}], got {_show(value)}")
     if kind is EffectDraw.INTEGERS:
         lo, hi = (check_int(owner, f"{where}[{i}]", v, low=0, high=MAX_INPUT_DELAY) for i, v in enumerate(value))
     else:
-        lo, hi = (check_real(owner, f"{where}[{i}]", v, low=0.0, high=MAX_BOUND, high_strict=False) for i, v in enumerate(value))
+        lo, hi = (
+            check_real(owner, f"{where}[{i}]", v, low=0.0, high=MAX_BOUND, high_strict=False)
+            for i, v in enumerate(value)
+        )
     if lo > hi:
         raise ValueError(f"{owner}.{where} must have low <= high [{unit}], got {_show(value)}")
     return (lo, hi)
@@ -405,8 +413,9 @@ class Scenario:
 
         Convenient forms are converted: an array-like ``initial_state`` becomes a fixed
         :class:`InitialState`, a dict ``reward_weights``, ``param_randomization`` or
-        ``effect_randomization`` becomes the dataclass, a plain ``disturbance`` (:func:`flexjoint_gym.disturbances.from_spec`,
-        e.g. ``{"random": {"bound": 0.8}}``) the disturbance, a scalar ``observation_noise`` applies to all four states.
+        ``effect_randomization`` becomes the dataclass, a plain ``disturbance``
+        (:func:`flexjoint_gym.disturbances.from_spec`, e.g. ``{"random": {"bound": 0.8}}``) the disturbance,
+        a scalar ``observation_noise`` applies to all four states.
         """
         changes = {k: v for k, v in overrides.items() if v is not None}
         fields = [f.name for f in dataclasses.fields(self)]

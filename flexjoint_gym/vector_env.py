@@ -589,7 +589,11 @@ def _refuse_nonidealities(sc: Scenario, scenario: Any, arguments: dict[str, Any]
 
 def _check_memory(owner: str, num_envs: int, sc: Scenario) -> None:
     """Refuse a batch whose per-copy arrays (and noise tables) would not fit in MAX_BATCH_BYTES."""
-    per_copy = _BYTES_PER_COPY + (16 * (sc.n_steps + 1) if sc.has_noise else 0) + 8 * (sc.max_input_delay + ("input_delay" in sc.effect_randomization))
+    per_copy = (
+        _BYTES_PER_COPY
+        + (16 * (sc.n_steps + 1) if sc.has_noise else 0)
+        + 8 * (sc.max_input_delay + ("input_delay" in sc.effect_randomization))
+    )
     if num_envs * per_copy <= MAX_BATCH_BYTES:
         return
     raise ValueError(

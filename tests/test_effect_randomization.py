@@ -100,8 +100,10 @@ def test_the_draws_lie_in_their_ranges_and_cover_them():
     [
         ({"input_delay": [2, 2]}, {"input_delay": 2}),
         ({"encoder_counts": [1024]}, {"encoder_counts": 1024}),
-        ({"motor_coulomb_friction": [1.5, 1.5], "link_coulomb_friction": [0.5, 0.5]},
-         {"motor_coulomb_friction": 1.5, "link_coulomb_friction": 0.5}),
+        (
+            {"motor_coulomb_friction": [1.5, 1.5], "link_coulomb_friction": [0.5, 0.5]},
+            {"motor_coulomb_friction": 1.5, "link_coulomb_friction": 0.5},
+        ),
         ({"input_delay": [0, 0], "encoder_counts": [0]}, {}),
     ],
 )
@@ -163,15 +165,24 @@ def test_bad_ranges_are_refused_naming_the_keyword_the_effect_and_its_range(rang
 
 
 def test_a_value_that_is_not_a_dict_is_refused_by_name():
-    with pytest.raises(TypeError, match=r"^FlexibleJoint-v0 keyword effect_randomization=\[.*must be an EffectRandomization"):
+    with pytest.raises(
+        TypeError, match=r"^FlexibleJoint-v0 keyword effect_randomization=\[.*must be an EffectRandomization"
+    ):
         gym.make("FlexibleJoint-v0", effect_randomization=[("input_delay", (0, 1))])
 
 
 def test_the_integrators_check_uses_the_largest_friction_a_draw_can_give():
     gym.make("FlexibleJoint-v0", scenario="hardware-like", motor_coulomb_friction=0.0)  # 4 substeps serve
     with pytest.raises(ValueError, match=r"^FlexibleJoint-v0 keyword effect_randomization=.*: substeps must be >= 7 "):
-        gym.make("FlexibleJoint-v0", scenario="hardware-like", effect_randomization={"motor_coulomb_friction": [0, 7.5]})
-    gym.make("FlexibleJoint-v0", scenario="hardware-like", substeps=7, effect_randomization={"motor_coulomb_friction": [0, 7.5]})
+        gym.make(
+            "FlexibleJoint-v0", scenario="hardware-like", effect_randomization={"motor_coulomb_friction": [0, 7.5]}
+        )
+    gym.make(
+        "FlexibleJoint-v0",
+        scenario="hardware-like",
+        substeps=7,
+        effect_randomization={"motor_coulomb_friction": [0, 7.5]},
+    )
 
 
 def test_the_observation_space_holds_the_coarsest_encoder():
@@ -187,8 +198,11 @@ def test_the_observation_space_holds_the_coarsest_encoder():
 
 def test_the_torch_backend_refuses_it_by_name():
     pytest.importorskip("torch")
-    with pytest.raises(ValueError, match=r"^FlexibleJoint-v0 keyword effect_randomization=\{'input_delay': \[0, 1\]\}: "
-                       r"the torch backend does not model the non-idealities \(effect_randomization\)"):
+    with pytest.raises(
+        ValueError,
+        match=r"^FlexibleJoint-v0 keyword effect_randomization=\{'input_delay': \[0, 1\]\}: "
+        r"the torch backend does not model the non-idealities \(effect_randomization\)",
+    ):
         FlexibleJointVectorEnv(2, backend="torch", compile=False, effect_randomization={"input_delay": [0, 1]})
 
 
@@ -205,7 +219,9 @@ def test_it_passes_gymnasiums_checker_pickles_and_equals_its_dataclass_form():
     for _ in range(10):
         a, b = env.step(np.array([-0.2], np.float32)), clone.step(np.array([-0.2], np.float32))
         np.testing.assert_array_equal(a[0], b[0])
-    dataclass_form = FlexibleJointEnv(scenario="hardware-like", substeps=6, effect_randomization=EffectRandomization(EVERY))
+    dataclass_form = FlexibleJointEnv(
+        scenario="hardware-like", substeps=6, effect_randomization=EffectRandomization(EVERY)
+    )
     assert dataclass_form.scenario == env.scenario
     assert EffectRandomization(EffectRandomization(EVERY).ranges) == EffectRandomization(EVERY)
 

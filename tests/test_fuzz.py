@@ -25,8 +25,8 @@ SLOW = settings(max_examples=400, deadline=None, suppress_health_check=[HealthCh
 
 #: The message of a refused input starts with its owner (and the parameter).
 NAMED = re.compile(
-    r"^(unknown scenario|Scenario\.|FlexibleJointEnv\.|FlexibleJointParams\.|RewardWeights\.|ParamRandomization\.|EffectRandomization\."
-    r"|InitialState\.|FlexibleJointVectorEnv\.|FlexibleJoint-v0 keywords? \w+=)"
+    r"^(unknown scenario|Scenario\.|FlexibleJointEnv\.|FlexibleJointParams\.|RewardWeights\.|ParamRandomization\."
+    r"|EffectRandomization\.|InitialState\.|FlexibleJointVectorEnv\.|FlexibleJoint-v0 keywords? \w+=)"
 )
 
 MAKE_KEYWORDS = (
@@ -149,7 +149,11 @@ _effect_value = st.one_of(
     anything,
 )
 effect_kwargs = st.fixed_dictionaries(
-    {"effect_randomization": st.one_of(st.dictionaries(st.sampled_from([*_EFFECTS, "x"]), _effect_value, max_size=5), anything)},
+    {
+        "effect_randomization": st.one_of(
+            st.dictionaries(st.sampled_from([*_EFFECTS, "x"]), _effect_value, max_size=5), anything
+        )
+    },
     optional={
         "scenario": st.sampled_from(["tracking", "hardware-like"]),
         "substeps": st.sampled_from([2, 4, 7, 12]),

@@ -225,8 +225,12 @@ ALL_ON = dict(
 ALL_DRAWN = {
     **ALL_ON,
     "substeps": 8,
-    "effect_randomization": {"motor_coulomb_friction": [0.0, 4.0], "input_delay": [0, 3], "torque_lag": [0.0, 0.02],
-                             "encoder_counts": [512, 0]},
+    "effect_randomization": {
+        "motor_coulomb_friction": [0.0, 4.0],
+        "input_delay": [0, 3],
+        "torque_lag": [0.0, 0.02],
+        "encoder_counts": [512, 0],
+    },
 }
 
 
