@@ -28,7 +28,7 @@ def main() -> int:
     chosen = choose(cands)
     print(f"{'recipe':24} {'algo':5} {'family':24} {'failed':>12} {'RMSE / lqr':>10}")
     for name, c in sorted(cands.items(), key=lambda nc: nc[1]["score"]):
-        mark = "  <- default" if name in chosen else ""
+        mark = "  <- default" if name in chosen else ("  (trained under a real arm's effects)" if c["effects"] else "")
         print(
             f"{name:24} {c['algo']:5} {c['family']:24} {c['failed']:>5} / {c['episodes']:<5} {c['score']:10.3f}{mark}"
         )

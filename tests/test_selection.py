@@ -34,3 +34,24 @@ def test_the_best_of_each_family_within_the_failure_bar_then_of_each_missing_alg
     assert choose(cands) == ("a-res2", "b-direct")
     cands["b-direct"]["failed"] = 11
     assert choose(cands) == ("a-res2", "a-direct", "b-res")
+
+
+def test_a_recipe_trained_under_a_real_arms_effects_is_listed_but_not_chosen():
+    """The default run is the paper's plant: a recipe trained under the effects is scored on the
+    real-arm conditions, whatever its score here; its family falls back on the best other recipe."""
+    cands = {
+        "a-res": cand("a", "res", 0.9),
+        "a-real-arm": {**cand("a", "res", 0.7), "effects": ["effect_randomization"]},
+        "b-real-arm": {**cand("b", "direct", 0.5), "effects": ["input_delay"]},
+    }
+    assert choose(cands) == ("a-res",)
+    record = json.loads((ROOT / "docs/results/default_set.json").read_text())
+    from baselines.benchmark.selection import trained_on_effects
+    from baselines.inference.agents import read_manifest, shipped, shipped_runs
+
+    for name, folder in shipped().items():
+        effects = trained_on_effects(read_manifest(shipped_runs(folder)[0]))
+        assert (name in DEFAULT_AGENTS) <= (not effects), name
+        if name in record["candidates"]:
+            assert record["candidates"][name]["effects"] == effects, name
+    assert record["candidates"]["ppo-blend-real-arm"]["effects"]

@@ -11,6 +11,12 @@ from ``flexjoint compare --policies all --seeds 1700000:1700100``, by one rule:
   residual, LQR–SMC blend residual, feedforward, direct; the direct one is the pure-RL recipe);
 * then, for each algorithm not yet among them, its best eligible recipe.
 
+The default run is the paper's plant, so its candidates are the recipes trained on it: a recipe
+trained under a real arm's effects (a non-ideality of ``docs/model.md`` in its ``env_kwargs``, such
+as ``ppo-blend-real-arm``'s ``effect_randomization``) is made for the ``real-arm`` conditions,
+where ``flexjoint compare --policies all --conditions real-arm`` scores it, and is listed but not
+chosen (:func:`trained_on_effects`).
+
 :func:`candidates` reduces a report to what the rule reads (written to
 ``docs/results/default_set.json`` by ``python scripts/choose_default_set.py``); :func:`choose`
 applies it.
@@ -23,15 +29,24 @@ from typing import Any
 
 from baselines.benchmark.statistics import MAX_FAILURE_RATE
 
-__all__ = ["candidates", "choose"]
+__all__ = ["candidates", "choose", "trained_on_effects"]
 
 #: The condition and the paired ratio that score a recipe.
 SCORE_CONDITION, SCORE_REFERENCE, SCORE_KEY = "tracking", "lqr", "e1_rmse"
 
 
+def trained_on_effects(manifest: Mapping[str, Any]) -> list[str]:
+    """The non-idealities a run was trained under (its scenario with its block's ``env_kwargs``), sorted."""
+    from flexjoint_gym.scenarios import get_scenario
+
+    env_kwargs = manifest.get("hyperparams", {}).get("env_kwargs") or {}
+    return sorted(get_scenario(manifest["scenario"]).with_overrides(**env_kwargs).nonidealities())
+
+
 def candidates(summary: Mapping[str, Any], manifests: Mapping[str, Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
     """Per shipped recipe (``manifests``: name → a run's manifest): its algorithm, family (action
-    design), failed and total episodes over every condition of ``summary``, and its score."""
+    design), failed and total episodes over every condition of ``summary``, its score, and the
+    real arm's effects it was trained under (``effects``, empty for the paper's plant)."""
     out = {}
     for name, manifest in manifests.items():
         if name not in summary[SCORE_CONDITION]:
@@ -45,6 +60,7 @@ def candidates(summary: Mapping[str, Any], manifests: Mapping[str, Mapping[str, 
             "failed": failed,
             "episodes": episodes,
             "score": ratio,
+            "effects": trained_on_effects(manifest),
         }
     return out
 
@@ -52,7 +68,9 @@ def candidates(summary: Mapping[str, Any], manifests: Mapping[str, Mapping[str, 
 def choose(cands: Mapping[str, Mapping[str, Any]]) -> tuple[str, ...]:
     """The default agents by the module's rule: the best eligible recipe of each family, then of
     each algorithm still missing; in the order families and algorithms first appear."""
-    eligible = {n: c for n, c in cands.items() if c["failed"] <= MAX_FAILURE_RATE * c["episodes"]}
+    eligible = {
+        n: c for n, c in cands.items() if c["failed"] <= MAX_FAILURE_RATE * c["episodes"] and not c.get("effects")
+    }
     ranked = sorted(eligible, key=lambda n: (eligible[n]["score"], n))
     chosen: list[str] = []
     for family in dict.fromkeys(c["family"] for c in cands.values()):
