@@ -34,7 +34,9 @@ except ImportError as err:  # pragma: no cover - exercised only without the extr
 
 from flexjoint_gym.vector_env import FlexibleJointVectorEnv
 
-_INFO_KEYS = ("time", "reference", "disturbance", "state", "torque", "termination")
+_INFO_KEYS = ("time", "reference", "disturbance", "state", "torque", "applied_torque", "termination")
+#: The per-episode draws a reset reports (plant parameters, a real arm's effects).
+_DRAWN_KEYS = ("params", "effects")
 #: The two ways to build an SB3VecEnv, as its messages show them.
 USAGE = (
     "SB3VecEnv(num_envs=8, **env_kwargs), or SB3VecEnv(venv) with venv = "
@@ -113,8 +115,9 @@ class SB3VecEnv(VecEnv):
         seeds = self._seeds if any(s is not None for s in self._seeds) else None
         obs, info = self.venv.reset(seed=seeds)
         self.reset_infos = [_per_env(info, i) for i in range(self.num_envs)]
-        for i, params in enumerate(self._params(info)):
-            self.reset_infos[i]["params"] = params
+        for key in (k for k in _DRAWN_KEYS if k in info):
+            for i, drawn in enumerate(self._drawn(info, key)):
+                self.reset_infos[i][key] = drawn
         self._seeds = [None] * self.num_envs
         return obs
 
@@ -135,9 +138,10 @@ class SB3VecEnv(VecEnv):
             env_info["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
             infos.append(env_info)
         if dones.any():
-            for i, params in enumerate(self._params(info)):
-                if dones[i]:
-                    self.reset_infos[i]["params"] = params
+            for key in (k for k in _DRAWN_KEYS if k in info):
+                for i, drawn in enumerate(self._drawn(info, key)):
+                    if dones[i]:
+                        self.reset_infos[i][key] = drawn
         return obs, rewards.astype(np.float32), dones, infos
 
     def seed(self, seed: int | None = None) -> Sequence[None | int]:
@@ -174,7 +178,8 @@ class SB3VecEnv(VecEnv):
             return [indices]
         return indices
 
-    def _params(self, info: dict[str, Any]) -> list[dict[str, float]]:
-        params = info.get("params", {})
-        names = [k for k in params if not k.startswith("_")]
-        return [{name: float(params[name][i]) for name in names} for i in range(self.num_envs)]
+    def _drawn(self, info: dict[str, Any], key: str) -> list[dict[str, float | int]]:
+        """Each copy's draws under ``info[key]`` (``params``, ``effects``), as the single env reports them."""
+        drawn = info.get(key, {})
+        names = [k for k in drawn if not k.startswith("_")]
+        return [{name: drawn[name][i].item() for name in names} for i in range(self.num_envs)]

@@ -11,18 +11,22 @@ from flexjoint_gym.sb3 import SB3VecEnv  # noqa: E402
 from flexjoint_gym.vector_env import FlexibleJointVectorEnv  # noqa: E402
 
 KWARGS = dict(scenario="paper-regulation", episode_seconds=0.2, max_torque=2000.0, param_randomization={"k": 0.3})
+#: with a real arm's effects drawn per episode too (reported as ``effects`` in the reset infos)
+EFFECTS = dict(KWARGS, effect_randomization={"input_delay": [0, 2], "torque_lag": [0.0, 0.01]})
 
 
 @pytest.mark.slow
-def test_adapter_equals_dummy_vec_env():
+@pytest.mark.parametrize("kwargs", [KWARGS, EFFECTS], ids=["params", "params-and-effects"])
+def test_adapter_equals_dummy_vec_env(kwargs):
     n = 4
-    ours = SB3VecEnv(n, **KWARGS)
-    ref = DummyVecEnv([lambda: FlexibleJointEnv(**KWARGS) for _ in range(n)])
+    ours = SB3VecEnv(n, **kwargs)
+    ref = DummyVecEnv([lambda: FlexibleJointEnv(**kwargs) for _ in range(n)])
     ours.seed(7)
     ref.seed(7)
     np.testing.assert_array_equal(ours.reset(), ref.reset())
     for i in range(n):
         assert ours.reset_infos[i]["params"] == ref.reset_infos[i]["params"]
+        assert ours.reset_infos[i].get("effects") == ref.reset_infos[i].get("effects")
     rng = np.random.default_rng(0)
     terminal_seen = 0
     for _ in range(80):
@@ -39,6 +43,7 @@ def test_adapter_equals_dummy_vec_env():
             terminal_seen += "terminal_observation" in ib
         for ra, rb in zip(ours.reset_infos, ref.reset_infos, strict=False):
             assert ra.get("params") == rb.get("params")
+            assert ra.get("effects") == rb.get("effects")
     assert terminal_seen >= n
 
 
