@@ -259,39 +259,45 @@ TORCH_VARIANTS = [
 ]
 
 
-def backends(sizes: list[int], passes: int = 3, device: str = "cpu") -> list[dict]:
+def backends(sizes: list[int], passes: int = 5, device: str = "cpu") -> list[dict]:
     """numpy against torch (float64 and float32, numpy arrays out and the tensor interface) and the bare
     compiled RK4, in one run: env-steps per second over one whole 10 s `tracking` episode per pass (1001
-    steps, a fixed random action in ±0.2 per copy, copies running away and resetting out of step), the
-    median over ``passes`` fresh envs (one pass above N = 4096). ``device``: where the torch envs and
-    the bare kernel run (``"cuda"`` on a GPU; numpy always on the CPU)."""
+    steps, a fixed random action in ±0.2 per copy, copies running away and resetting out of step).
+
+    Each pass measures every variant once, one after the other, on fresh envs, so that a ratio is
+    taken within one pass (a machine whose speed drifts moves both of its terms); a rate is the
+    median over ``passes`` (two above N = 4096), and a ratio the median of its passes' ratios.
+    ``device``: where the torch envs and the bare kernel run (``"cuda"`` on a GPU; numpy always on the CPU).
+    """
     import torch
 
     torch.set_num_threads(1)
     rows = []
     for n in sizes:
-        reps = passes if n <= 4096 else 1
+        reps = passes if n <= 4096 else 2
         a = _random_actions(n)
         a_t = torch.from_numpy(a).to(device)
         isa = torch.backends.cpu.get_cpu_capability() if device == "cpu" else torch.cuda.get_device_name(0)
         row: dict = {"num_envs": n, "passes": reps, "isa": isa}
         steps = FlexibleJointVectorEnv(n).scenario.n_steps + 1
-        row["numpy"] = statistics.median(_episode_rate(FlexibleJointVectorEnv(n), a, steps) for _ in range(reps))
-        for key, dtype, tensors in TORCH_VARIANTS:
-            rates, kernel = [], []
-            for _ in range(reps):
+        runs: list[dict] = []
+        for _ in range(reps):
+            run = {"numpy": _episode_rate(FlexibleJointVectorEnv(n), a, steps)}
+            for key, dtype, tensors in TORCH_VARIANTS:
                 env = FlexibleJointVectorEnv(n, backend="torch", dtype=dtype, tensors=tensors, device=device)
-                rates.append(_episode_rate(env, a_t if tensors else a, steps, device, kernel))
-            row[key] = statistics.median(rates)
-            row[f"{key}_kernel"] = statistics.median(kernel)  # the kernel calls alone, in the same passes
-        for dtype in ("float64", "float32"):
-            tdtype = getattr(torch, dtype)
-            row[f"bare_{dtype}"] = statistics.median(_bare_rate(n, tdtype, steps, device) for _ in range(reps))
-        for key, dtype, _ in TORCH_VARIANTS:
-            row[f"{key}_vs_numpy"] = row[key] / row["numpy"]
-            row[f"{key}_vs_bare"] = row[key] / row[f"bare_{dtype}"]
-            row[f"{key}_kernel_vs_bare"] = row[f"{key}_kernel"] / row[f"bare_{dtype}"]
-            row[f"{key}_kernel_share"] = row[key] / row[f"{key}_kernel"]  # of a step's time
+                kernel: list = []
+                run[key] = _episode_rate(env, a_t if tensors else a, steps, device, kernel)
+                run[f"{key}_kernel"] = kernel[0]  # the kernel calls alone, in the same steps
+            for dtype in ("float64", "float32"):
+                run[f"bare_{dtype}"] = _bare_rate(n, getattr(torch, dtype), steps, device)
+            for key, dtype, _ in TORCH_VARIANTS:
+                run[f"{key}_vs_numpy"] = run[key] / run["numpy"]
+                run[f"{key}_vs_bare"] = run[key] / run[f"bare_{dtype}"]
+                run[f"{key}_kernel_vs_bare"] = run[f"{key}_kernel"] / run[f"bare_{dtype}"]
+                run[f"{key}_kernel_share"] = run[key] / run[f"{key}_kernel"]  # of a step's time
+            runs.append(run)
+        for key in runs[0]:
+            row[key] = statistics.median(r[key] for r in runs)
         rows.append(row)
         print(
             f"  N = {n}: "
