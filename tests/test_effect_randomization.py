@@ -6,13 +6,10 @@ every drawn effect on; the integrator's check uses the largest friction a draw c
 """
 
 import math
-import pickle
-import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
 from gymnasium.vector import SyncVectorEnv
 from test_vector_env import _run_both
 
@@ -207,18 +204,10 @@ def test_the_torch_backend_refuses_it_by_name():
 
 
 def test_it_passes_gymnasiums_checker_pickles_and_equals_its_dataclass_form():
+    from _checked_env import assert_checked_and_pickles
+
     kwargs = dict(scenario="hardware-like", substeps=6, effect_randomization=EVERY)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        check_env(gym.make("FlexibleJoint-v0", **kwargs).unwrapped)
-    env = FlexibleJointEnv(**kwargs)
-    env.reset(seed=2)
-    for _ in range(5):
-        env.step(np.array([0.4], np.float32))
-    clone = pickle.loads(pickle.dumps(env))
-    for _ in range(10):
-        a, b = env.step(np.array([-0.2], np.float32)), clone.step(np.array([-0.2], np.float32))
-        np.testing.assert_array_equal(a[0], b[0])
+    env = assert_checked_and_pickles(kwargs, seed=2, warm_steps=5)
     dataclass_form = FlexibleJointEnv(
         scenario="hardware-like", substeps=6, effect_randomization=EffectRandomization(EVERY)
     )

@@ -7,13 +7,10 @@ encoder's grid. The vector env equals SyncVectorEnv of single envs with every ef
 
 import dataclasses
 import math
-import pickle
-import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
 from gymnasium.vector import SyncVectorEnv
 from scipy.integrate import solve_ivp
 from test_vector_env import _run_both
@@ -282,16 +279,7 @@ def test_scenario_fields_are_validated_without_the_env():
 
 
 def test_every_effect_on_passes_gymnasiums_checker_and_pickles_mid_episode():
+    from _checked_env import assert_checked_and_pickles
+
     kwargs = {k: v for k, v in ALL_ON.items() if k != "param_randomization"}
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        check_env(gym.make("FlexibleJoint-v0", **kwargs).unwrapped)
-    env = FlexibleJointEnv(**kwargs)
-    env.reset(seed=1)
-    for _ in range(7):
-        env.step(np.array([0.4], np.float32))
-    clone = pickle.loads(pickle.dumps(env))
-    for _ in range(10):
-        a, b = env.step(np.array([-0.2], np.float32)), clone.step(np.array([-0.2], np.float32))
-        np.testing.assert_array_equal(a[0], b[0])
-        assert a[4]["applied_torque"] == b[4]["applied_torque"]
+    assert_checked_and_pickles(kwargs, seed=1, warm_steps=7, keys=("applied_torque",))
