@@ -58,6 +58,7 @@ from flexjoint_gym.vector_env import (
     _REASONS,
     MAX_BATCH_BYTES,
     FlexibleJointVectorEnv,
+    _final_observations,
     _masked,
     _read_only,
 )
@@ -267,9 +268,8 @@ def step_kernel(
         ``(x, k, a_prev, d_now, ref, obs, r, terminated, truncated, torque, time)``: the next step's
         inputs (``a_prev`` the action applied, 0 where a copy restarted), the reference rows ``(5, N)``,
         the float32 observations' rows ``(9, N)``, the rewards, the two end masks, the torque applied (0
-        where a copy restarted under ``NEXT_STEP``) and the copies' times; under ``SAME_STEP`` followed
-        by the step's own ``(obs, x, ref, d, time)`` before the restarts (the final ones of the copies
-        that ended).
+        where a copy restarted) and the copies' times; under ``SAME_STEP`` followed by the step's own
+        ``(obs, x, ref, d, time, torque)`` before the restarts (the final ones of the copies that ended).
     """
     dt, substeps, h2, n_steps, max_torque, angle_limit, velocity_limit, weights, lower, damped = plan[:10]
     kinds, rk, rn, nt, nr, high, same_step = plan[10:]
@@ -319,8 +319,10 @@ def step_kernel(
             torch.stack(ref),
             d_new[-1],
             (stride * k1).to(x.dtype) * h2,
+            u,
         )
-        return (x_next, k_next, a_next, d_next, ref_next, obs_next, r, terminated, truncated, u, time_next, *final)
+        torque = torch.where(restart, zero, u)
+        return (x_next, k_next, a_next, d_next, ref_next, obs_next, r, terminated, truncated, torque, time_next, *final)
     stepped = ~restart
     return (
         x_next,
@@ -787,7 +789,7 @@ class FlexibleJointTorchVectorEnv(FlexibleJointVectorEnv):
         """``step``'s result under ``SAME_STEP``: the copies that ended were restarted in the kernel; their
         final observation and info go to ``info["final_obs"]`` and ``info["final_info"]``, as the numpy
         env puts them, and their next episodes are drawn at once (a copy may end again on the next step)."""
-        obs_f, x_f, ref_f, d_f, time_f = final
+        obs_f, x_f, ref_f, d_f, time_f, torque_f = final
         terminated_np, truncated_np = self._host(terminated), self._host(truncated)
         ended = terminated_np | truncated_np
         idx = np.flatnonzero(ended)
@@ -798,7 +800,7 @@ class FlexibleJointTorchVectorEnv(FlexibleJointVectorEnv):
             info = self._tensor_info(time_, ref, self._d_now, self._x, torque)
             if idx.size:
                 info["final_obs"], info["_final_obs"] = obs_f.T, terminated | truncated
-                info["final_info"] = self._tensor_info(time_f, ref_f, d_f, x_f, torque)
+                info["final_info"] = self._tensor_info(time_f, ref_f, d_f, x_f, torque_f)
             return obs, r, terminated, truncated, info
         r_np = self._host(r)
         r_np = r_np if r_np.dtype == np.float64 else r_np.astype(np.float64)
@@ -806,16 +808,10 @@ class FlexibleJointTorchVectorEnv(FlexibleJointVectorEnv):
         if not idx.size:
             info = self._numpy_info(time_, ref, self._d_now, self._x, torque, np.ones(self.num_envs, dtype=bool))
             return obs_np, r_np, terminated_np, truncated_np, info
-        stepped = ~ended
-        running = torch.where(terminated | truncated, torch.zeros_like(torque), torque)
-        info = self._numpy_info(time_, ref, self._d_now, self._x, running, stepped)
+        info = self._numpy_info(time_, ref, self._d_now, self._x, torque, ~ended)
         info.update(self._params_info(idx, ended))
-        final_obs = np.full(self.num_envs, None, dtype=object)
-        rows = self._host(obs_f).T
-        for i in idx:
-            final_obs[i] = rows[i].copy()
-        full = self._numpy_info(time_f, ref_f, d_f, x_f, torque, np.ones(self.num_envs, dtype=bool), terminated_np)
-        info["final_obs"], info["_final_obs"] = final_obs, ended.copy()
+        full = self._numpy_info(time_f, ref_f, d_f, x_f, torque_f, np.ones(self.num_envs, dtype=bool), terminated_np)
+        info["final_obs"], info["_final_obs"] = _final_observations(self._host(obs_f).T, idx), ended.copy()
         info["final_info"], info["_final_info"] = _masked(full, ended), ended.copy()
         return obs_np, r_np, terminated_np, truncated_np, info
 

@@ -270,9 +270,7 @@ class FlexibleJointVectorEnv(VectorEnv):
         idx = np.flatnonzero(ended)
         if not idx.size:
             return obs, r, terminated, truncated, self._info(ref, u, np.ones(n, dtype=bool), terminated)
-        final_obs = np.full(n, None, dtype=object)
-        for i in idx:
-            final_obs[i] = obs[i].copy()
+        final_obs = _final_observations(obs, idx)
         final_info = _masked(self._info(ref, u, np.ones(n, dtype=bool), terminated), ended)
         ref = self._restart(idx, obs, ref)
         info = self._info(ref, u, ~ended, np.zeros(n, dtype=bool))
@@ -620,6 +618,15 @@ def _read_only(a: np.ndarray) -> np.ndarray:
     view = a.view()
     view.flags.writeable = False
     return view
+
+
+def _final_observations(obs: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """``info["final_obs"]`` under ``SAME_STEP``: an object array of the copies, a copy of ``obs[i]``
+    for each ended copy i in ``idx``, None for the others (as ``SyncVectorEnv`` builds it)."""
+    out = np.full(len(obs), None, dtype=object)
+    for i in idx:
+        out[i] = obs[i].copy()
+    return out
 
 
 def _masked(info: dict[str, Any], mask: np.ndarray) -> dict[str, Any]:

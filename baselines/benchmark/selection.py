@@ -28,6 +28,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from baselines.benchmark.statistics import MAX_FAILURE_RATE
+from flexjoint_gym.scenarios import get_scenario
 
 __all__ = ["candidates", "choose", "trained_on_effects"]
 
@@ -37,8 +38,6 @@ SCORE_CONDITION, SCORE_REFERENCE, SCORE_KEY = "tracking", "lqr", "e1_rmse"
 
 def trained_on_effects(manifest: Mapping[str, Any]) -> list[str]:
     """The non-idealities a run was trained under (its scenario with its block's ``env_kwargs``), sorted."""
-    from flexjoint_gym.scenarios import get_scenario
-
     env_kwargs = manifest.get("hyperparams", {}).get("env_kwargs") or {}
     return sorted(get_scenario(manifest["scenario"]).with_overrides(**env_kwargs).nonidealities())
 

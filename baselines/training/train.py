@@ -199,7 +199,7 @@ def _resume_plan(folder: RunFolder, req: Request) -> Plan:
                 f"--resume: the run in {folder.path} has {key} {getattr(cfg, key)!r}; --{key} {shown} "
                 "contradicts it (start a new run in another --out)"
             )
-    trained_on = cfg.hyperparams.get("backend", "numpy")
+    trained_on = cfg.hyperparams.get("backend", Backend.NUMPY.value)
     if req.backend is not None and req.backend != trained_on:
         raise RunError(
             f"--resume: the run in {folder.path} trains on the {trained_on} backend; --backend {req.backend} "
